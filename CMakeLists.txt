@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.18)
+project(interact2ar VERSION 0.1.0 LANGUAGES CXX)
+
+# Everything compiled here is C++17; warnings are on for the project's own code only
+# (third-party headers come in as system headers through their imported targets).
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Symbols are hidden unless a header marks them INTERACT2AR_API: plugins cannot clash with each
+# other, and the framework's type information lives in exactly one library.
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+
+option(INTERACT2AR_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(INTERACT2AR_WERROR "Treat warnings in project code as errors" OFF)
+
+include(cmake/Interact2ArCompiler.cmake)
+
+# Output layout: bin/interact2ar finds its plugins in ../plugins relative to itself.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(INTERACT2AR_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/plugins)
+set(CMAKE_BUILD_RPATH ${CMAKE_BINARY_DIR}/lib)
+
+find_package(Torch REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options filesystem)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+
+include(cmake/Interact2ArPlugin.cmake)
+
+add_subdirectory(framework)
+add_subdirectory(plugins)
+
+if(INTERACT2AR_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

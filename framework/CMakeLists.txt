@@ -1,0 +1,42 @@
+# libinteract2ar_framework.so: the stable core every plugin and the CLI link against.
+add_library(interact2ar_framework SHARED
+  src/component.cc
+  src/errors.cc
+  src/experiment.cc
+  src/experiment_runner.cc
+  src/files.cc
+  src/json_pointer.cc
+  src/logging.cc
+  src/memory_plot.cc
+  src/memory_strategy.cc
+  src/options.cc
+  src/plugin_registry.cc
+  src/progress.cc
+  src/seed.cc
+  src/suggest.cc
+  src/threads.cc
+  src/jobs/memory_report.cc
+)
+add_library(interact2ar::framework ALIAS interact2ar_framework)
+target_include_directories(interact2ar_framework PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(interact2ar_framework
+  PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
+  PRIVATE TBB::tbb Boost::filesystem PkgConfig::CAIRO ${CMAKE_DL_LIBS})
+# Boost.DLL is header-only in 1.74 and uses Boost.Filesystem paths.
+target_compile_definitions(interact2ar_framework PRIVATE BOOST_DLL_USE_STD_FS=0)
+# Only what nearly every file includes: a PCH of ATen costs more to load than most files save.
+target_precompile_headers(interact2ar_framework PRIVATE <nlohmann/json.hpp> <string> <vector> <map> <filesystem>)
+interact2ar_project_warnings(interact2ar_framework)
+
+add_executable(interact2ar
+  cli/main.cc
+  cli/memory_command.cc
+  cli/plugins_command.cc
+  cli/run_command.cc
+)
+target_link_libraries(interact2ar PRIVATE interact2ar::framework Boost::program_options)
+target_compile_definitions(interact2ar PRIVATE INTERACT2AR_VERSION="${PROJECT_VERSION}")
+target_precompile_headers(interact2ar PRIVATE <nlohmann/json.hpp> <boost/program_options.hpp>)
+interact2ar_project_warnings(interact2ar)
+# The plugins are loaded at run time, never linked: build them whenever the CLI is built.
+add_dependencies(interact2ar interact2ar_plugins)

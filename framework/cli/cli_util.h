@@ -1,0 +1,38 @@
+// Small helpers shared by the subcommands.
+#pragma once
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <boost/program_options.hpp>
+
+#include "commands.h"
+#include "interact2ar/errors.h"
+
+namespace interact2ar::cli {
+
+namespace po = boost::program_options;
+
+// Parses `args` against `options` (+ positionals); --help prints usage and returns false.
+// Program_options' own errors become UsageError naming the subcommand.
+inline bool parse_args(const std::string& command, const std::string& usage, const Args& args,
+                       const po::options_description& options,
+                       const po::positional_options_description& positional,
+                       po::variables_map& vm) {
+  po::options_description all(options);
+  all.add_options()("help,h", "show this help");
+  try {
+    po::store(po::command_line_parser(args).options(all).positional(positional).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw UsageError(command + ": " + e.what() + " (see interact2ar " + command + " --help)");
+  }
+  if (vm.count("help")) {
+    std::cout << "usage: interact2ar " << usage << "\n\n" << all << "\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace interact2ar::cli

@@ -1,0 +1,22 @@
+// Subcommands of the `interact2ar` executable. Each parses its own arguments (after the
+// subcommand name) and returns the process exit code; errors are thrown as interact2ar::Error
+// and turned into one line and an exit code by main().
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace interact2ar::cli {
+
+struct GlobalOptions {
+  std::vector<std::string> plugin_dirs;
+  int threads = 0;
+};
+
+using Args = std::vector<std::string>;
+
+int plugins_command(const GlobalOptions& global, const Args& args);
+int memory_command(const GlobalOptions& global, const Args& args);
+int run_command(const GlobalOptions& global, const Args& args);
+
+}  // namespace interact2ar::cli

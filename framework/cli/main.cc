@@ -1,0 +1,118 @@
+// interact2ar: the one executable. Global options come first (or anywhere), then a subcommand.
+//
+// This file is the only place that turns exceptions into exit codes: each interact2ar::Error
+// becomes "interact2ar: <kind>: <message>" on one stderr line and the exit code of its kind
+// (errors.h); anything else is an internal error (exit 1).
+#include <iostream>
+
+#include <boost/program_options.hpp>
+
+#include "commands.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/suggest.h"
+#include "interact2ar/threads.h"
+
+namespace po = boost::program_options;
+using namespace interact2ar;
+
+namespace {
+
+struct CommandInfo {
+  const char* name;
+  const char* summary;
+  int (*run)(const cli::GlobalOptions&, const cli::Args&);
+};
+
+const CommandInfo kCommands[] = {
+    {"plugins", "list plugins, or show one plugin's options (plugins show <id>)", cli::plugins_command},
+    {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
+    {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
+};
+
+void print_usage(const po::options_description& global) {
+  std::cout << "usage: interact2ar [global options] <command> [arguments]\n\ncommands:\n";
+  for (const CommandInfo& c : kCommands) {
+    std::cout << "  " << c.name << std::string(10 - std::string(c.name).size(), ' ') << c.summary << "\n";
+  }
+  std::cout << "\n" << global << "\nRun 'interact2ar <command> --help' for a command's arguments.\n";
+}
+
+int run_main(int argc, char** argv) {
+  cli::GlobalOptions global;
+  std::string level;
+  po::options_description global_options("global options");
+  global_options.add_options()
+      ("help,h", "show this help")
+      ("version", "print the version")
+      ("log-level", po::value<std::string>(&level)->default_value("info"),
+       "trace, debug, info, warn, error or off")
+      ("plugin-dir", po::value<std::vector<std::string>>(&global.plugin_dirs)->composing(),
+       "another folder of plugin libraries (repeatable); INTERACT2AR_PLUGIN_PATH adds more")
+      ("threads", po::value<int>(&global.threads)->default_value(0),
+       "threads for torch and TBB (0 = all cores)");
+  po::options_description positional_names;
+  positional_names.add_options()("command", po::value<std::string>())(
+      "args", po::value<std::vector<std::string>>());
+  po::options_description all;
+  all.add(global_options).add(positional_names);
+  po::positional_options_description positional;
+  positional.add("command", 1).add("args", -1);
+
+  po::variables_map vm;
+  po::parsed_options parsed = [&] {
+    try {
+      return po::command_line_parser(argc, argv).options(all).positional(positional).allow_unregistered().run();
+    } catch (const po::error& e) {
+      throw UsageError(e.what());
+    }
+  }();
+  try {
+    po::store(parsed, vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw UsageError(e.what());
+  }
+  set_log_level(parse_log_level(level));
+
+  if (vm.count("version")) {
+    std::cout << "interact2ar " << INTERACT2AR_VERSION << "\n";
+    return 0;
+  }
+  if (!vm.count("command")) {
+    print_usage(global_options);
+    return vm.count("help") ? 0 : exit_code(ErrorKind::kUsage);
+  }
+  const std::string command = vm["command"].as<std::string>();
+  std::vector<std::string> rest = po::collect_unrecognized(parsed.options, po::include_positional);
+  rest.erase(rest.begin());  // the command itself
+  if (vm.count("help")) rest.push_back("--help");
+
+  for (const CommandInfo& c : kCommands) {
+    if (command == c.name) {
+      configure_threads(global.threads);
+      return c.run(global, rest);
+    }
+  }
+  std::vector<std::string> names;
+  for (const CommandInfo& c : kCommands) names.emplace_back(c.name);
+  throw UsageError("unknown command '" + command + "'" + did_you_mean(command, names) +
+                   "; run 'interact2ar --help'");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const Error& e) {
+    std::cerr << "interact2ar: " << to_string(e.kind()) << ": " << e.what() << std::endl;
+    return exit_code(e.kind());
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    const size_t newline = what.find('\n');  // c10::Error appends a backtrace
+    if (newline != std::string::npos) what = what.substr(0, newline);
+    std::cerr << "interact2ar: internal error: " << what << std::endl;
+    return kExitInternal;
+  }
+}

@@ -1,0 +1,53 @@
+#include <iostream>
+
+#include "cli_util.h"
+#include "interact2ar/job.h"
+#include "interact2ar/plugin_registry.h"
+
+namespace interact2ar::cli {
+
+int run_command(const GlobalOptions& global, const Args& args) {
+  std::string file, output_dir;
+  std::vector<std::string> sets;
+  bool dry_run = false;
+  po::options_description options("run options");
+  options.add_options()
+      ("set", po::value<std::vector<std::string>>(&sets)->composing(),
+       "override, dotted.path=value (repeatable); the value is JSON or a bare string")
+      ("output-dir", po::value<std::string>(&output_dir), "replaces the experiment's output_dir")
+      ("dry-run", po::bool_switch(&dry_run), "validate and print the resolved runs; run nothing");
+  po::options_description hidden;
+  hidden.add_options()("experiment", po::value<std::string>(&file));
+  po::options_description all;
+  all.add(options).add(hidden);
+  po::positional_options_description positional;
+  positional.add("experiment", 1);
+  po::variables_map vm;
+  if (!parse_args("run", "run <experiment.json> [--set a.b=v]... [--output-dir D] [--dry-run]", args, all,
+                  positional, vm)) {
+    return 0;
+  }
+  if (file.empty()) throw UsageError("run: which experiment? e.g. interact2ar run experiments/memory_ablation.json");
+
+  ExperimentRunOptions run_options;
+  for (const std::string& s : sets) run_options.overrides.push_back(Override::parse(s));
+  if (!output_dir.empty()) run_options.output_dir = output_dir;
+  run_options.dry_run = dry_run;
+
+  PluginRegistry registry;
+  load_plugins(registry, global.plugin_dirs);
+  const ExperimentResult result = run_experiment(file, registry, run_options);
+  if (dry_run) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const ExperimentRun& r : result.runs) {
+      out.push_back({{"run", r.name}, {"sweep_values", r.sweep_values}, {"config", r.config}});
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "results in " << result.output_dir.string() << " (" << result.runs.size()
+            << " run(s); summary.md)\n";
+  return 0;
+}
+
+}  // namespace interact2ar::cli

@@ -1,0 +1,44 @@
+#include "interact2ar/threads.h"
+
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <ATen/Parallel.h>
+#include <tbb/global_control.h>
+
+#include "interact2ar/logging.h"
+
+namespace interact2ar {
+
+namespace {
+std::mutex g_mutex;
+int g_threads = 0;
+std::unique_ptr<tbb::global_control>& tbb_control() {
+  static std::unique_ptr<tbb::global_control> control;
+  return control;
+}
+}  // namespace
+
+int configure_threads(int threads) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(threads);
+  tbb_control() = std::make_unique<tbb::global_control>(
+      tbb::global_control::max_allowed_parallelism, static_cast<size_t>(threads));
+  g_threads = threads;
+  log_debug("threads: torch intra-op ", at::get_num_threads(), ", TBB ", threads);
+  return threads;
+}
+
+int configured_threads() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  return g_threads > 0 ? g_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+ScopedTorchThreads::ScopedTorchThreads(int threads) : previous_(at::get_num_threads()) {
+  at::set_num_threads(threads);
+}
+ScopedTorchThreads::~ScopedTorchThreads() { at::set_num_threads(previous_); }
+
+}  // namespace interact2ar

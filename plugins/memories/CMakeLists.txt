@@ -1,0 +1,3 @@
+add_subdirectory(none)
+add_subdirectory(regular)
+add_subdirectory(mixed)

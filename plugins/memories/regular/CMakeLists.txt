@@ -1,0 +1,2 @@
+interact2ar_add_plugin(interact2ar_memory_regular SOURCES regular_memory.cc register.cc)
+add_dependencies(interact2ar_plugins interact2ar_memory_regular)
