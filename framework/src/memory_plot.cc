@@ -23,8 +23,23 @@ void text(cairo_t* cr, double x, double y, const std::string& s, double size, bo
 
 void write_memory_plot(const fs::path& png, const std::string& title,
                        const std::vector<MemoryPlotRow>& rows, int64_t total_frames) {
-  const double label_w = 260, margin = 20, row_h = 22, top = 50, axis_h = 40;
-  const int width = 1200;
+  // Label column as wide as the widest label (measured on a scratch surface).
+  double label_w = 120;
+  {
+    cairo_surface_t* scratch = cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1);
+    cairo_t* m = cairo_create(scratch);
+    cairo_select_font_face(m, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(m, 11);
+    for (const MemoryPlotRow& r : rows) {
+      cairo_text_extents_t ext;
+      cairo_text_extents(m, r.label.c_str(), &ext);
+      label_w = std::max(label_w, ext.x_advance + 10);
+    }
+    cairo_destroy(m);
+    cairo_surface_destroy(scratch);
+  }
+  const double margin = 20, row_h = 22, top = 50, axis_h = 40;
+  const int width = static_cast<int>(label_w) + 1000;
   const int height = static_cast<int>(top + row_h * static_cast<double>(rows.size()) + axis_h + margin);
   const double plot_w = width - label_w - 2 * margin;
   const double frames = static_cast<double>(std::max<int64_t>(total_frames, 1));

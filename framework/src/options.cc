@@ -139,18 +139,23 @@ T OptionReader::convert(const std::string& key, const nlohmann::json& value,
     T out;
     for (size_t i = 0; i < value.size(); ++i) {
       const nlohmann::json& e = value[i];
-      const std::string where = key + "/" + std::to_string(i);
+      // Element errors point at the element: "/sizes/2".
+      auto element_error = [&](const std::string& message) {
+        ConfigError error(message, pointer_append(pointer_of(key), i));
+        if (owner_.find('.') != std::string::npos) error.set_plugin_id(owner_);
+        throw error;
+      };
       if constexpr (std::is_same_v<Element, std::string>) {
-        if (!e.is_string()) fail(where, "expected string, got " + json_excerpt(e));
+        if (!e.is_string()) element_error("expected string, got " + json_excerpt(e));
         out.push_back(e.get<std::string>());
       } else {
-        const bool ok = std::is_same_v<Element, double> ? e.is_number() : e.is_number_integer();
-        if (!ok) fail(where, std::string("expected ") +
-                                 (std::is_same_v<Element, double> ? "number" : "integer") +
-                                 ", got " + json_excerpt(e));
+        constexpr bool is_real = std::is_same_v<Element, double>;
+        if (!(is_real ? e.is_number() : e.is_number_integer())) {
+          element_error(std::string("expected ") + (is_real ? "number" : "integer") + ", got " + json_excerpt(e));
+        }
         const Element v = e.get<Element>();
         const std::string why = bounds.violation(static_cast<double>(v));
-        if (!why.empty()) fail(where, why + ", got " + e.dump());
+        if (!why.empty()) element_error(why + ", got " + e.dump());
         out.push_back(v);
       }
     }

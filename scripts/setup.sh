@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Set-up for interact2ar on Debian 12: installs the system packages the project needs (only when
+# something is missing, so re-running is cheap and offline-safe), makes OpenBLAS (OpenMP build)
+# the BLAS/LAPACK libtorch uses, and configures and builds the project (Release, -j2).
+#
+# Usage: bash scripts/setup.sh            # from the repository root or anywhere
+# Environment: BUILD_DIR (default build), JOBS (default 2), INTERACT2AR_SKIP_BUILD=1 (install only).
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build_dir="${BUILD_DIR:-$here/build}"
+jobs="${JOBS:-2}"
+
+log() { printf '[setup] %s\n' "$*" >&2; }
+die() { printf '[setup] error: %s\n' "$*" >&2; exit 1; }
+
+if [ "$(id -u)" -eq 0 ]; then
+  as_root=()
+elif command -v sudo >/dev/null 2>&1; then
+  as_root=(sudo)
+else
+  as_root=()
+fi
+
+packages=(
+  build-essential cmake ninja-build ccache pkg-config git
+  libtorch-dev libopenblas0-openmp libgloo-dev libceres-dev
+  nlohmann-json3-dev libtbb-dev libboost-dev libboost-program-options-dev libboost-filesystem-dev
+  libgtest-dev libbenchmark-dev
+  libzip-dev libcairo2-dev ffmpeg
+  python3 python3-numpy
+  nodejs npm
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  status="$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)"
+  [ "$status" = "install ok installed" ] || missing+=("$p")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ] && [ "${#as_root[@]}" -eq 0 ]; then
+    die "missing packages (${missing[*]}) and neither root nor sudo to install them"
+  fi
+  log "installing ${#missing[@]} package(s): ${missing[*]}"
+  "${as_root[@]}" apt-get update -q
+  DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  log "all ${#packages[@]} packages present"
+fi
+
+# libceres-dev pulls in ATLAS, which may win the libblas.so.3 alternative and is 3-6x slower
+# for libtorch than OpenBLAS. Pin the OpenMP build of OpenBLAS (the pthread build ignores torch's
+# thread setting) and verify what libtorch actually resolves.
+arch="$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || gcc -print-multiarch)"
+libdir="/usr/lib/$arch"
+for lib in libblas.so.3 liblapack.so.3; do
+  want="$libdir/openblas-openmp/$lib"
+  [ -e "$want" ] || die "$want not found (is libopenblas0-openmp installed?)"
+  current="$(readlink -f "$libdir/$lib" || true)"
+  if [ "$current" != "$(readlink -f "$want")" ]; then
+    log "selecting $want for $lib (was $current)"
+    "${as_root[@]}" update-alternatives --set "$lib-$arch" "$want" >/dev/null
+  fi
+done
+torch_lib="$(ls "$libdir"/libtorch_cpu.so* 2>/dev/null | head -n 1)"
+[ -n "$torch_lib" ] || die "libtorch_cpu.so not found under $libdir"
+blas_resolved="$(ldd "$torch_lib" | awk '$1 == "libblas.so.3" {print $3}')"
+blas_real="$(readlink -f "$blas_resolved")"
+case "$blas_real" in
+  *openblas-openmp*) log "libtorch BLAS: $blas_real" ;;
+  *) die "libtorch resolves libblas.so.3 to $blas_real, expected OpenBLAS (openmp)" ;;
+esac
+
+[ "${INTERACT2AR_SKIP_BUILD:-0}" = "1" ] && exit 0
+
+log "configuring $build_dir"
+cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$build_dir.configure.log" 2>&1 \
+  || { cat "$build_dir.configure.log" >&2; die "cmake configure failed"; }
+log "building with $jobs job(s)"
+cmake --build "$build_dir" -j "$jobs"
+log "done: $build_dir/bin/interact2ar"

@@ -1,0 +1,55 @@
+include(GoogleTest)
+
+# interact2ar_add_test(<name> SOURCES ... [LIBRARIES ...] [DEFINITIONS ...])
+function(interact2ar_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;DEFINITIONS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE interact2ar::framework GTest::gtest GTest::gtest_main ${ARG_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
+  interact2ar_project_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES ENVIRONMENT "INTERACT2AR_PROGRESS=plain")
+endfunction()
+
+add_subdirectory(bad_plugins)
+add_subdirectory(user_plugin)
+
+interact2ar_add_test(framework_tests
+  SOURCES
+    framework/errors_test.cc
+    framework/options_test.cc
+    framework/experiment_test.cc
+    framework/support_test.cc
+    framework/memory_strategy_test.cc)
+
+interact2ar_add_test(plugin_registry_tests
+  SOURCES framework/plugin_registry_test.cc
+  DEFINITIONS
+    BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}"
+    PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}"
+    MEMORY_REGULAR_PLUGIN="$<TARGET_FILE:interact2ar_memory_regular>")
+add_dependencies(plugin_registry_tests interact2ar_plugins interact2ar_bad_plugins)
+
+interact2ar_add_test(memory_plugin_tests
+  SOURCES
+    plugins/memories/memory_plugin_test_util.cc
+    plugins/memories/none_test.cc
+    plugins/memories/regular_test.cc
+    plugins/memories/mixed_test.cc
+  DEFINITIONS
+    MEMORY_NONE_PLUGIN="$<TARGET_FILE:interact2ar_memory_none>"
+    MEMORY_REGULAR_PLUGIN="$<TARGET_FILE:interact2ar_memory_regular>"
+    MEMORY_MIXED_PLUGIN="$<TARGET_FILE:interact2ar_memory_mixed>")
+add_dependencies(memory_plugin_tests interact2ar_plugins)
+
+interact2ar_add_test(cli_tests
+  SOURCES cli/cli_test.cc
+  DEFINITIONS
+    INTERACT2AR_EXE="$<TARGET_FILE:interact2ar>"
+    SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    USER_PLUGIN_DIR="${INTERACT2AR_USER_PLUGIN_DIR}"
+    BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}")
+add_dependencies(cli_tests interact2ar interact2ar_user_plugins interact2ar_bad_plugins)

@@ -1,0 +1,174 @@
+// The `interact2ar` executable as a user meets it: exit codes, one-line errors, outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "../framework/test_util.h"
+#include "interact2ar/files.h"
+
+namespace interact2ar {
+namespace {
+
+using nlohmann::json;
+using testing::TempDir;
+
+struct CliResult {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+CliResult run_cli(const std::vector<std::string>& args, const std::string& env = "") {
+  static int counter = 0;
+  TempDir scratch;
+  const std::string out = (scratch.path() / "out").string(), err = (scratch.path() / "err").string();
+  std::string cmd = "cd " + quote(SOURCE_DIR) + " && env -u INTERACT2AR_PLUGIN_PATH " + env + " " +
+                    quote(INTERACT2AR_EXE);
+  for (const std::string& a : args) cmd += " " + quote(a);
+  cmd += " >" + quote(out) + " 2>" + quote(err) + " </dev/null";
+  ++counter;
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = read_text_file(out);
+  r.err = read_text_file(err);
+  return r;
+}
+
+// A user error: the given exit code and exactly one line on stderr, starting "interact2ar: ".
+void expect_one_line_error(const CliResult& r, int code, const std::string& needle) {
+  EXPECT_EQ(r.code, code) << r.err;
+  EXPECT_EQ(r.err.rfind("interact2ar: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+}
+
+TEST(Cli, PluginsListsTheThreeMemoryPluginsWithTheirLibraries) {
+  const CliResult r = run_cli({"plugins"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* id : {"memory.none", "memory.regular", "memory.mixed"}) {
+    EXPECT_NE(r.out.find(id), std::string::npos) << r.out;
+  }
+  for (const char* lib : {"interact2ar_memory_none.so", "interact2ar_memory_regular.so", "interact2ar_memory_mixed.so"}) {
+    EXPECT_NE(r.out.find(lib), std::string::npos) << r.out;
+  }
+  const CliResult j = run_cli({"plugins", "--json", "--kind", "memory"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  EXPECT_EQ(json::parse(j.out).size(), 3u);
+}
+
+TEST(Cli, PluginsShowPrintsOptionsWithDefaults) {
+  const CliResult r = run_cli({"plugins", "show", "memory.mixed", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc["options"]["short_frames"]["default"], 15);
+  EXPECT_EQ(doc["options"]["long_frames"]["default"], 45);
+  EXPECT_EQ(doc["options"]["stride"]["default"], 5);
+  const CliResult text = run_cli({"plugins", "show", "memory.regular"});
+  EXPECT_NE(text.out.find("\"short_frames\": 15"), std::string::npos) << text.out;
+}
+
+TEST(Cli, UnknownThingsAreOneLineErrorsWithSuggestions) {
+  expect_one_line_error(run_cli({"plugins", "show", "memory.mixd"}), 4, "did you mean 'memory.mixed'");
+  expect_one_line_error(run_cli({"plugns"}), 2, "did you mean 'plugins'");
+  expect_one_line_error(run_cli({"plugins", "--kind", "memry"}), 2, "did you mean 'memory'");
+  expect_one_line_error(run_cli({"--log-level", "loud", "plugins"}), 2, "unknown log level 'loud'");
+  expect_one_line_error(run_cli({"run", "x.json", "--bogus"}), 2, "bogus");
+}
+
+TEST(Cli, MemoryInspectPrintsTheChosenFrames) {
+  const CliResult r = run_cli({"memory", "inspect", "--strategy", "memory.mixed", "--history", "200", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json out = json::parse(r.out);
+  EXPECT_EQ(out["memory_size"], 24);
+  EXPECT_EQ(out["frames"].front(), 140);
+  EXPECT_EQ(out["frames"][9], 185);
+  EXPECT_EQ(out["frames"].back(), 199);
+  const CliResult shortened = run_cli({"memory", "inspect", "--strategy", "memory.regular", "--history", "3",
+                                       "--set", "short_frames=5"});
+  ASSERT_EQ(shortened.code, 0) << shortened.err;
+  EXPECT_NE(shortened.out.find("frames (3):    0 1 2"), std::string::npos) << shortened.out;
+  EXPECT_NE(shortened.out.find("masked (2):    -2 -1"), std::string::npos) << shortened.out;
+}
+
+TEST(Cli, MemoryInspectRejectsBadOptions) {
+  expect_one_line_error(run_cli({"memory", "inspect", "--strategy", "memory.mixed", "--history", "9", "--set", "stride=0"}),
+                        3, "/stride: must be >= 1, got 0");
+  expect_one_line_error(run_cli({"memory", "inspect", "--strategy", "memory.mixed"}), 2, "history");
+  expect_one_line_error(run_cli({"memory", "inspect", "--strategy", "memory.mixed", "--history", "-3"}), 2,
+                        "--history must be >= 0");
+}
+
+TEST(Cli, BrokenPluginFoldersFailCleanly) {
+  expect_one_line_error(run_cli({"--plugin-dir", BAD_PLUGIN_DIR, "plugins"}), 4, "plugin");
+  expect_one_line_error(run_cli({"--plugin-dir", "/nonexistent/plugins", "plugins"}), 4, "is not a folder");
+}
+
+TEST(Cli, RunsTheMemoryAblationExperiment) {
+  TempDir out;
+  const CliResult r = run_cli({"run", "experiments/memory_ablation.json", "--output-dir", out.path().string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = read_text_file(out.path() / "summary.md");
+  EXPECT_EQ(std::count(summary.begin(), summary.end(), '\n'), 12) << summary;  // header, rule, 10 runs
+  const json resolved = read_json_file(out.path() / "run-007/config.resolved.json");
+  EXPECT_EQ(resolved["generation"]["memory"],
+            (json{{"type", "memory.mixed"}, {"short_frames", 15}, {"long_frames", 45}, {"stride", 5}}));
+  EXPECT_EQ(resolved["seed"], 2026);
+  const json report = read_json_file(out.path() / "run-009/memory_report.json");
+  EXPECT_EQ(report["memory_size"], 36);
+  EXPECT_TRUE(std::filesystem::file_size(out.path() / "memory_comparison.png") > 1000);
+  EXPECT_TRUE(std::filesystem::file_size(out.path() / "run-000/memory_timeline.png") > 1000);
+}
+
+TEST(Cli, RunErrorsNameTheFileAndPointer) {
+  TempDir dir;
+  const auto broken = dir.write("broken.json", "{\n \"seed\": 1,\n \"job\": \"memory_report\"\n \"x\": 1}");
+  expect_one_line_error(run_cli({"run", broken.string()}), 3, "line 4");
+  expect_one_line_error(run_cli({"run", (dir.path() / "missing.json").string()}), 6, "missing.json");
+  expect_one_line_error(run_cli({"run", "experiments/memory_mixed.json", "--set", "generation.memory.stride=7"}), 3,
+                        "experiments/memory_mixed.json: /generation/memory/stride: stride 7 does not divide");
+  expect_one_line_error(run_cli({"run", "experiments/memory_mixed.json", "--set", "generaton.window_frames=7"}), 3,
+                        "/generaton: unknown key 'generaton' (did you mean 'generation'?)");
+  expect_one_line_error(run_cli({"run", "experiments/memory_mixed.json", "--set", "seed"}), 2, "--set expects path=value");
+}
+
+TEST(Cli, DryRunPrintsResolvedRunsAndWritesNothing) {
+  TempDir out;
+  const CliResult r = run_cli({"run", "experiments/memory_ablation.json", "--dry-run", "--output-dir",
+                               (out.path() / "x").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json runs = json::parse(r.out);
+  ASSERT_EQ(runs.size(), 10u);
+  EXPECT_EQ(runs[1]["config"]["generation"]["memory"]["short_frames"], 15);
+  EXPECT_FALSE(std::filesystem::exists(out.path() / "x"));
+}
+
+// A user's own memory plugin, built only by the tests, works without touching the framework.
+TEST(Cli, UserMemoryPluginFromPluginDirOrEnvironment) {
+  const CliResult r = run_cli({"--plugin-dir", USER_PLUGIN_DIR, "memory", "inspect", "--strategy", "memory.doubling",
+                               "--history", "100", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["frames"], (json{68, 84, 92, 96, 98, 99}));
+  const CliResult env = run_cli({"plugins", "--kind", "memory"}, std::string("INTERACT2AR_PLUGIN_PATH=") + USER_PLUGIN_DIR);
+  EXPECT_NE(env.out.find("memory.doubling"), std::string::npos) << env.out << env.err;
+  TempDir out;
+  const CliResult run = run_cli({"--plugin-dir", USER_PLUGIN_DIR, "run", "experiments/memory_mixed.json",
+                                 "--set", "generation.memory={\"type\":\"memory.doubling\",\"count\":4}",
+                                 "--output-dir", out.path().string()});
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_EQ(read_json_file(out.path() / "memory_report.json")["offsets"], (json{-8, -4, -2, -1}));
+  // Without the folder the id is unknown.
+  expect_one_line_error(run_cli({"memory", "inspect", "--strategy", "memory.doubling", "--history", "3"}), 4,
+                        "unknown plugin id 'memory.doubling'");
+}
+
+}  // namespace
+}  // namespace interact2ar

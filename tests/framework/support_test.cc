@@ -1,0 +1,101 @@
+// Seeds, progress lines, atomic files, logging levels, threads.
+#include <gtest/gtest.h>
+
+#include <ATen/ATen.h>
+#include <ATen/Parallel.h>
+
+#include "interact2ar/errors.h"
+#include "interact2ar/files.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/progress.h"
+#include "interact2ar/seed.h"
+#include "interact2ar/threads.h"
+#include "test_util.h"
+
+namespace interact2ar {
+namespace {
+
+using testing::TempDir;
+
+TEST(Seeds, DerivedSeedsAreStableDistinctAndDependOnTheExperimentSeed) {
+  // Pinned value: a change here silently changes every experiment's random streams.
+  EXPECT_EQ(derive_seed(0, ""), splitmix64(splitmix64(0) ^ 0xCBF29CE484222325ull));
+  EXPECT_EQ(derive_seed(42, "data/synth"), derive_seed(42, "data/synth"));
+  EXPECT_NE(derive_seed(42, "data/synth"), derive_seed(42, "training/noise"));
+  EXPECT_NE(derive_seed(42, "data/synth"), derive_seed(43, "data/synth"));
+  std::set<uint64_t> seen;
+  for (int i = 0; i < 1000; ++i) seen.insert(derive_seed(7, "component/" + std::to_string(i)));
+  EXPECT_EQ(seen.size(), 1000u);
+}
+
+TEST(Seeds, SameSeedReproducesTorchRandomStreams) {
+  auto draw = [](uint64_t seed) {
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(seed, "noise"));
+    return at::randn({16}, gen);
+  };
+  EXPECT_TRUE(at::equal(draw(5), draw(5)));
+  EXPECT_FALSE(at::equal(draw(5), draw(6)));
+}
+
+TEST(Progress, LineShowsCountPercentRateEtaAndFields) {
+  EXPECT_EQ(ProgressBar::format("train", 250, 1000, 10.0, {{"loss", 0.1234}}, "step"),
+            "train 250/1000 25% 25.0 step/s ETA 0:30 loss=0.1234");
+  EXPECT_EQ(ProgressBar::format("load", 1000, 1000, 4.0, {}, "seq"),
+            "load 1000/1000 100% 250 seq/s elapsed 0:04");
+  EXPECT_EQ(ProgressBar::format("gen", 0, 10, 0.0, {}, "it"), "gen 0/10 0% 0.00 it/s ETA ?");
+  EXPECT_EQ(ProgressBar::format("x", 5, 0, 2.0, {}, "it"), "x 5 2.50 it/s elapsed 0:02");
+  EXPECT_EQ(ProgressBar::format_duration(3723), "1:02:03");
+}
+
+TEST(Files, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
+  TempDir dir;
+  const auto p = dir.path() / "sub" / "out.json";
+  write_json_atomic(p, {{"a", 1}});
+  write_json_atomic(p, {{"a", 2}});
+  EXPECT_EQ(read_json_file(p), (nlohmann::json{{"a", 2}}));
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(p.parent_path())) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+}
+
+TEST(Files, FailedWriteKeepsTheOldFile) {
+  TempDir dir;
+  const auto p = dir.write("keep.txt", "old");
+  // The target is now a non-empty directory: rename must fail and the old content stay.
+  const auto blocked = dir.path() / "blocked";
+  std::filesystem::create_directories(blocked / "inner");
+  EXPECT_THROW(write_file_atomic(blocked, "new"), IoError);
+  EXPECT_EQ(read_text_file(p), "old");
+  EXPECT_THROW(read_text_file(dir.path() / "missing"), IoError);
+  EXPECT_THROW(read_text_file(dir.path()), IoError);
+}
+
+TEST(Logging, LevelsParseAndFilter) {
+  EXPECT_EQ(parse_log_level("debug"), LogLevel::kDebug);
+  EXPECT_THROW(parse_log_level("verbose"), UsageError);
+  const LogLevel before = log_level();
+  set_log_level(LogLevel::kWarn);
+  EXPECT_FALSE(log_enabled(LogLevel::kInfo));
+  EXPECT_TRUE(log_enabled(LogLevel::kError));
+  set_log_level(LogLevel::kOff);
+  EXPECT_FALSE(log_enabled(LogLevel::kError));
+  set_log_level(before);
+}
+
+TEST(Threads, ConfigureSetsTorchAndScopedGuardRestores) {
+  EXPECT_EQ(configure_threads(2), 2);
+  EXPECT_EQ(at::get_num_threads(), 2);
+  EXPECT_EQ(configured_threads(), 2);
+  {
+    ScopedTorchThreads one(1);
+    EXPECT_EQ(at::get_num_threads(), 1);
+  }
+  EXPECT_EQ(at::get_num_threads(), 2);
+  EXPECT_GE(configure_threads(0), 1);  // all cores
+}
+
+}  // namespace
+}  // namespace interact2ar
