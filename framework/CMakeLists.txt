@@ -16,6 +16,10 @@ add_library(interact2ar_framework SHARED
   src/suggest.cc
   src/threads.cc
   src/jobs/memory_report.cc
+  src/motion/kinematics.cc
+  src/motion/representation.cc
+  src/motion/rotations.cc
+  src/motion/skeleton.cc
 )
 add_library(interact2ar::framework ALIAS interact2ar_framework)
 target_include_directories(interact2ar_framework PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -23,18 +27,32 @@ target_link_libraries(interact2ar_framework
   PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
   PRIVATE TBB::tbb Boost::filesystem PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 # Boost.DLL is header-only in 1.74 and uses Boost.Filesystem paths.
-target_compile_definitions(interact2ar_framework PRIVATE BOOST_DLL_USE_STD_FS=0)
+target_compile_definitions(interact2ar_framework PRIVATE
+  INTERACT2AR_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# Data files the toolkit reads at run time (skeleton, action names): <build>/share/interact2ar/.
+set(INTERACT2AR_DATA_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/smplx_neutral_skeleton.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/interx_actions.json)
+add_custom_target(interact2ar_data ALL
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/share/interact2ar
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${INTERACT2AR_DATA_FILES} ${CMAKE_BINARY_DIR}/share/interact2ar/
+  DEPENDS ${INTERACT2AR_DATA_FILES}
+  COMMENT "Copying data files")
+add_dependencies(interact2ar_framework interact2ar_data)
 # Only what nearly every file includes: a PCH of ATen costs more to load than most files save.
 target_precompile_headers(interact2ar_framework PRIVATE <nlohmann/json.hpp> <string> <vector> <map> <filesystem>)
 interact2ar_project_warnings(interact2ar_framework)
 
+find_package(benchmark REQUIRED)
 add_executable(interact2ar
+  cli/bench_command.cc
   cli/main.cc
   cli/memory_command.cc
   cli/plugins_command.cc
   cli/run_command.cc
 )
-target_link_libraries(interact2ar PRIVATE interact2ar::framework Boost::program_options)
+target_link_libraries(interact2ar PRIVATE ${INTERACT2AR_MALLOC_LIBS} interact2ar::framework Boost::program_options benchmark::benchmark)
 target_compile_definitions(interact2ar PRIVATE INTERACT2AR_VERSION="${PROJECT_VERSION}")
 target_precompile_headers(interact2ar PRIVATE <nlohmann/json.hpp> <boost/program_options.hpp>)
 interact2ar_project_warnings(interact2ar)

@@ -4,7 +4,7 @@ include(GoogleTest)
 function(interact2ar_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;DEFINITIONS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE interact2ar::framework GTest::gtest GTest::gtest_main ${ARG_LIBRARIES})
+  target_link_libraries(${name} PRIVATE ${INTERACT2AR_MALLOC_LIBS} interact2ar::framework GTest::gtest GTest::gtest_main ${ARG_LIBRARIES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
   target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
@@ -53,3 +53,8 @@ interact2ar_add_test(cli_tests
     USER_PLUGIN_DIR="${INTERACT2AR_USER_PLUGIN_DIR}"
     BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}")
 add_dependencies(cli_tests interact2ar interact2ar_user_plugins interact2ar_bad_plugins)
+
+interact2ar_add_test(motion_tests
+  SOURCES
+    motion/rotations_test.cc
+    motion/kinematics_test.cc)

@@ -18,5 +18,6 @@ using Args = std::vector<std::string>;
 int plugins_command(const GlobalOptions& global, const Args& args);
 int memory_command(const GlobalOptions& global, const Args& args);
 int run_command(const GlobalOptions& global, const Args& args);
+int bench_command(const GlobalOptions& global, const Args& args);
 
 }  // namespace interact2ar::cli
