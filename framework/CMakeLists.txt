@@ -16,6 +16,7 @@ add_library(interact2ar_framework SHARED
   src/suggest.cc
   src/threads.cc
   src/jobs/memory_report.cc
+  src/io/npy.cc
   src/motion/kinematics.cc
   src/motion/representation.cc
   src/motion/rotations.cc
@@ -25,7 +26,7 @@ add_library(interact2ar::framework ALIAS interact2ar_framework)
 target_include_directories(interact2ar_framework PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(interact2ar_framework
   PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
-  PRIVATE TBB::tbb Boost::filesystem PkgConfig::CAIRO ${CMAKE_DL_LIBS})
+  PRIVATE TBB::tbb Boost::filesystem PkgConfig::CAIRO PkgConfig::LIBZIP ${CMAKE_DL_LIBS})
 # Boost.DLL is header-only in 1.74 and uses Boost.Filesystem paths.
 target_compile_definitions(interact2ar_framework PRIVATE
   INTERACT2AR_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

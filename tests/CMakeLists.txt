@@ -58,3 +58,9 @@ interact2ar_add_test(motion_tests
   SOURCES
     motion/rotations_test.cc
     motion/kinematics_test.cc)
+
+# numpy interop tests use Debian's Python (python3-numpy), whatever python3 is first on PATH.
+find_program(INTERACT2AR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+interact2ar_add_test(io_tests
+  SOURCES io/npy_test.cc
+  DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
