@@ -64,3 +64,5 @@ find_program(INTERACT2AR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED
 interact2ar_add_test(io_tests
   SOURCES io/npy_test.cc
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
+
+interact2ar_add_test(data_tests SOURCES data/interx_test.cc)
