@@ -49,6 +49,7 @@ interact2ar_project_warnings(interact2ar_framework)
 find_package(benchmark REQUIRED)
 add_executable(interact2ar
   cli/bench_command.cc
+  cli/data_command.cc
   cli/main.cc
   cli/memory_command.cc
   cli/plugins_command.cc

@@ -19,5 +19,6 @@ int plugins_command(const GlobalOptions& global, const Args& args);
 int memory_command(const GlobalOptions& global, const Args& args);
 int run_command(const GlobalOptions& global, const Args& args);
 int bench_command(const GlobalOptions& global, const Args& args);
+int data_command(const GlobalOptions& global, const Args& args);
 
 }  // namespace interact2ar::cli

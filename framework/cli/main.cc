@@ -28,6 +28,7 @@ const CommandInfo kCommands[] = {
     {"plugins", "list plugins, or show one plugin's options (plugins show <id>)", cli::plugins_command},
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
+    {"data", "inspect a dataset folder (data inspect <root>)", cli::data_command},
     {"bench", "speed benchmarks (bench fk)", cli::bench_command},
 };
 

@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "../framework/test_util.h"
+#include "interact2ar/data/interx.h"
 #include "interact2ar/files.h"
+#include <ATen/ATen.h>
 
 namespace interact2ar {
 namespace {
@@ -168,6 +170,38 @@ TEST(Cli, UserMemoryPluginFromPluginDirOrEnvironment) {
   // Without the folder the id is unknown.
   expect_one_line_error(run_cli({"memory", "inspect", "--strategy", "memory.doubling", "--history", "3"}), 4,
                         "unknown plugin id 'memory.doubling'");
+}
+
+TEST(Cli, DataInspectReportsCountsLengthsAndProblems) {
+  TempDir dir;
+  const auto root = dir.path() / "interx";
+  at::Generator gen = at::detail::createCPUGenerator(2);
+  auto person = [&](int64_t T) {
+    data::PersonParameters p;
+    p.root_orient = at::randn({T, 3}, gen) * 0.1;
+    p.pose_body = at::randn({T, 21, 3}, gen) * 0.1;
+    p.pose_lhand = at::zeros({T, 15, 3});
+    p.pose_rhand = at::zeros({T, 15, 3});
+    p.trans = at::zeros({T, 3});
+    return p;
+  };
+  const std::vector<std::string> ids = {"G001T000A000R000", "G001T000A001R000", "G002T000A001R001"};
+  for (const std::string& id : ids) {
+    data::write_person_npz(root / "motions" / id / "P1.npz", person(240), 120);
+    data::write_person_npz(root / "motions" / id / "P2.npz", person(id == ids[2] ? 200 : 240), 120);
+    data::write_texts(root, id, {"two people do something"});
+  }
+  data::write_split(root, "train", {ids[0], ids[1]});
+  data::write_split(root, "val", {});
+  data::write_split(root, "test", {ids[2]});
+  const CliResult r = run_cli({"data", "inspect", root.string(), "--set", "cache_dir=" + (dir.path() / "cache").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("train            2       120     2.0s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Handshake"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("test: length_mismatch x1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("G002T000A001R001"), std::string::npos) << r.out;
+  expect_one_line_error(run_cli({"data", "inspect", (dir.path() / "nope").string()}), 6, "dataset folder not found");
+  expect_one_line_error(run_cli({"data", "inspect", root.string(), "--set", "min_frame=3"}), 3, "did you mean 'min_frames'");
 }
 
 }  // namespace
