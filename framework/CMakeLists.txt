@@ -18,7 +18,10 @@ add_library(interact2ar_framework SHARED
   src/jobs/memory_report.cc
   src/data/interx.cc
   src/io/npy.cc
+  src/motion/bvh.cc
+  src/motion/exporters.cc
   src/motion/kinematics.cc
+  src/motion/motion_file.cc
   src/motion/representation.cc
   src/motion/rotations.cc
   src/motion/skeleton.cc
@@ -50,6 +53,7 @@ find_package(benchmark REQUIRED)
 add_executable(interact2ar
   cli/bench_command.cc
   cli/data_command.cc
+  cli/export_command.cc
   cli/main.cc
   cli/memory_command.cc
   cli/plugins_command.cc

@@ -54,10 +54,6 @@ interact2ar_add_test(cli_tests
     BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}")
 add_dependencies(cli_tests interact2ar interact2ar_user_plugins interact2ar_bad_plugins)
 
-interact2ar_add_test(motion_tests
-  SOURCES
-    motion/rotations_test.cc
-    motion/kinematics_test.cc)
 
 # numpy interop tests use Debian's Python (python3-numpy), whatever python3 is first on PATH.
 find_program(INTERACT2AR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
@@ -66,3 +62,10 @@ interact2ar_add_test(io_tests
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
 
 interact2ar_add_test(data_tests SOURCES data/interx_test.cc)
+
+interact2ar_add_test(motion_tests
+  SOURCES
+    motion/rotations_test.cc
+    motion/kinematics_test.cc
+    motion/export_test.cc
+  DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")

@@ -20,5 +20,6 @@ int memory_command(const GlobalOptions& global, const Args& args);
 int run_command(const GlobalOptions& global, const Args& args);
 int bench_command(const GlobalOptions& global, const Args& args);
 int data_command(const GlobalOptions& global, const Args& args);
+int export_command(const GlobalOptions& global, const Args& args);
 
 }  // namespace interact2ar::cli

@@ -29,6 +29,7 @@ const CommandInfo kCommands[] = {
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
     {"data", "inspect a dataset folder (data inspect <root>)", cli::data_command},
+    {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
     {"bench", "speed benchmarks (bench fk)", cli::bench_command},
 };
 

@@ -1,0 +1,37 @@
+#include <iostream>
+
+#include "cli_util.h"
+#include "interact2ar/motion/exporters.h"
+
+namespace interact2ar::cli {
+
+int export_command(const GlobalOptions&, const Args& args) {
+  std::string input, out;
+  motion::ExportOptions o;
+  std::vector<std::string> formats;
+  po::options_description options("export options");
+  options.add_options()
+      ("format", po::value<std::vector<std::string>>(&formats)->composing(), "npz, bvh or joints (repeatable; default npz)")
+      ("out", po::value<std::string>(&out)->required(), "output folder")
+      ("fps", po::value<double>(&o.fps)->default_value(0.0), "frame rate of the files (0 = the motion's own)")
+      ("world", po::value<std::string>(&o.world)->default_value("normalised"),
+       "normalised (floor at y=0, P1 starts at the origin) or original (the dataset's frame)");
+  po::options_description hidden;
+  hidden.add_options()("motion", po::value<std::string>(&input));
+  po::options_description all;
+  all.add(options).add(hidden);
+  po::positional_options_description positional;
+  positional.add("motion", 1);
+  po::variables_map vm;
+  if (!parse_args("export", "export <motion.npz | <inter-x root>/motions/<id>> --format F --out DIR", args, all,
+                  positional, vm)) {
+    return 0;
+  }
+  if (input.empty()) throw UsageError("export: which motion? a motion .npz or an Inter-X folder <root>/motions/<id>");
+  if (!formats.empty()) o.formats = formats;
+  const motion::MotionClip clip = motion::read_motion(input);
+  for (const auto& f : motion::export_clip(clip, o, out)) std::cout << f.string() << "\n";
+  return 0;
+}
+
+}  // namespace interact2ar::cli
