@@ -12,6 +12,7 @@ add_library(interact2ar_framework SHARED
   src/options.cc
   src/plugin_registry.cc
   src/progress.cc
+  src/render/stick_figure.cc
   src/seed.cc
   src/suggest.cc
   src/threads.cc
@@ -54,6 +55,7 @@ add_executable(interact2ar
   cli/bench_command.cc
   cli/data_command.cc
   cli/export_command.cc
+  cli/render_command.cc
   cli/main.cc
   cli/memory_command.cc
   cli/plugins_command.cc

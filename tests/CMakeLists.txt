@@ -69,3 +69,5 @@ interact2ar_add_test(motion_tests
     motion/kinematics_test.cc
     motion/export_test.cc
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
+
+interact2ar_add_test(render_tests SOURCES render/render_test.cc)

@@ -21,5 +21,6 @@ int run_command(const GlobalOptions& global, const Args& args);
 int bench_command(const GlobalOptions& global, const Args& args);
 int data_command(const GlobalOptions& global, const Args& args);
 int export_command(const GlobalOptions& global, const Args& args);
+int render_command(const GlobalOptions& global, const Args& args);
 
 }  // namespace interact2ar::cli

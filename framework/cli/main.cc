@@ -30,6 +30,7 @@ const CommandInfo kCommands[] = {
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
     {"data", "inspect a dataset folder (data inspect <root>)", cli::data_command},
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
+    {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
     {"bench", "speed benchmarks (bench fk)", cli::bench_command},
 };
 
