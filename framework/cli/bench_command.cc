@@ -8,7 +8,10 @@
 #include <iostream>
 
 #include "cli_util.h"
+#include "interact2ar/data/interx.h"
+#include "interact2ar/logging.h"
 #include "interact2ar/motion/kinematics.h"
+#include "interact2ar/progress.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
 #include "interact2ar/suggest.h"
@@ -46,10 +49,88 @@ void BM_FkForwardBackward(benchmark::State& state) {
                                                          benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// --- data: a dataset of Inter-X size in the Inter-X format, loaded cold and from the cache ---
+
+struct DataBench {
+  int64_t sequences = 10000;
+  std::string dir;
+};
+DataBench& data_bench() {
+  static DataBench b;
+  return b;
+}
+
+// Smooth random motion, 2-10 s at 120 fps, written like numpy.savez (stored, not deflated).
+void make_bench_dataset(const std::string& dir, int64_t sequences) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(fs::path(dir) / "splits" / "test.txt", ec)) return;
+  at::Generator gen = at::detail::createCPUGenerator(7);
+  std::vector<std::string> train, val, test;
+  ProgressBar bar("bench data: writing", sequences, {30.0, "seq"});
+  for (int64_t i = 0; i < sequences; ++i) {
+    char id[64];
+    std::snprintf(id, sizeof id, "G%03lldT%03lldA%03lldR%03lld", static_cast<long long>(i / 10 % 1000),
+                  static_cast<long long>(i / 10000 % 1000), static_cast<long long>(i % 40), static_cast<long long>(i % 10));
+    const int64_t T = 240 + at::randint(0, 961, {1}, gen, at::TensorOptions().dtype(at::kLong)).item<int64_t>();
+    const at::Tensor t = at::arange(T, at::kFloat).view({T, 1, 1}) / 120.0f;
+    for (int p = 1; p <= 2; ++p) {
+      const at::Tensor freq = at::rand({1, 52, 3}, gen) * 1.5 + 0.2, phase = at::rand({1, 52, 3}, gen) * 6.28;
+      const at::Tensor aa = (at::sin(t * freq * 6.28 + phase) * 0.3).contiguous();
+      data::PersonParameters pp;
+      pp.root_orient = aa.select(1, 0).contiguous();
+      pp.pose_body = aa.narrow(1, 1, 21).contiguous();
+      pp.pose_lhand = aa.narrow(1, 22, 15).contiguous();
+      pp.pose_rhand = aa.narrow(1, 37, 15).contiguous();
+      pp.trans = (at::cat({at::sin(t.view({T, 1}) * 0.5), at::full({T, 1}, 1.2f), at::cos(t.view({T, 1}) * 0.5)}, 1) +
+                  at::full({1, 3}, p == 1 ? -0.6f : 0.6f)).contiguous();
+      data::write_person_npz(fs::path(dir) / "motions" / id / ("P" + std::to_string(p) + ".npz"), pp, 120, false, false);
+    }
+    data::write_texts(dir, id, {"two people interact", "a person and another person", "an interaction"});
+    // Split by group of 10, about 80/5/15 as Inter-X.
+    const int64_t group = i / 10;
+    (group % 20 == 0 ? val : group % 7 == 1 ? test : train).push_back(id);
+    bar.advance();
+  }
+  data::write_split(dir, "train", train);
+  data::write_split(dir, "val", val);
+  data::write_split(dir, "test", test);
+}
+
+data::InterXOptions bench_options() {
+  data::InterXOptions o;
+  o.root = data_bench().dir;
+  o.cache_dir = data_bench().dir + "/.cache";
+  return o;
+}
+
+void BM_DataLoadCold(benchmark::State& state) {
+  int64_t n = 0;
+  for (auto _ : state) {
+    std::filesystem::remove_all(bench_options().cache_dir);
+    const data::InterXDataset ds = data::load_interx(bench_options());
+    n = 0;
+    for (const auto& [name, split] : ds.splits) n += static_cast<int64_t>(split.sequences.size());
+  }
+  state.counters["sequences"] = static_cast<double>(n);
+}
+
+void BM_DataLoadCached(benchmark::State& state) {
+  (void)data::load_interx(bench_options());  // make sure the cache exists
+  int64_t n = 0;
+  for (auto _ : state) {
+    const data::InterXDataset ds = data::load_interx(bench_options());
+    if (!ds.from_cache) state.SkipWithError("cache was not used");
+    n = 0;
+    for (const auto& [name, split] : ds.splits) n += static_cast<int64_t>(split.sequences.size());
+  }
+  state.counters["sequences"] = static_cast<double>(n);
+}
+
 }  // namespace
 
 int bench_command(const GlobalOptions&, const Args& args) {
-  const std::vector<std::string> suites = {"fk"};
+  const std::vector<std::string> suites = {"fk", "data"};
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << "usage: interact2ar bench <suite> [--benchmark_* flags]\nsuites: fk (forward kinematics, 256 x 60 "
                  "frames x 2 persons)\n";
@@ -59,13 +140,28 @@ int bench_command(const GlobalOptions&, const Args& args) {
   if (suite == "fk") {
     benchmark::RegisterBenchmark("fk/forward/256x60x2", BM_FkForward)->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark("fk/forward_backward/256x60x2", BM_FkForwardBackward)->Unit(benchmark::kMillisecond)->UseRealTime();
+  } else if (suite == "data") {
+    benchmark::RegisterBenchmark("data/load_cold", BM_DataLoadCold)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+    benchmark::RegisterBenchmark("data/load_cached", BM_DataLoadCached)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
   } else {
     throw UsageError("bench: unknown suite '" + suite + "'" + did_you_mean(suite, suites));
   }
   std::vector<std::string> storage = {"interact2ar bench " + suite};
   for (size_t i = 1; i < args.size(); ++i) {
-    if (args[i].rfind("--benchmark_", 0) != 0) throw UsageError("bench: unknown argument '" + args[i] + "'");
-    storage.push_back(args[i]);
+    if (suite == "data" && args[i].rfind("--sequences=", 0) == 0) {
+      data_bench().sequences = std::stoll(args[i].substr(12));
+    } else if (suite == "data" && args[i].rfind("--dir=", 0) == 0) {
+      data_bench().dir = args[i].substr(6);
+    } else if (args[i].rfind("--benchmark_", 0) == 0) {
+      storage.push_back(args[i]);
+    } else {
+      throw UsageError("bench: unknown argument '" + args[i] + "'");
+    }
+  }
+  if (suite == "data") {
+    if (data_bench().sequences < 1) throw UsageError("bench data: --sequences must be >= 1");
+    if (data_bench().dir.empty()) data_bench().dir = "/tmp/interact2ar_bench_data_" + std::to_string(data_bench().sequences);
+    make_bench_dataset(data_bench().dir, data_bench().sequences);
   }
   std::vector<char*> argv;
   for (std::string& s : storage) argv.push_back(s.data());

@@ -1,6 +1,9 @@
 #include "interact2ar/data/interx.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <ATen/ATen.h>
 #include <tbb/parallel_for.h>
@@ -30,7 +33,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr uint32_t kCacheMagic = 0x58413249;  // "I2AX"
-constexpr uint32_t kCacheVersion = 1;
+constexpr uint32_t kCacheVersion = 2;
 
 uint64_t fnv1a(const std::string& s, uint64_t h = 0xCBF29CE484222325ull) {
   for (unsigned char c : s) {
@@ -106,65 +109,129 @@ std::string default_cache_dir(const std::string& root) {
 }
 
 // --- cache file: a flat binary record per sequence -------------------------------------------
-void put_u64(std::string& out, uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); }
-void put_str(std::string& out, const std::string& s) {
-  put_u64(out, s.size());
-  out += s;
+// Written straight to the file (a dataset's cache is gigabytes: no copy of it in memory).
+class CacheWriter {
+ public:
+  explicit CacheWriter(const fs::path& path) : out_(path, std::ios::binary | std::ios::trunc) {}
+  bool ok() const { return static_cast<bool>(out_); }
+  void u64(uint64_t v) { bytes(&v, 8); }
+  void str(const std::string& s) {
+    u64(s.size());
+    bytes(s.data(), s.size());
+  }
+  void bytes(const void* p, size_t n) {
+    out_.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
+    pos_ += n;
+  }
+  void pad64() {
+    static const char zeros[64] = {0};
+    bytes(zeros, (64 - pos_ % 64) % 64);
+  }
+  void close() { out_.close(); }
+
+ private:
+  std::ofstream out_;
+  size_t pos_ = 0;
+};
+
+// Float blocks start on 64-byte boundaries so a memory-mapped cache can hand them out as tensors.
+// A read-only file mapped copy-on-write: tensors made from it may even be modified in place.
+struct MappedFile {
+  char* data = nullptr;
+  size_t size = 0;
+  ~MappedFile() {
+    if (data) munmap(data, size);
+  }
+};
+
+std::shared_ptr<MappedFile> map_file(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return nullptr;
+  struct stat st {};
+  auto file = std::make_shared<MappedFile>();
+  if (::fstat(fd, &st) == 0 && st.st_size > 0) {
+    void* p = mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ | PROT_WRITE, MAP_PRIVATE, fd, 0);
+    if (p != MAP_FAILED) {
+      file->data = static_cast<char*>(p);
+      file->size = static_cast<size_t>(st.st_size);
+    }
+  }
+  ::close(fd);
+  return file->data ? file : nullptr;
 }
+
 struct Reader {
-  const std::string& bytes;
+  const char* data;
+  size_t size;
   size_t pos = 0;
   bool ok = true;
   uint64_t u64() {
     uint64_t v = 0;
-    if (pos + 8 > bytes.size()) { ok = false; return 0; }
-    std::memcpy(&v, bytes.data() + pos, 8);
+    if (pos + 8 > size) { ok = false; return 0; }
+    std::memcpy(&v, data + pos, 8);
     pos += 8;
     return v;
   }
   std::string str() {
     const uint64_t n = u64();
-    if (!ok || pos + n > bytes.size()) { ok = false; return ""; }
-    std::string s = bytes.substr(pos, n);
+    if (!ok || n > size - pos) { ok = false; return ""; }
+    std::string s(data + pos, n);
     pos += n;
     return s;
   }
-  bool raw(void* dst, size_t n) {
-    if (pos + n > bytes.size()) return ok = false;
-    std::memcpy(dst, bytes.data() + pos, n);
+  // The address of n bytes at the next 64-byte boundary, or nullptr past the end.
+  const char* block(size_t n) {
+    pos += (64 - pos % 64) % 64;
+    if (pos > size || n > size - pos) { ok = false; return nullptr; }
+    const char* p = data + pos;
     pos += n;
-    return true;
+    return p;
   }
 };
 
-std::string serialize_split(const DatasetSplit& split, uint64_t key) {
-  std::string out;
-  put_u64(out, (static_cast<uint64_t>(kCacheVersion) << 32) | kCacheMagic);
-  put_u64(out, key);
-  put_u64(out, split.sequences.size());
+void write_split_cache(const fs::path& path, const DatasetSplit& split, uint64_t key) {
+  std::error_code ec;
+  fs::create_directories(path.parent_path(), ec);
+  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  CacheWriter w(tmp);
+  if (!w.ok()) throw IoError("cannot write cache", tmp.string());
+  w.u64((static_cast<uint64_t>(kCacheVersion) << 32) | kCacheMagic);
+  w.u64(key);
+  w.u64(split.sequences.size());
   for (const MotionSequence& s : split.sequences) {
-    put_str(out, s.id);
-    put_u64(out, static_cast<uint64_t>(s.action));
-    put_u64(out, static_cast<uint64_t>(s.source_frames));
-    put_u64(out, s.texts.size());
-    for (const std::string& t : s.texts) put_str(out, t);
-    put_u64(out, static_cast<uint64_t>(s.motion.size(0)));
-    put_u64(out, static_cast<uint64_t>(s.motion.size(1)));
-    out.append(static_cast<const char*>(s.world_offset.contiguous().data_ptr()), 3 * sizeof(float));
+    w.str(s.id);
+    w.u64(static_cast<uint64_t>(s.action));
+    w.u64(static_cast<uint64_t>(s.source_frames));
+    w.u64(s.texts.size());
+    for (const std::string& t : s.texts) w.str(t);
+    w.u64(static_cast<uint64_t>(s.motion.size(0)));
+    w.u64(static_cast<uint64_t>(s.motion.size(1)));
+    w.pad64();
+    w.bytes(s.world_offset.contiguous().data_ptr(), 3 * sizeof(float));
+    w.pad64();
     const at::Tensor m = s.motion.contiguous();
-    out.append(static_cast<const char*>(m.data_ptr()), static_cast<size_t>(m.numel()) * sizeof(float));
+    w.bytes(m.data_ptr(), static_cast<size_t>(m.numel()) * sizeof(float));
   }
-  nlohmann::json meta = {{"problems", split.problems.counts}, {"examples", split.problems.examples},
-                         {"excluded_short", split.excluded_short}, {"cropped", split.cropped}};
-  put_str(out, meta.dump());
-  return out;
+  const nlohmann::json meta = {{"problems", split.problems.counts}, {"examples", split.problems.examples},
+                               {"excluded_short", split.excluded_short}, {"cropped", split.cropped}};
+  w.str(meta.dump());
+  const bool good = w.ok();
+  w.close();
+  if (!good) {
+    fs::remove(tmp, ec);
+    throw IoError("cache write failed (disk full?)", tmp.string());
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) throw IoError("cannot rename cache into place: " + ec.message(), path.string());
 }
 
-bool deserialize_split(const std::string& bytes, uint64_t key, DatasetSplit* split) {
-  Reader r{bytes};
+// Sequences share the mapping: each tensor keeps it alive, nothing is copied.
+bool deserialize_split(const std::shared_ptr<MappedFile>& file, uint64_t key, DatasetSplit* split) {
+  Reader r{file->data, file->size};
   if (r.u64() != ((static_cast<uint64_t>(kCacheVersion) << 32) | kCacheMagic) || r.u64() != key) return false;
   const uint64_t n = r.u64();
-  if (!r.ok || n > bytes.size()) return false;
+  if (!r.ok || n > file->size) return false;
+  auto keep = [file](void*) {};
   split->sequences.resize(n);
   for (MotionSequence& s : split->sequences) {
     s.id = r.str();
@@ -175,12 +242,11 @@ bool deserialize_split(const std::string& bytes, uint64_t key, DatasetSplit* spl
     for (uint64_t i = 0; i < texts; ++i) s.texts.push_back(r.str());
     const auto T = static_cast<int64_t>(r.u64()), P = static_cast<int64_t>(r.u64());
     if (!r.ok || T <= 0 || P <= 0 || T > (1 << 24) || P > 64) return false;
-    s.world_offset = at::empty({3}, at::kFloat);
-    s.motion = at::empty({T, P, motion::kFeatures}, at::kFloat);
-    if (!r.raw(s.world_offset.data_ptr(), 3 * sizeof(float)) ||
-        !r.raw(s.motion.data_ptr(), static_cast<size_t>(s.motion.numel()) * sizeof(float))) {
-      return false;
-    }
+    const char* offset = r.block(3 * sizeof(float));
+    const char* motion = r.block(static_cast<size_t>(T * P * motion::kFeatures) * sizeof(float));
+    if (!offset || !motion) return false;
+    s.world_offset = at::from_blob(const_cast<char*>(offset), {3}, keep, at::kFloat);
+    s.motion = at::from_blob(const_cast<char*>(motion), {T, P, motion::kFeatures}, keep, at::kFloat);
   }
   const std::string meta_text = r.str();
   if (!r.ok) return false;
@@ -368,7 +434,8 @@ InterXDataset load_interx(const InterXOptions& options) {
     const uint64_t key = cache_key(options, name, ids);
     const fs::path cache_file = cache_dir / (name + ".cache");
     if (options.use_cache && fs::exists(cache_file, ec)) {
-      if (deserialize_split(read_text_file(cache_file), key, &split)) {
+      const std::shared_ptr<MappedFile> mapped = map_file(cache_file);
+      if (mapped && deserialize_split(mapped, key, &split)) {
         log_debug("data: ", name, " from cache ", cache_file.string());
         ds.splits[name] = std::move(split);
         continue;
@@ -417,7 +484,7 @@ InterXDataset load_interx(const InterXOptions& options) {
     }
     if (options.use_cache) {
       try {
-        write_file_atomic(cache_file, serialize_split(split, key));
+        write_split_cache(cache_file, split, key);
       } catch (const IoError& e) {
         log_warn("data: cannot write cache (", e.what(), "); continuing without");
       }
@@ -428,16 +495,45 @@ InterXDataset load_interx(const InterXOptions& options) {
 
   // Statistics over every frame and person of the train split (or the first split loaded).
   const std::string stats_split = ds.splits.count("train") ? "train" : ds.splits.begin()->first;
-  std::vector<at::Tensor> frames;
-  for (const MotionSequence& s : ds.splits[stats_split].sequences) frames.push_back(s.motion.view({-1, motion::kFeatures}));
-  if (frames.empty()) {
+  const std::vector<MotionSequence>& train = ds.splits[stats_split].sequences;
+  if (train.empty()) {
     DataError e("split '" + stats_split + "' has no usable sequences");
     e.set_file(root.string());
     throw e;
   }
-  const at::Tensor all = at::cat(frames, 0).to(at::kDouble);
-  ds.mean = all.mean(0).to(at::kFloat);
-  ds.std = all.std(0).clamp_min(1e-4).to(at::kFloat);  // constant features (unused joints) stay finite
+  const fs::path stats_file = cache_dir / "stats.npz";
+  if (all_cached && fs::exists(stats_file, ec)) {
+    try {
+      const io::NpzArchive stats = io::read_npz(stats_file);
+      ds.mean = io::npz_tensor(stats, "mean", stats_file, {motion::kFeatures});
+      ds.std = io::npz_tensor(stats, "std", stats_file, {motion::kFeatures});
+      return ds;
+    } catch (const Error& e) {
+      log_warn("data: unreadable statistics (", e.what(), "); recomputing");
+    }
+  }
+  // Sums in double, sequence by sequence: no copy of the whole split.
+  at::Tensor sum = at::zeros({motion::kFeatures}, at::kDouble), sum_sq = at::zeros({motion::kFeatures}, at::kDouble);
+  int64_t count = 0;
+  for (const MotionSequence& s : train) {
+    const at::Tensor f = s.motion.reshape({-1, motion::kFeatures}).to(at::kDouble);
+    sum += f.sum(0);
+    sum_sq += f.square().sum(0);
+    count += f.size(0);
+  }
+  const at::Tensor mean = sum / static_cast<double>(count);
+  const at::Tensor var = (sum_sq / static_cast<double>(count) - mean.square()).clamp_min(0) *
+                         (static_cast<double>(count) / static_cast<double>(std::max<int64_t>(count - 1, 1)));
+  ds.mean = mean.to(at::kFloat);
+  ds.std = var.sqrt().clamp_min(1e-4).to(at::kFloat);  // constant features (jaw-free rest parts) stay finite
+  if (options.use_cache) {
+    try {
+      io::write_npz(stats_file, {{"mean", io::NpyArray::from_tensor(ds.mean)}, {"std", io::NpyArray::from_tensor(ds.std)},
+                                 {"split", io::NpyArray::from_strings({stats_split}, {})}});
+    } catch (const Error& e) {
+      log_warn("data: cannot write statistics (", e.what(), ")");
+    }
+  }
   return ds;
 }
 
@@ -453,7 +549,7 @@ PersonParameters person_parameters(const at::Tensor& motion_tp, int64_t person) 
   return p;
 }
 
-void write_person_npz(const fs::path& file, const PersonParameters& p, double fps, bool amass_extras) {
+void write_person_npz(const fs::path& file, const PersonParameters& p, double fps, bool amass_extras, bool compress) {
   io::NpzArchive a;
   a["root_orient"] = io::NpyArray::from_tensor(p.root_orient.to(at::kFloat).contiguous());
   a["pose_body"] = io::NpyArray::from_tensor(p.pose_body.to(at::kFloat).contiguous());
@@ -471,7 +567,7 @@ void write_person_npz(const fs::path& file, const PersonParameters& p, double fp
     a["mocap_frame_rate"] = io::NpyArray::from_tensor(at::full({}, fps, at::kDouble));
     a["surface_model_type"] = io::NpyArray::from_strings({"smplx"}, {});
   }
-  io::write_npz(file, a, true);
+  io::write_npz(file, a, compress);
 }
 
 void write_texts(const fs::path& root, const std::string& id, const std::vector<std::string>& texts) {
