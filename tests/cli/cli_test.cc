@@ -204,5 +204,42 @@ TEST(Cli, DataInspectReportsCountsLengthsAndProblems) {
   expect_one_line_error(run_cli({"data", "inspect", root.string(), "--set", "min_frame=3"}), 3, "did you mean 'min_frames'");
 }
 
+TEST(Cli, ExportAndRenderAnInterXSequence) {
+  TempDir dir;
+  const auto root = dir.path() / "interx";
+  at::Generator gen = at::detail::createCPUGenerator(4);
+  const std::string id = "G001T000A001R000";
+  for (int p = 1; p <= 2; ++p) {
+    data::PersonParameters pp;
+    pp.root_orient = at::zeros({120, 3});
+    pp.pose_body = at::randn({120, 21, 3}, gen) * 0.1;
+    pp.pose_lhand = at::zeros({120, 15, 3});
+    pp.pose_rhand = at::zeros({120, 15, 3});
+    pp.trans = at::tensor({p == 1 ? -0.5f : 0.5f, 1.3f, 0.0f}).expand({120, 3}).contiguous();
+    data::write_person_npz(root / "motions" / id / ("P" + std::to_string(p) + ".npz"), pp, 120);
+  }
+  data::write_texts(root, id, {"two people shake hands"});
+  const std::string sequence = (root / "motions" / id).string();
+  const auto out = dir.path() / "export";
+  const CliResult r = run_cli({"export", sequence, "--format", "bvh", "--format", "joints", "--format", "npz",
+                               "--world", "original", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"P1.bvh", "P2.bvh", "joints.npy", "P1.npz", "P2.npz", "export.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+  const json meta = read_json_file(out / "export.json");
+  EXPECT_EQ(meta["frames"], 30);  // 120 frames at 120 fps -> 30 at 30 fps
+  EXPECT_EQ(meta["world"], "original");
+  EXPECT_EQ(meta["texts"][0], "two people shake hands");
+  const CliResult sheet = run_cli({"render", sequence, "--out", (dir.path() / "sheet.png").string(), "--width", "320",
+                                   "--height", "240"});
+  ASSERT_EQ(sheet.code, 0) << sheet.err;
+  EXPECT_GT(std::filesystem::file_size(dir.path() / "sheet.png"), 1000u);
+  expect_one_line_error(run_cli({"export", sequence, "--format", "fbx", "--out", out.string()}), 2, "unknown format 'fbx'");
+  expect_one_line_error(run_cli({"render", sequence, "--out", (dir.path() / "x.avi").string()}), 2, ".mp4, .gif or .png");
+  expect_one_line_error(run_cli({"render", (dir.path() / "none.npz").string(), "--out", (dir.path() / "x.png").string()}), 6,
+                        "none.npz");
+}
+
 }  // namespace
 }  // namespace interact2ar
