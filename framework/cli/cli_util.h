@@ -35,4 +35,25 @@ inline bool parse_args(const std::string& command, const std::string& usage, con
   return true;
 }
 
+// A positional argument: its name in messages and where its value goes.
+struct Positional {
+  const char* name;
+  std::string* value;
+};
+
+// parse_args() for a subcommand whose positionals (in order) are `positionals`.
+inline bool parse_command(const std::string& command, const std::string& usage, const Args& args,
+                          const po::options_description& options, const std::vector<Positional>& positionals,
+                          po::variables_map& vm) {
+  po::options_description hidden;
+  po::positional_options_description positional;
+  for (const Positional& p : positionals) {
+    hidden.add_options()(p.name, po::value<std::string>(p.value));
+    positional.add(p.name, 1);
+  }
+  po::options_description all;
+  all.add(options).add(hidden);
+  return parse_args(command, usage, args, all, positional, vm);
+}
+
 }  // namespace interact2ar::cli

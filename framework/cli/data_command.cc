@@ -81,14 +81,8 @@ int data_command(const GlobalOptions&, const Args& args) {
       ("set", po::value<std::vector<std::string>>(&sets)->composing(),
        "dataset option key=value (repeatable): min_frames, max_frames, on_problem, cache_dir, splits, ...")
       ("no-cache", po::bool_switch(&no_cache), "read the files even when a processed cache exists");
-  po::options_description hidden;
-  hidden.add_options()("action", po::value<std::string>(&action))("root", po::value<std::string>(&root));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positional;
-  positional.add("action", 1).add("root", 1);
   po::variables_map vm;
-  if (!parse_args("data", "data inspect <root> [--set key=value]... [--no-cache]", args, all, positional, vm)) return 0;
+  if (!parse_command("data", "data inspect <root> [--set key=value]... [--no-cache]", args, options, {{"action", &action}, {"root", &root}}, vm)) return 0;
   if (action != "inspect") {
     throw UsageError("data: unknown action '" + action + "'" + did_you_mean(action, {"inspect"}) + " (use 'data inspect <root>')");
   }

@@ -16,15 +16,9 @@ int export_command(const GlobalOptions&, const Args& args) {
       ("fps", po::value<double>(&o.fps)->default_value(0.0), "frame rate of the files (0 = the motion's own)")
       ("world", po::value<std::string>(&o.world)->default_value("normalised"),
        "normalised (floor at y=0, P1 starts at the origin) or original (the dataset's frame)");
-  po::options_description hidden;
-  hidden.add_options()("motion", po::value<std::string>(&input));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positional;
-  positional.add("motion", 1);
   po::variables_map vm;
-  if (!parse_args("export", "export <motion.npz | <inter-x root>/motions/<id>> --format F --out DIR", args, all,
-                  positional, vm)) {
+  if (!parse_command("export", "export <motion.npz | <inter-x root>/motions/<id>> --format F --out DIR", args, options,
+                     {{"motion", &input}}, vm)) {
     return 0;
   }
   if (input.empty()) throw UsageError("export: which motion? a motion .npz or an Inter-X folder <root>/motions/<id>");

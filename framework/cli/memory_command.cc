@@ -31,12 +31,6 @@ int memory_command(const GlobalOptions& global, const Args& args) {
       ("set", po::value<std::vector<std::string>>(&sets)->composing(),
        "strategy option, key=value (repeatable), e.g. --set short_frames=30")
       ("json", po::bool_switch(&as_json), "machine-readable output");
-  po::options_description hidden;
-  hidden.add_options()("action", po::value<std::string>(&action));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positional;
-  positional.add("action", 1);
   po::variables_map vm;
   const std::string usage = "memory inspect --strategy <id> --history N [--set key=value]...";
   // --help must work without the required options.
@@ -46,7 +40,7 @@ int memory_command(const GlobalOptions& global, const Args& args) {
       return 0;
     }
   }
-  parse_args("memory", usage, args, all, positional, vm);
+  parse_command("memory", usage, args, options, {{"action", &action}}, vm);
   if (action != "inspect") {
     throw UsageError("memory: unknown action '" + action + "'" + did_you_mean(action, {"inspect"}) +
                      " (use 'memory inspect')");

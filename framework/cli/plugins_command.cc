@@ -14,14 +14,8 @@ int plugins_command(const GlobalOptions& global, const Args& args) {
   options.add_options()
       ("kind", po::value<std::string>(&kind_name), "only plugins of this kind (memory, denoiser, ...)")
       ("json", po::bool_switch(&as_json), "machine-readable output");
-  po::options_description hidden;
-  hidden.add_options()("action", po::value<std::string>(&action))("id", po::value<std::string>(&id));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positional;
-  positional.add("action", 1).add("id", 1);
   po::variables_map vm;
-  if (!parse_args("plugins", "plugins [list [--kind K] | show <id>] [--json]", args, all, positional, vm)) {
+  if (!parse_command("plugins", "plugins [list [--kind K] | show <id>] [--json]", args, options, {{"action", &action}, {"id", &id}}, vm)) {
     return 0;
   }
 

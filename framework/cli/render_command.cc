@@ -16,15 +16,9 @@ int render_command(const GlobalOptions&, const Args& args) {
       ("frames", po::value<int>(&o.sheet_frames)->default_value(8), "contact sheet: frames shown")
       ("columns", po::value<int>(&o.sheet_columns)->default_value(4), "contact sheet: frames per row")
       ("caption", po::value<std::string>(&o.caption), "caption (default: the motion's first text)");
-  po::options_description hidden;
-  hidden.add_options()("motion", po::value<std::string>(&input));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positional;
-  positional.add("motion", 1);
   po::variables_map vm;
-  if (!parse_args("render", "render <motion.npz | <inter-x root>/motions/<id>> --out file.mp4|file.gif|file.png", args,
-                  all, positional, vm)) {
+  if (!parse_command("render", "render <motion.npz | <inter-x root>/motions/<id>> --out file.mp4|file.gif|file.png", args, options,
+                     {{"motion", &input}}, vm)) {
     return 0;
   }
   if (input.empty()) throw UsageError("render: which motion?");

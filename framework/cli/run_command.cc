@@ -16,15 +16,9 @@ int run_command(const GlobalOptions& global, const Args& args) {
        "override, dotted.path=value (repeatable); the value is JSON or a bare string")
       ("output-dir", po::value<std::string>(&output_dir), "replaces the experiment's output_dir")
       ("dry-run", po::bool_switch(&dry_run), "validate and print the resolved runs; run nothing");
-  po::options_description hidden;
-  hidden.add_options()("experiment", po::value<std::string>(&file));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positional;
-  positional.add("experiment", 1);
   po::variables_map vm;
-  if (!parse_args("run", "run <experiment.json> [--set a.b=v]... [--output-dir D] [--dry-run]", args, all,
-                  positional, vm)) {
+  if (!parse_command("run", "run <experiment.json> [--set a.b=v]... [--output-dir D] [--dry-run]", args, options,
+                     {{"experiment", &file}}, vm)) {
     return 0;
   }
   if (file.empty()) throw UsageError("run: which experiment? e.g. interact2ar run experiments/memory_ablation.json");

@@ -46,30 +46,22 @@ void set_dotted(nlohmann::json& root, const std::string& dotted, nlohmann::json 
   if (dotted.empty()) throw ConfigError("empty path");
   nlohmann::json* node = &root;
   std::string walked;
-  size_t start = 0;
-  while (true) {
-    const size_t dot = dotted.find('.', start);
-    const std::string part = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) throw ConfigError("empty component in path '" + dotted + "'");
-    const bool last = dot == std::string::npos;
+  for (const std::string& part : split_dotted(dotted)) {
     if (node->is_null()) *node = nlohmann::json::object();
     if (node->is_array()) {
       const bool numeric = std::all_of(part.begin(), part.end(), ::isdigit);
       const size_t index = numeric ? std::stoul(part) : 0;
       if (!numeric || index >= node->size()) {
-        throw ConfigError("path '" + dotted + "': '" + part + "' is no index of the array at " +
-                          pointer_or_root(walked));
+        throw ConfigError("path '" + dotted + "': '" + part + "' is no index of the array at " + pointer_or_root(walked));
       }
       node = &(*node)[index];
     } else if (node->is_object()) {
       node = &(*node)[part];
     } else {
-      throw ConfigError("path '" + dotted + "' runs through " + json_excerpt(*node) + " at " +
-                        pointer_or_root(walked) + ", which is not an object");
+      throw ConfigError("path '" + dotted + "' runs through " + json_excerpt(*node) + " at " + pointer_or_root(walked) +
+                        ", which is not an object");
     }
     walked = pointer_append(walked, part);
-    if (last) break;
-    start = dot + 1;
   }
   *node = std::move(value);
 }

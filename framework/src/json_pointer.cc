@@ -18,18 +18,22 @@ std::string pointer_append(const std::string& pointer, size_t index) {
   return pointer + "/" + std::to_string(index);
 }
 
-std::string dotted_to_pointer(const std::string& dotted) {
-  if (dotted.empty()) return "";
-  std::string pointer;
+std::vector<std::string> split_dotted(const std::string& dotted) {
+  std::vector<std::string> parts;
   size_t start = 0;
   while (true) {
     const size_t dot = dotted.find('.', start);
-    const std::string part = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) throw ConfigError("empty component in path '" + dotted + "'");
-    pointer = pointer_append(pointer, part);
-    if (dot == std::string::npos) break;
+    parts.push_back(dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (parts.back().empty()) throw ConfigError("empty component in path '" + dotted + "'");
+    if (dot == std::string::npos) return parts;
     start = dot + 1;
   }
+}
+
+std::string dotted_to_pointer(const std::string& dotted) {
+  std::string pointer;
+  if (dotted.empty()) return pointer;
+  for (const std::string& part : split_dotted(dotted)) pointer = pointer_append(pointer, part);
   return pointer;
 }
 

@@ -5,21 +5,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cairo_text.h"
 #include "interact2ar/errors.h"
 
 namespace interact2ar {
 
 namespace fs = std::filesystem;
 
-namespace {
-void text(cairo_t* cr, double x, double y, const std::string& s, double size, bool right = false) {
-  cairo_set_font_size(cr, size);
-  cairo_text_extents_t ext;
-  cairo_text_extents(cr, s.c_str(), &ext);
-  cairo_move_to(cr, right ? x - ext.x_advance : x, y);
-  cairo_show_text(cr, s.c_str());
-}
-}  // namespace
+using detail::draw_text;
 
 void write_memory_plot(const fs::path& png, const std::string& title,
                        const std::vector<MemoryPlotRow>& rows, int64_t total_frames) {
@@ -52,7 +45,7 @@ void write_memory_plot(const fs::path& png, const std::string& title,
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
 
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  text(cr, margin, 28, title, 16);
+  draw_text(cr, margin, 28, title, 16);
 
   for (size_t i = 0; i < rows.size(); ++i) {
     const MemoryPlotRow& r = rows[i];
@@ -64,7 +57,7 @@ void write_memory_plot(const fs::path& png, const std::string& title,
       cairo_fill(cr);
     }
     cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-    text(cr, label_w, mid + 4, r.label, 11, true);
+    draw_text(cr, label_w, mid + 4, r.label, 11, true);
     // The window being generated.
     cairo_set_source_rgb(cr, 0.62, 0.78, 0.95);
     cairo_rectangle(cr, x_of(static_cast<double>(r.window_start)), y + 4,
@@ -100,19 +93,19 @@ void write_memory_plot(const fs::path& png, const std::string& title,
     cairo_move_to(cr, x_of(f) + 0.5, axis_y);
     cairo_line_to(cr, x_of(f) + 0.5, axis_y + 5);
     cairo_stroke(cr);
-    text(cr, x_of(f) - 8, axis_y + 18, std::to_string(static_cast<int64_t>(f)), 10);
+    draw_text(cr, x_of(f) - 8, axis_y + 18, std::to_string(static_cast<int64_t>(f)), 10);
   }
-  text(cr, x_of(frames), axis_y + 32, "frame (30 fps)", 10, true);
+  draw_text(cr, x_of(frames), axis_y + 32, "frame (30 fps)", 10, true);
   cairo_set_source_rgb(cr, 0.62, 0.78, 0.95);
   cairo_rectangle(cr, margin, axis_y + 22, 12, 10);
   cairo_fill(cr);
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
-  text(cr, margin + 16, axis_y + 31, "window generated", 10);
+  draw_text(cr, margin + 16, axis_y + 31, "window generated", 10);
   cairo_set_source_rgb(cr, 0.70, 0.25, 0.05);
   cairo_rectangle(cr, margin + 130, axis_y + 22, 4, 10);
   cairo_fill(cr);
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
-  text(cr, margin + 140, axis_y + 31, "memory frame", 10);
+  draw_text(cr, margin + 140, axis_y + 31, "memory frame", 10);
 
   cairo_destroy(cr);
   cairo_surface_flush(surface);

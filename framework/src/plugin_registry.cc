@@ -98,6 +98,26 @@ class CollectingRegistrar : public PluginRegistrar {
   std::vector<PluginSpec> specs;
 };
 
+// Runs plugin code (a factory or an options reader): interact2ar errors get the plugin id and
+// pointer added; anything else a plugin throws becomes a PluginError saying so.
+template <class F>
+void call_plugin(const std::string& id, const std::string& pointer, const char* what, F&& f) {
+  try {
+    f();
+  } catch (Error& e) {
+    e.set_plugin_id(id);
+    throw;
+  } catch (const std::exception& e) {
+    PluginError error(std::string(what) + " failed: " + e.what());
+    error.set_plugin_id(id).set_pointer(pointer_or_root(pointer));
+    throw error;
+  } catch (...) {
+    PluginError error(std::string(what) + " threw a non-standard exception");
+    error.set_plugin_id(id).set_pointer(pointer_or_root(pointer));
+    throw error;
+  }
+}
+
 nlohmann::json strip_type(const nlohmann::json& config) {
   nlohmann::json options = config;
   options.erase("type");
@@ -271,21 +291,10 @@ std::unique_ptr<Component> PluginRegistry::create(const nlohmann::json& config,
   const PluginEntry& entry = entry_for(config, pointer, expected_kind, &id);
   OptionReader reader(config.is_object() ? strip_type(config) : nlohmann::json::object(), pointer, id);
   std::unique_ptr<Component> made;
-  try {
+  call_plugin(id, pointer, "plugin factory", [&] {
     made = entry.spec.create(reader);
     reader.finish();
-  } catch (Error& e) {
-    e.set_plugin_id(id);
-    throw;
-  } catch (const std::exception& e) {
-    PluginError error(std::string("plugin factory failed: ") + e.what());
-    error.set_plugin_id(id).set_pointer(pointer_or_root(pointer));
-    throw error;
-  } catch (...) {
-    PluginError error("plugin factory threw a non-standard exception");
-    error.set_plugin_id(id).set_pointer(pointer_or_root(pointer));
-    throw error;
-  }
+  });
   if (!made) {
     PluginError error("plugin factory returned nothing");
     error.set_plugin_id(id);
@@ -313,17 +322,10 @@ nlohmann::json PluginRegistry::resolve(const nlohmann::json& config, const std::
   std::string id;
   const PluginEntry& entry = entry_for(config, pointer, expected_kind, &id);
   OptionReader reader(config.is_object() ? strip_type(config) : nlohmann::json::object(), pointer, id);
-  try {
+  call_plugin(id, pointer, "reading options", [&] {
     entry.spec.read_options(reader);
     reader.finish();
-  } catch (Error& e) {
-    e.set_plugin_id(id);
-    throw;
-  } catch (const std::exception& e) {
-    PluginError error(std::string("reading options failed: ") + e.what());
-    error.set_plugin_id(id).set_pointer(pointer_or_root(pointer));
-    throw error;
-  }
+  });
   nlohmann::json resolved = reader.resolved();
   resolved["type"] = id;
   return resolved;

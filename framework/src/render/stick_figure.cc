@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "../cairo_text.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/motion/kinematics.h"
@@ -42,13 +43,7 @@ struct ContextDeleter {
 bool is_face(int64_t j) { return j >= 22 && j <= 24; }
 bool is_finger(int64_t j) { return j >= 25; }
 
-void draw_text(cairo_t* cr, double x, double y, const std::string& s, double size, bool right = false) {
-  cairo_set_font_size(cr, size);
-  cairo_text_extents_t ext;
-  cairo_text_extents(cr, s.c_str(), &ext);
-  cairo_move_to(cr, right ? x - ext.x_advance : x, y);
-  cairo_show_text(cr, s.c_str());
-}
+using detail::draw_text;
 
 // Draws one frame (joints [P, 55, 3] float64 contiguous) into `cr`, in a cell at (ox, oy).
 void draw_frame(cairo_t* cr, const at::Tensor& joints, const Camera& cam, int width, int height, double ox, double oy,
