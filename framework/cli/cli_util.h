@@ -24,13 +24,14 @@ inline bool parse_args(const std::string& command, const std::string& usage, con
   all.add_options()("help,h", "show this help");
   try {
     po::store(po::command_line_parser(args).options(all).positional(positional).run(), vm);
+    // --help works even when required options are missing: check it before notify().
+    if (vm.count("help")) {
+      std::cout << "usage: interact2ar " << usage << "\n\n" << all << "\n";
+      return false;
+    }
     po::notify(vm);
   } catch (const po::error& e) {
     throw UsageError(command + ": " + e.what() + " (see interact2ar " + command + " --help)");
-  }
-  if (vm.count("help")) {
-    std::cout << "usage: interact2ar " << usage << "\n\n" << all << "\n";
-    return false;
   }
   return true;
 }

@@ -31,7 +31,7 @@ const CommandInfo kCommands[] = {
     {"data", "inspect a dataset folder (data inspect <root>)", cli::data_command},
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
-    {"bench", "speed benchmarks (bench fk)", cli::bench_command},
+    {"bench", "speed benchmarks (bench fk | data)", cli::bench_command},
 };
 
 void print_usage(const po::options_description& global) {

@@ -33,14 +33,7 @@ int memory_command(const GlobalOptions& global, const Args& args) {
       ("json", po::bool_switch(&as_json), "machine-readable output");
   po::variables_map vm;
   const std::string usage = "memory inspect --strategy <id> --history N [--set key=value]...";
-  // --help must work without the required options.
-  for (const std::string& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::cout << "usage: interact2ar " << usage << "\n\n" << options << "\n";
-      return 0;
-    }
-  }
-  parse_command("memory", usage, args, options, {{"action", &action}}, vm);
+  if (!parse_command("memory", usage, args, options, {{"action", &action}}, vm)) return 0;
   if (action != "inspect") {
     throw UsageError("memory: unknown action '" + action + "'" + did_you_mean(action, {"inspect"}) +
                      " (use 'memory inspect')");

@@ -101,6 +101,14 @@ TEST(Cli, MemoryInspectPrintsTheChosenFrames) {
   EXPECT_NE(shortened.out.find("masked (2):    -2 -1"), std::string::npos) << shortened.out;
 }
 
+TEST(Cli, EveryCommandHasHelpEvenWithRequiredOptions) {
+  for (const char* command : {"plugins", "memory", "run", "data", "export", "render", "bench"}) {
+    const CliResult r = run_cli({command, "--help"});
+    EXPECT_EQ(r.code, 0) << command << ": " << r.err;
+    EXPECT_NE(r.out.find("usage: interact2ar"), std::string::npos) << command << ": " << r.out;
+  }
+}
+
 TEST(Cli, MemoryInspectRejectsBadOptions) {
   expect_one_line_error(run_cli({"memory", "inspect", "--strategy", "memory.mixed", "--history", "9", "--set", "stride=0"}),
                         3, "/stride: must be >= 1, got 0");

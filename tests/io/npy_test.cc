@@ -103,6 +103,8 @@ np.save(")" + dir.path().string() + R"(/half.npy", np.ones(3, dtype=np.float16))
 np.save(")" + dir.path().string() + R"(/bigendian.npy", np.ones(3, dtype=">f4"))
 with open(")" + dir.path().string() + R"(/v2.npy", "wb") as f:
     np.lib.format.write_array(f, np.arange(6, dtype=np.int32).reshape(2, 3), version=(2, 0))
+with open(")" + dir.path().string() + R"(/v3.npy", "wb") as f:
+    np.lib.format.write_array(f, np.array(["gr\u00fc\u00df"]), version=(3, 0))
 )", dir), 0);
   for (const char* name : {"plain.npz", "packed.npz"}) {
     const NpzArchive a = read_npz(dir.path() / name);
@@ -114,6 +116,7 @@ with open(")" + dir.path().string() + R"(/v2.npy", "wb") as f:
     EXPECT_EQ(a.at("big").tensor.scalar_type(), at::kLong);
   }
   EXPECT_TRUE(at::equal(read_npy(dir.path() / "v2.npy").tensor, at::arange(6, at::kInt).view({2, 3})));
+  EXPECT_EQ(read_npy(dir.path() / "v3.npy").strings, std::vector<std::string>{"gr\xc3\xbc\xc3\x9f"});
   EXPECT_NE(data_error([&] { read_npy(dir.path() / "fortran.npy"); }).find("Fortran-order"), std::string::npos);
   EXPECT_NE(data_error([&] { read_npy(dir.path() / "object.npy"); }).find("object arrays"), std::string::npos);
   EXPECT_NE(data_error([&] { read_npy(dir.path() / "half.npy"); }).find("unsupported dtype <f2"), std::string::npos);
