@@ -13,6 +13,8 @@ add_library(interact2ar_framework SHARED
   src/plugin_registry.cc
   src/progress.cc
   src/render/stick_figure.cc
+  src/synth/hand_shapes.cc
+  src/synth/rig.cc
   src/seed.cc
   src/suggest.cc
   src/threads.cc

@@ -71,3 +71,5 @@ interact2ar_add_test(motion_tests
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
 
 interact2ar_add_test(render_tests SOURCES render/render_test.cc)
+
+interact2ar_add_test(synth_tests SOURCES synth/rig_test.cc)
