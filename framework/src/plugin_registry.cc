@@ -338,7 +338,8 @@ nlohmann::json PluginRegistry::describe_options(const std::string& id) const {
   try {
     entry.spec.read_options(reader);
   } catch (const Error&) {
-    // Cross-option checks can fail on documentation placeholders; what was read is listed.
+    // Cross-option checks can fail on the value-initialised required options of documentation
+    // mode; what was read up to there is listed.
   }
   return reader.documentation();
 }
