@@ -13,6 +13,7 @@ add_library(interact2ar_framework SHARED
   src/plugin_registry.cc
   src/progress.cc
   src/render/stick_figure.cc
+  src/synth/gait.cc
   src/synth/hand_shapes.cc
   src/synth/rig.cc
   src/seed.cc

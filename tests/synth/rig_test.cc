@@ -82,7 +82,7 @@ TEST(Rig, TwoBoneIkReachesTargetsBendsTowardsThePoleAndKeepsBoneLengths) {
     const Vec3 A = before.position[kLeftShoulder];
     const double reach = rig.bone_length(kLeftElbow) + rig.bone_length(kLeftWrist);
     Vec3 dir = Vec3{u(rng), u(rng), u(rng)}.normalized();
-    const Vec3 target = A + dir * (reach * (0.2 + 0.75 * (u(rng) * 0.5 + 0.5)));
+    const Vec3 target = A + dir * (reach * (0.2 + 0.76 * (u(rng) * 0.5 + 0.5)));  // within the hard 97%
     const Vec3 pole = A + Vec3{0, -1, -1} * 0.5;
     const double left = rig.solve_two_bone(p, kLeftShoulder, kLeftElbow, kLeftWrist, target, pole);
     const WorldPose w = rig.forward(p);
@@ -111,7 +111,7 @@ TEST(Rig, OutOfReachTargetsStretchTheChainTowardsThem) {
   const Vec3 target = hip + Vec3{0.3, -5.0, 0.4};
   const double left = rig.solve_two_bone(p, kRightHip, kRightKnee, kRightAnkle, target, hip + Vec3{0, -0.4, 1});
   const double reach = rig.bone_length(kRightKnee) + rig.bone_length(kRightAnkle);
-  EXPECT_NEAR(left, (target - hip).norm() - reach, 1e-6);
+  EXPECT_NEAR(left, (target - hip).norm() - reach, 1e-6);  // soft reach converges to full extension
   const WorldPose w = rig.forward(p);
   const Vec3 ankle_dir = (w.position[kRightAnkle] - hip).normalized(), want = (target - hip).normalized();
   EXPECT_GT(ankle_dir.dot(want), 1.0 - 1e-6);

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "interact2ar/errors.h"
+#include "interact2ar/motion/representation.h"
 
 namespace interact2ar::synth {
 
@@ -108,7 +109,13 @@ double Rig::solve_two_bone(Pose& pose, int64_t upper, int64_t middle, int64_t en
   const double dist = to.norm();
   if (dist < 1e-12) return 0.0;
   const Vec3 u = to * (1.0 / dist);
-  const double d = std::clamp(dist, std::abs(l1 - l2) + 1e-9, l1 + l2 - 1e-9);
+  // Soft reach: over the last 3% of the chain's length the reached distance approaches full
+  // extension exponentially instead of linearly. Hard IK snaps the middle joint there (its
+  // offset grows like sqrt(L - d)): a visible knee pop when a foot comes within reach.
+  const double reach = l1 + l2, soft = 0.97 * reach;
+  double d = dist;
+  if (d > soft) d = soft + (reach - soft) * (1.0 - std::exp(-(d - soft) / (reach - soft)));
+  d = std::clamp(d, std::abs(l1 - l2) + 1e-9, reach - 1e-9);
   const double cos_a = std::clamp((l1 * l1 + d * d - l2 * l2) / (2 * l1 * d), -1.0, 1.0);
   const double sin_a = std::sqrt(1 - cos_a * cos_a);
   // Bend direction: the pole's component perpendicular to the target direction (the current
@@ -137,6 +144,38 @@ void Rig::aim(Pose& pose, int64_t joint, int64_t child, const Vec3& target) cons
   const Quat q = Quat::between(w.position[static_cast<size_t>(child)] - w.position[J], target - w.position[J]);
   const Quat parent_rotation = parent(joint) >= 0 ? w.rotation[static_cast<size_t>(parent(joint))] : Quat{};
   pose.local[J] = (parent_rotation.conjugate() * (q * w.rotation[J])).normalized();
+}
+
+at::Tensor poses_to_motion(const std::vector<std::vector<Pose>>& people) {
+  if (people.empty()) throw DataError("poses_to_motion: no people");
+  const size_t T = people.front().size();
+  for (const auto& p : people) {
+    if (p.size() != T) throw DataError("poses_to_motion: people have different numbers of frames");
+  }
+  const auto P = static_cast<int64_t>(people.size());
+  at::Tensor out = at::empty({static_cast<int64_t>(T), P, motion::kFeatures}, at::kFloat);
+  float* data = out.data_ptr<float>();
+  for (size_t t = 0; t < T; ++t) {
+    for (size_t p = 0; p < people.size(); ++p) {
+      const Pose& pose = people[p][t];
+      float* x = data + (t * people.size() + p) * static_cast<size_t>(motion::kFeatures);
+      x[0] = static_cast<float>(pose.trans.x);
+      x[1] = static_cast<float>(pose.trans.y);
+      x[2] = static_cast<float>(pose.trans.z);
+      float* r = x + motion::kRootOffset;
+      for (int64_t j = 0; j < motion::kJoints; ++j) {
+        if (j >= 22 && j <= 24) continue;  // jaw and eyes are not represented
+        // 6D: the first two columns of the rotation matrix.
+        const Quat q = pose.local[static_cast<size_t>(j)].normalized();
+        const Vec3 c0 = q.rotate({1, 0, 0}), c1 = q.rotate({0, 1, 0});
+        const float six[6] = {static_cast<float>(c0.x), static_cast<float>(c0.y), static_cast<float>(c0.z),
+                              static_cast<float>(c1.x), static_cast<float>(c1.y), static_cast<float>(c1.z)};
+        std::copy(six, six + 6, r);
+        r += 6;
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace interact2ar::synth

@@ -9,6 +9,9 @@
 
 #include <array>
 #include <cmath>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
 
 #include "interact2ar/export.h"
 #include "interact2ar/motion/skeleton.h"
@@ -66,8 +69,9 @@ class INTERACT2AR_API Rig {
   // rewrites the local rotations of `upper` and `middle` so that `end` reaches `target` (or
   // points at it, fully stretched, when out of reach), with the chain bending in the plane of
   // `pole` (a world point the middle joint bends towards: in front of the knee, behind the
-  // elbow). Shortest-arc rotations: the bones do not twist. Returns the distance left between
-  // `end` and `target` (0 when reachable).
+  // elbow). Shortest-arc rotations: the bones do not twist. Reach is soft over the last 3% of
+  // the chain's length (no snap at full extension), so targets there are missed by a few mm.
+  // Returns the distance left between `end` and `target` (0 when within 97% of the reach).
   double solve_two_bone(Pose& pose, int64_t upper, int64_t middle, int64_t end, const Vec3& target,
                         const Vec3& pole) const;
 
@@ -79,5 +83,8 @@ class INTERACT2AR_API Rig {
   std::array<Vec3, motion::kJoints> rest_{};
   std::array<int64_t, motion::kJoints> parents_{};
 };
+
+// People's pose sequences (equal lengths) as a representation [T, P, 315] float32.
+INTERACT2AR_API at::Tensor poses_to_motion(const std::vector<std::vector<Pose>>& people);
 
 }  // namespace interact2ar::synth
