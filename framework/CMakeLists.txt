@@ -60,6 +60,7 @@ add_executable(interact2ar
   cli/export_command.cc
   cli/render_command.cc
   cli/main.cc
+  cli/new_plugin_command.cc
   cli/memory_command.cc
   cli/plugins_command.cc
   cli/run_command.cc

@@ -1,5 +1,13 @@
 include(GoogleTest)
 
+# Include flags a plugin compiled by hand needs (the new-plugin scaffold test builds one).
+set(INTERACT2AR_TORCH_INCLUDE_FLAGS "")
+foreach(dir ${TORCH_INCLUDE_DIRS})
+  if(NOT dir STREQUAL "/usr/include")  # a default system folder: naming it breaks #include_next
+    string(APPEND INTERACT2AR_TORCH_INCLUDE_FLAGS " -isystem ${dir}")
+  endif()
+endforeach()
+
 # interact2ar_add_test(<name> SOURCES ... [LIBRARIES ...] [DEFINITIONS ...])
 function(interact2ar_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;DEFINITIONS" ${ARGN})
@@ -51,7 +59,11 @@ interact2ar_add_test(cli_tests
     INTERACT2AR_EXE="$<TARGET_FILE:interact2ar>"
     SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     USER_PLUGIN_DIR="${INTERACT2AR_USER_PLUGIN_DIR}"
-    BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}")
+    BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}"
+    CXX_COMPILER="${CMAKE_CXX_COMPILER}"
+    FRAMEWORK_INCLUDE="${PROJECT_SOURCE_DIR}/framework/include"
+    TORCH_INCLUDES="${INTERACT2AR_TORCH_INCLUDE_FLAGS}"
+    FRAMEWORK_LIBRARY="$<TARGET_FILE:interact2ar_framework>")
 add_dependencies(cli_tests interact2ar interact2ar_user_plugins interact2ar_bad_plugins)
 
 

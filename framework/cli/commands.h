@@ -22,5 +22,6 @@ int bench_command(const GlobalOptions& global, const Args& args);
 int data_command(const GlobalOptions& global, const Args& args);
 int export_command(const GlobalOptions& global, const Args& args);
 int render_command(const GlobalOptions& global, const Args& args);
+int new_plugin_command(const GlobalOptions& global, const Args& args);
 
 }  // namespace interact2ar::cli

@@ -31,13 +31,14 @@ const CommandInfo kCommands[] = {
     {"data", "inspect a dataset folder (data inspect <root>)", cli::data_command},
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
+    {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},
     {"bench", "speed benchmarks (bench fk | data)", cli::bench_command},
 };
 
 void print_usage(const po::options_description& global) {
   std::cout << "usage: interact2ar [global options] <command> [arguments]\n\ncommands:\n";
   for (const CommandInfo& c : kCommands) {
-    std::cout << "  " << c.name << std::string(10 - std::string(c.name).size(), ' ') << c.summary << "\n";
+    std::cout << "  " << c.name << std::string(12 - std::string(c.name).size(), ' ') << c.summary << "\n";
   }
   std::cout << "\n" << global << "\nRun 'interact2ar <command> --help' for a command's arguments.\n";
 }

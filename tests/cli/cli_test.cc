@@ -249,5 +249,36 @@ TEST(Cli, ExportAndRenderAnInterXSequence) {
                         "none.npz");
 }
 
+// The scaffold compiles into a plugin that loads and works as generated.
+TEST(Cli, NewPluginScaffoldBuildsIntoAWorkingMemoryPlugin) {
+  TempDir tree;
+  tree.write("plugins/memories/CMakeLists.txt", "add_subdirectory(none)");
+  const CliResult r = run_cli({"new-plugin", "memory", "my_window", "--root", tree.path().string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto dir = tree.path() / "plugins/memories/my_window";
+  for (const char* f : {"my_window_memory.h", "my_window_memory.cc", "register.cc", "CMakeLists.txt", "README.md"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  EXPECT_EQ(read_text_file(tree.path() / "plugins/memories/CMakeLists.txt"), "add_subdirectory(none)\nadd_subdirectory(my_window)\n");
+  expect_one_line_error(run_cli({"new-plugin", "memory", "my_window", "--root", tree.path().string()}), 6, "already exists");
+  expect_one_line_error(run_cli({"new-plugin", "memory", "My-Window", "--root", tree.path().string()}), 2, "lower_snake_case");
+  expect_one_line_error(run_cli({"new-plugin", "denoiser", "x", "--root", tree.path().string()}), 2, "only 'memory'");
+  expect_one_line_error(run_cli({"new-plugin", "memory", "x", "--root", (tree.path() / "nope").string()}), 6, "not an interact2ar source tree");
+
+  // Build it as interact2ar_add_plugin would: a shared library against the framework.
+  const auto out = tree.path() / "built";
+  std::filesystem::create_directories(out);
+  const std::string compile = std::string(CXX_COMPILER) + " -std=c++17 -O1 -fPIC -shared -fvisibility=hidden " +
+                              "-D_GLIBCXX_USE_CXX11_ABI=1 " + TORCH_INCLUDES + " -I" + FRAMEWORK_INCLUDE + " " +
+                              quote((dir / "my_window_memory.cc").string()) + " " + quote((dir / "register.cc").string()) +
+                              " -o " + quote((out / "interact2ar_memory_my_window.so").string()) + " " +
+                              quote(FRAMEWORK_LIBRARY) + " 2>&1";
+  ASSERT_EQ(std::system(compile.c_str()), 0) << compile;
+  const CliResult inspect = run_cli({"--plugin-dir", out.string(), "memory", "inspect", "--strategy", "memory.my_window",
+                                     "--history", "100", "--json"});
+  ASSERT_EQ(inspect.code, 0) << inspect.err;
+  EXPECT_EQ(json::parse(inspect.out)["offsets"], (json{-30, -27, -24, -21, -18, -15, -12, -9, -6, -3}));
+}
+
 }  // namespace
 }  // namespace interact2ar
