@@ -14,6 +14,7 @@ add_library(interact2ar_framework SHARED
   src/progress.cc
   src/render/stick_figure.cc
   src/synth/gait.cc
+  src/synth/gesture.cc
   src/synth/hand_shapes.cc
   src/synth/rig.cc
   src/seed.cc
