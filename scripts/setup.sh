@@ -73,8 +73,9 @@ esac
 [ "${INTERACT2AR_SKIP_BUILD:-0}" = "1" ] && exit 0
 
 log "configuring $build_dir"
-cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$build_dir.configure.log" 2>&1 \
-  || { cat "$build_dir.configure.log" >&2; die "cmake configure failed"; }
+mkdir -p "$build_dir"
+cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$build_dir/configure.log" 2>&1 \
+  || { cat "$build_dir/configure.log" >&2; die "cmake configure failed"; }
 log "building with $jobs job(s)"
 cmake --build "$build_dir" -j "$jobs"
 log "done: $build_dir/bin/interact2ar"
