@@ -90,10 +90,7 @@ int data_command(const GlobalOptions&, const Args& args) {
   // Inspection reports problems instead of stopping at the first one.
   nlohmann::json config = {{"root", root}, {"on_problem", "skip"}};
   if (no_cache) config["cache"] = false;
-  for (const std::string& s : sets) {
-    const Override o = Override::parse(s);
-    set_dotted(config, o.path, o.value);
-  }
+  apply_overrides(config, sets);
   OptionReader reader(config, "", "data");
   data::InterXOptions o;
   try {

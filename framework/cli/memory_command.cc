@@ -41,14 +41,7 @@ int memory_command(const GlobalOptions& global, const Args& args) {
   if (history < 0) throw UsageError("memory inspect: --history must be >= 0, got " + std::to_string(history));
 
   nlohmann::json config = {{"type", strategy_id}};
-  for (const std::string& s : sets) {
-    const Override o = Override::parse(s);
-    try {
-      set_dotted(config, o.path, o.value);
-    } catch (ConfigError& e) {
-      throw UsageError("--set " + o.path + ": " + e.message());
-    }
-  }
+  apply_overrides(config, sets);
 
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);

@@ -120,16 +120,26 @@ nlohmann::json compose_file(const fs::path& file, std::vector<fs::path>& stack) 
 
 }  // namespace
 
-nlohmann::json compose_experiment(const fs::path& file, const std::vector<Override>& overrides) {
-  std::vector<fs::path> stack;
-  nlohmann::json composed = compose_file(file, stack);
+void apply_overrides(nlohmann::json& root, const std::vector<Override>& overrides) {
   for (const Override& o : overrides) {
     try {
-      set_dotted(composed, o.path, o.value);
+      set_dotted(root, o.path, o.value);
     } catch (ConfigError& e) {
       throw UsageError("--set " + o.path + ": " + e.message());
     }
   }
+}
+
+void apply_overrides(nlohmann::json& root, const std::vector<std::string>& texts) {
+  std::vector<Override> overrides;
+  for (const std::string& t : texts) overrides.push_back(Override::parse(t));
+  apply_overrides(root, overrides);
+}
+
+nlohmann::json compose_experiment(const fs::path& file, const std::vector<Override>& overrides) {
+  std::vector<fs::path> stack;
+  nlohmann::json composed = compose_file(file, stack);
+  apply_overrides(composed, overrides);
   return composed;
 }
 

@@ -39,6 +39,18 @@ TEST(Override, ParsesJsonOrFallsBackToString) {
   EXPECT_THROW(Override::parse("=3"), UsageError);
 }
 
+TEST(ApplyOverrides, SetsPathsInOrderAndReportsBadPathsAsUsageErrors) {
+  json j = {{"a", 1}};
+  apply_overrides(j, std::vector<std::string>{"b.c=2", "b.c=3", "d=text"});
+  EXPECT_EQ(j, (json{{"a", 1}, {"b", {{"c", 3}}}, {"d", "text"}}));
+  try {
+    apply_overrides(j, std::vector<std::string>{"a.x=1"});
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set a.x: path 'a.x' runs through 1"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ComposeExperiment, ExtendsChainsRelativeToTheIncludingFileThenOverrides) {
   TempDir dir;
   dir.write("bases/root.json", R"({"seed": 1, "generation": {"window_frames": 30, "memory": {"type": "memory.mixed"}}})");

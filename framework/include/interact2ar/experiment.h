@@ -31,6 +31,11 @@ struct INTERACT2AR_API Override {
   static Override parse(const std::string& text);
 };
 
+// Applies --set overrides in order to `root` (any JSON object: an experiment, a plugin's
+// options). A path running through a non-object is a UsageError naming the override.
+INTERACT2AR_API void apply_overrides(nlohmann::json& root, const std::vector<Override>& overrides);
+INTERACT2AR_API void apply_overrides(nlohmann::json& root, const std::vector<std::string>& texts);
+
 // One expanded run of an experiment.
 struct INTERACT2AR_API ExperimentRun {
   std::string name;              // "run-003" for sweeps, the experiment's name otherwise

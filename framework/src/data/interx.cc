@@ -23,7 +23,6 @@
 #include "interact2ar/motion/rotations.h"
 #include "interact2ar/motion/skeleton.h"
 #include "interact2ar/progress.h"
-#include "interact2ar/seed.h"
 #include "interact2ar/threads.h"
 
 namespace interact2ar::data {
