@@ -13,7 +13,11 @@ add_library(interact2ar_framework SHARED
   src/plugin_registry.cc
   src/progress.cc
   src/render/stick_figure.cc
+  src/synth/actions.cc
+  src/synth/choreography.cc
   src/synth/gait.cc
+  src/synth/plausibility.cc
+  src/synth/dataset.cc
   src/synth/gesture.cc
   src/synth/hand_shapes.cc
   src/synth/rig.cc
@@ -66,7 +70,7 @@ add_executable(interact2ar
   cli/plugins_command.cc
   cli/run_command.cc
 )
-target_link_libraries(interact2ar PRIVATE ${INTERACT2AR_MALLOC_LIBS} interact2ar::framework Boost::program_options benchmark::benchmark)
+target_link_libraries(interact2ar PRIVATE ${INTERACT2AR_MALLOC_LIBS} interact2ar::framework Boost::program_options benchmark::benchmark TBB::tbb)
 target_compile_definitions(interact2ar PRIVATE INTERACT2AR_VERSION="${PROJECT_VERSION}")
 target_precompile_headers(interact2ar PRIVATE <nlohmann/json.hpp> <boost/program_options.hpp>)
 interact2ar_project_warnings(interact2ar)

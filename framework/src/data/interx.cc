@@ -548,7 +548,7 @@ PersonParameters person_parameters(const at::Tensor& motion_tp, int64_t person) 
   return p;
 }
 
-void write_person_npz(const fs::path& file, const PersonParameters& p, double fps, bool amass_extras, bool compress) {
+void write_person_npz(const fs::path& file, const PersonParameters& p, double fps, bool amass_extras, bool compress, int level) {
   io::NpzArchive a;
   a["root_orient"] = io::NpyArray::from_tensor(p.root_orient.to(at::kFloat).contiguous());
   a["pose_body"] = io::NpyArray::from_tensor(p.pose_body.to(at::kFloat).contiguous());
@@ -566,7 +566,7 @@ void write_person_npz(const fs::path& file, const PersonParameters& p, double fp
     a["mocap_frame_rate"] = io::NpyArray::from_tensor(at::full({}, fps, at::kDouble));
     a["surface_model_type"] = io::NpyArray::from_strings({"smplx"}, {});
   }
-  io::write_npz(file, a, compress);
+  io::write_npz(file, a, compress, level);
 }
 
 void write_texts(const fs::path& root, const std::string& id, const std::vector<std::string>& texts) {

@@ -329,7 +329,8 @@ NpzArchive read_npz(const fs::path& path) {
   return out;
 }
 
-void write_npz(const fs::path& path, const NpzArchive& arrays, bool compress) {
+void write_npz(const fs::path& path, const NpzArchive& arrays, bool compress, int level) {
+  if (level < 0 || level > 9) throw IoError("deflate level must be 0 (default) .. 9, got " + std::to_string(level), path.string());
   std::error_code ec;
   if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
   const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
@@ -348,7 +349,7 @@ void write_npz(const fs::path& path, const NpzArchive& arrays, bool compress) {
       zip_discard(archive);
       throw IoError("cannot add '" + key + "' to zip: " + why, tmp.string());
     }
-    zip_set_file_compression(archive, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0);
+    zip_set_file_compression(archive, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? static_cast<zip_uint32_t>(level) : 0);
   }
   if (zip_close(archive) != 0) {
     const std::string why = zip_strerror(archive);

@@ -264,4 +264,49 @@ void render_clip(const motion::MotionClip& clip, const fs::path& out, RenderOpti
   log_info("render: ", out.string(), " (", T, " frames, ", clip.motion.size(1), " people)");
 }
 
+void render_strip_sheet(const std::vector<SheetStrip>& strips, const fs::path& out, const StripSheetOptions& o) {
+  if (out.extension() != ".png") throw UsageError("sheet: output must end in .png, got '" + out.string() + "'");
+  if (strips.empty()) throw DataError("sheet: nothing to draw");
+  if (o.frames < 1 || o.columns < 1 || o.frame_width < 32 || o.frame_height < 32) throw UsageError("sheet: bad layout");
+  const int label_h = 20, title_h = o.title.empty() ? 0 : 34, gap = 6;
+  const int strip_w = o.frames * o.frame_width, cell_w = strip_w + gap, cell_h = label_h + o.frame_height + gap;
+  const int columns = std::min<int>(o.columns, static_cast<int>(strips.size()));
+  const int rows = (static_cast<int>(strips.size()) + columns - 1) / columns;
+  std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(
+      cairo_image_surface_create(CAIRO_FORMAT_RGB24, columns * cell_w + gap, title_h + rows * cell_h + gap));
+  std::unique_ptr<cairo_t, ContextDeleter> cr(cairo_create(surface.get()));
+  cairo_set_source_rgb(cr.get(), 1, 1, 1);
+  cairo_paint(cr.get());
+  cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_source_rgb(cr.get(), 0.1, 0.1, 0.1);
+  if (!o.title.empty()) draw_text(cr.get(), gap + 2, 24, o.title, 18);
+  for (size_t k = 0; k < strips.size(); ++k) {
+    const at::Tensor joints = motion::forward_kinematics(strips[k].motion.to(at::kDouble)).positions.contiguous();
+    const int64_t T = joints.size(0);
+    if (T == 0) throw DataError("sheet: '" + strips[k].label + "' has no frames");
+    const double x0 = gap + static_cast<double>(static_cast<int>(k) % columns) * cell_w;
+    const double y0 = title_h + gap + static_cast<double>(static_cast<int>(k) / columns) * cell_h;
+    cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_source_rgb(cr.get(), 0.1, 0.1, 0.1);
+    draw_text(cr.get(), x0 + 2, y0 + 15, strips[k].label, 13);
+    const Camera cam = fit_camera(joints, o.frame_width, o.frame_height);
+    for (int i = 0; i < o.frames; ++i) {
+      const int64_t f = o.frames == 1 ? 0 : static_cast<int64_t>(std::llround(static_cast<double>(i) * static_cast<double>(T - 1) / (o.frames - 1)));
+      draw_frame(cr.get(), joints[f], cam, o.frame_width - 2, o.frame_height - 2, x0 + i * o.frame_width + 1, y0 + label_h, "", "");
+    }
+  }
+  cairo_surface_flush(surface.get());
+  std::error_code ec;
+  if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
+  const fs::path tmp = out.parent_path() / (out.stem().string() + ".tmp." + std::to_string(::getpid()) + ".png");
+  const cairo_status_t status = cairo_surface_write_to_png(surface.get(), tmp.c_str());
+  if (status != CAIRO_STATUS_SUCCESS) throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
+  fs::rename(tmp, out, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw IoError("cannot rename into place: " + ec.message(), out.string());
+  }
+  log_info("sheet: ", out.string(), " (", strips.size(), " strips)");
+}
+
 }  // namespace interact2ar::render

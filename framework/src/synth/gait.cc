@@ -57,6 +57,27 @@ struct Step {
 
 double standing_height(const Rig& rig) { return -lowest_foot_y(rig); }
 
+void solve_leg(const Rig& rig, Pose& pose, Side side, const Vec3& ankle, const Quat& foot) {
+  const int s = side == Side::kLeft ? 0 : 1;
+  const auto hip = static_cast<size_t>(kHip[s]), knee = static_cast<size_t>(kKnee[s]), ankle_j = static_cast<size_t>(kAnkle[s]);
+  const Vec3 toe = foot.rotate({0, 0, 1});
+  const double yaw = std::atan2(toe.x, toe.z);
+  // Start from a straight leg facing the foot's heading; the IK's shortest arcs keep that twist.
+  pose.local[hip] = (pose.local[0].conjugate() * yaw_rotation(yaw)).normalized();
+  pose.local[knee] = Quat{};
+  const WorldPose w = rig.forward(pose);
+  // Pole ahead of and above the hip: the knee goes forward when standing and up when sitting
+  // (the up part is along the leg, and so ignored, when the ankle is below the hip).
+  rig.solve_two_bone(pose, kHip[s], kKnee[s], kAnkle[s], ankle, w.position[hip] + yaw_rotation(yaw).rotate({0, 0, 1}) + Vec3{0, 1, 0});
+  const WorldPose after = rig.forward(pose);
+  pose.local[ankle_j] = (after.rotation[knee].conjugate() * foot).normalized();
+  // An ankle bends about 50 degrees at most: beyond that (sitting with the knees up) the heel
+  // stays down and the foot rolls with the shin.
+  constexpr double kAnkleLimit = 0.9;
+  const Vec3 bend = pose.local[ankle_j].axis_angle();
+  if (bend.norm() > kAnkleLimit) pose.local[ankle_j] = Quat::from_axis_angle(bend * (kAnkleLimit / bend.norm()));
+}
+
 Quat yaw_rotation(double yaw) { return Quat::about({0, 1, 0}, yaw); }
 
 Pose standing_pose(const Rig& rig, double x, double z, double yaw) {
@@ -83,7 +104,9 @@ std::vector<Pose> walk(const Rig& rig, double x0, double z0, double yaw0, double
   const double turn = std::abs(wrap(yaw1 - yaw0));
   // Backward steps are shorter than forward ones (and longer ones over-stretch the front leg).
   const double step_length = o.backwards ? 0.7 * o.step_length : o.step_length;
-  const int strides = std::max(travels ? 1 : (turn > 0.05 ? 2 : 0),
+  // Turning on the spot takes a step per 40 degrees or so: hips rotate about 45 degrees.
+  const int turn_strides = turn > 0.05 ? std::max(2, static_cast<int>(std::ceil(turn / 0.7))) : 0;
+  const int strides = std::max(travels ? 1 : turn_strides,
                                static_cast<int>(std::ceil(2 * distance / step_length)));
   const double step_time = std::max(0.35, (distance / std::max(strides, 1)) / o.speed);
 
@@ -153,14 +176,9 @@ std::vector<Pose> walk(const Rig& rig, double x0, double z0, double yaw0, double
     const double swing_phase = std::sin(kPi * t / step_time);
     relax_arms(pose, strides > 0 && t < total ? o.arm_swing * swing_phase * (o.backwards ? -1 : 1) : 0.0);
     for (int side = 0; side < 2; ++side) {
-      const Vec3 target{foot[side].x, ankle_height + lift[side], foot[side].z};
-      const WorldPose w = rig.forward(pose);
-      const Vec3 forward = yaw_rotation(yaw).rotate({0, 0, 1});
-      rig.solve_two_bone(pose, kHip[side], kKnee[side], kAnkle[side], target, w.position[static_cast<size_t>(kKnee[side])] + forward);
       // Flat foot, turned with its footprint: the ankle's world rotation is the foot's heading.
-      const WorldPose after = rig.forward(pose);
-      pose.local[static_cast<size_t>(kAnkle[side])] =
-          (after.rotation[static_cast<size_t>(kKnee[side])].conjugate() * yaw_rotation(foot_yaw[side])).normalized();
+      solve_leg(rig, pose, side == 0 ? Side::kLeft : Side::kRight, {foot[side].x, ankle_height + lift[side], foot[side].z},
+                yaw_rotation(foot_yaw[side]));
     }
     out.push_back(pose);
   }

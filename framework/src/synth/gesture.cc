@@ -58,10 +58,10 @@ double apply_reach(const Rig& rig, std::vector<Pose>& poses, const Reach& r, dou
     // Elbow down, out to its own side and a little back: how people reach in front of them.
     const BodyFrame f = body_frame(w);
     const Vec3 shoulder = w.position[static_cast<size_t>(kShoulder[s])];
-    const Vec3 pole = shoulder + f.up * -0.6 + f.left * (s == 0 ? 0.5 : -0.5) + f.forward * -0.2;
+    const Vec3 pole = shoulder + f.up * r.pole.y + f.left * (s == 0 ? r.pole.x : -r.pole.x) + f.forward * r.pole.z;
     const double miss = rig.solve_two_bone(pose, kShoulder[s], kElbow[s], kWrist[s], goal, pole);
     if (holding) worst_miss = std::max(worst_miss, miss);
-    apply_hand_shape(rig, pose, r.side, blend(r.shape_moving, r.shape_contact, weight));
+    apply_hand_shape(rig, pose, r.side, blend(r.shape_moving, r.shape_path ? r.shape_path(t) : r.shape_contact, weight));
   }
   return worst_miss;
 }

@@ -126,7 +126,7 @@ INTERACT2AR_API PersonParameters person_parameters(const at::Tensor& motion, int
 // betas zeros (10,), gender "neutral" (a unicode array, loads with allow_pickle=False). With
 // `amass_extras`: also poses (T, 165), mocap_frame_rate and surface_model_type "smplx".
 INTERACT2AR_API void write_person_npz(const std::filesystem::path& file, const PersonParameters& person,
-                                      double fps, bool amass_extras = false, bool compress = true);
+                                      double fps, bool amass_extras = false, bool compress = true, int level = 0);
 INTERACT2AR_API void write_texts(const std::filesystem::path& root, const std::string& id,
                                  const std::vector<std::string>& texts);
 INTERACT2AR_API void write_split(const std::filesystem::path& root, const std::string& split,

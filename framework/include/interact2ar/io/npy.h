@@ -49,7 +49,8 @@ using NpzArchive = std::map<std::string, NpyArray>;
 
 INTERACT2AR_API NpzArchive read_npz(const std::filesystem::path& path);
 // `compress`: deflate (numpy.savez_compressed) instead of stored (numpy.savez).
-INTERACT2AR_API void write_npz(const std::filesystem::path& path, const NpzArchive& arrays, bool compress = true);
+// `level`: deflate level 1 (fastest) .. 9 (smallest); 0 is zlib's default (6).
+INTERACT2AR_API void write_npz(const std::filesystem::path& path, const NpzArchive& arrays, bool compress = true, int level = 0);
 
 // Typed access with errors naming file and key.
 //   shape: expected sizes, -1 for any; empty = any shape.

@@ -54,4 +54,21 @@ INTERACT2AR_API std::vector<uint8_t> render_frame_rgb(const at::Tensor& joints, 
 INTERACT2AR_API void render_clip(const motion::MotionClip& clip, const std::filesystem::path& out,
                                  RenderOptions options);
 
+// A sheet of labelled frame strips: one strip of `frames` evenly spaced frames per motion, laid
+// out in `columns` columns, each strip with its own camera. For looking at many clips at once
+// (`data sheet`: one strip per action).
+struct INTERACT2AR_API SheetStrip {
+  at::Tensor motion;  // [T, P, 315]
+  std::string label;
+};
+struct INTERACT2AR_API StripSheetOptions {
+  int frames = 4;         // per strip
+  int columns = 4;        // strips per row
+  int frame_width = 150;
+  int frame_height = 150;
+  std::string title;
+};
+INTERACT2AR_API void render_strip_sheet(const std::vector<SheetStrip>& strips, const std::filesystem::path& out,
+                                        const StripSheetOptions& options);
+
 }  // namespace interact2ar::render

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "interact2ar/export.h"
+#include "interact2ar/synth/hand_shapes.h"
 #include "interact2ar/synth/rig.h"
 
 namespace interact2ar::synth {
@@ -37,6 +38,12 @@ INTERACT2AR_API Quat yaw_rotation(double yaw);
 
 // A standing pose at ground position (x, z) facing `yaw`, arms relaxed at the sides.
 INTERACT2AR_API Pose standing_pose(const Rig& rig, double x, double z, double yaw);
+
+// Puts one leg's ankle at `ankle` with the foot's world rotation `foot` (flat feet: a yaw). The
+// leg is first turned from the hip to the foot's heading and then solved by two-bone IK with
+// the knee bending that way, so a foot turned against the pelvis (mid-turn) rotates the leg at
+// the hip instead of twisting the ankle.
+INTERACT2AR_API void solve_leg(const Rig& rig, Pose& pose, Side side, const Vec3& ankle, const Quat& foot);
 
 // Frames (at `fps`) of a walk from (start_x, start_z, start_yaw) to (goal_x, goal_z), ending
 // facing `end_yaw`. The last frame stands with both feet planted. At least one frame.

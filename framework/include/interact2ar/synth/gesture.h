@@ -32,8 +32,13 @@ struct INTERACT2AR_API Reach {
   Vec3 oscillation_axis{0, 1, 0};                            // world direction of the oscillation
   double oscillation_amplitude = 0.0;                        // metres, while holding
   double oscillation_hz = 2.0;
+  // Where the elbow bends towards, from the shoulder in the body's axes (x towards the reaching
+  // side, y up, z forward): down, out and back by default; out and up to reach around a body.
+  Vec3 pole{0.5, -0.6, -0.2};
   HandShape shape_moving = hand_shape("relaxed");
   HandShape shape_contact = hand_shape("open");
+  // When set, the contact shape at time t (a gesture whose hand shape changes while held).
+  std::function<HandShape(double t)> shape_path;
 };
 
 // Applies `reach` to frames [0, poses.size()) sampled at `fps`; frames outside [start, end] are
