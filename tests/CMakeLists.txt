@@ -84,4 +84,13 @@ interact2ar_add_test(motion_tests
 
 interact2ar_add_test(render_tests SOURCES render/render_test.cc)
 
-interact2ar_add_test(synth_tests SOURCES synth/rig_test.cc synth/gait_test.cc synth/gesture_test.cc)
+interact2ar_add_test(synth_tests
+  SOURCES
+    synth/rig_test.cc
+    synth/gait_test.cc
+    synth/gesture_test.cc
+    synth/choreography_test.cc
+    synth/plausibility_test.cc
+    synth/actions_test.cc
+    synth/dataset_test.cc
+  LIBRARIES TBB::tbb)

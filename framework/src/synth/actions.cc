@@ -1045,7 +1045,7 @@ void kiss_on_cheek(Scene& s) {
 
 void help_up(Scene& s) {
   s.b = Track(s.rig, s.fps, 0.0, 0.0, 0.0);
-  const double stand_z = 1.05;
+  const double stand_z = 0.85;
   s.a = Track(s.rig, s.fps, s.uniform(-1.0, 1.0), stand_z + s.uniform(1.0, 2.0), kPi);
   s.a.walk_to(0.0, stand_z, kPi, s.gait_a);
   const double t0 = s.a.duration();
@@ -1053,11 +1053,12 @@ void help_up(Scene& s) {
   s.finish(t2 + 0.8);
   sit_on_floor(s.rig, s.b.frames(), s.fps, {-2, -1, t_rise, t2});
   lean(s.b.frames(), s.fps, {t_rise, t_rise + 0.5, t_rise + 0.7, t2}, 0.35);
-  lean(s.a.frames(), s.fps, {t0, t1, t_rise, t2}, 0.45);
+  lean(s.a.frames(), s.fps, {t0, t1, t_rise, t2}, 0.6);
   const World wa = s.snap(s.a), wb = s.snap(s.b);
-  // Hands clasp between them; the grip follows the reactor's shoulder as they rise.
+  // Hands clasp between them, nearer the one sitting; the grip rises with them.
   const Side hand = s.side, theirs = other(s.side);
-  const Target grip = midpoint(on(wa, s.fps, joint::shoulder(hand)), on(wb, s.fps, joint::shoulder(theirs)), {0, -0.2, 0});
+  const Target a_shoulder = on(wa, s.fps, joint::shoulder(hand)), b_shoulder = on(wb, s.fps, joint::shoulder(theirs));
+  const Target grip = [a_shoulder, b_shoulder](double t) { return a_shoulder(t) * 0.35 + b_shoulder(t) * 0.65 + Vec3{0, -0.1, 0}; };
   s.reach(s.a, make_reach(hand, {t0 - 0.2, t1, t2 - 0.3, t2 + 0.6}, grip, "grasp"));
   s.reach(s.b, make_reach(theirs, {t0, t1, t2 - 0.3, t2 + 0.6}, grip, "grasp"));
   s.words["hand"] = side_word(hand);

@@ -146,6 +146,22 @@ std::vector<int64_t> synth_sequence_groups(int64_t sequences, int64_t groups, ui
   return group;
 }
 
+std::vector<std::string> synth_sequence_ids(int64_t sequences, uint64_t seed) {
+  // Action round-robin, group shuffled, take = how many times that group did that action before.
+  const std::vector<int64_t> group_of = synth_sequence_groups(sequences, synth_group_count(sequences), seed);
+  std::vector<std::string> ids(static_cast<size_t>(sequences));
+  std::map<std::pair<int64_t, int64_t>, int64_t> takes;
+  for (int64_t i = 0; i < sequences; ++i) {
+    const int64_t g = group_of[static_cast<size_t>(i)], a = i % kSynthActions;
+    ids[static_cast<size_t>(i)] = synth_sequence_id(g, takes[{g, a}]++, a);
+  }
+  return ids;
+}
+
+uint64_t synth_sequence_seed(uint64_t seed, const std::string& id, int64_t attempt) {
+  return derive_seed(seed, attempt == 0 ? id : id + "#" + std::to_string(attempt));
+}
+
 std::string synth_sequence_id(int64_t group, int64_t take, int64_t action) {
   char id[96];
   std::snprintf(id, sizeof id, "G%03lldT%03lldA%03lldR%03lld", static_cast<long long>(group), static_cast<long long>(take),
@@ -176,16 +192,7 @@ SynthDatasetReport write_synthetic_interx(const SynthDatasetOptions& o) {
   const Rig rig;
   const int64_t groups = synth_group_count(N);
   const std::map<int64_t, std::string> group_split = synth_group_splits(groups, o.seed);
-  // Ids: action round-robin, group shuffled, take = how many times that group did that action.
-  const std::vector<int64_t> group_of = synth_sequence_groups(N, groups, o.seed);
-  std::vector<std::string> ids(static_cast<size_t>(N));
-  {
-    std::map<std::pair<int64_t, int64_t>, int64_t> takes;
-    for (int64_t i = 0; i < N; ++i) {
-      const int64_t g = group_of[static_cast<size_t>(i)], a = i % kSynthActions;
-      ids[static_cast<size_t>(i)] = synth_sequence_id(g, takes[{g, a}]++, a);
-    }
-  }
+  const std::vector<std::string> ids = synth_sequence_ids(N, o.seed);
 
   SynthDatasetReport report;
   report.sequences = N;
@@ -210,7 +217,7 @@ SynthDatasetReport write_synthetic_interx(const SynthDatasetOptions& o) {
         bool ok = false;
         std::string why;
         for (int64_t attempt = 0; attempt < o.max_attempts && !ok; ++attempt) {
-          seq = choreograph(rig, action, derive_seed(o.seed, attempt == 0 ? id : id + "#" + std::to_string(attempt)), kChoreographyFps);
+          seq = choreograph(rig, action, synth_sequence_seed(o.seed, id, attempt), kChoreographyFps);
           plausibility = measure_plausibility(rig, {seq.people[0], seq.people[1]}, kChoreographyFps);
           const std::vector<std::string> v = plausibility.violations(o.limits, seq.min_pelvis_distance);
           ok = v.empty();

@@ -68,7 +68,10 @@ void solve_leg(const Rig& rig, Pose& pose, Side side, const Vec3& ankle, const Q
   const WorldPose w = rig.forward(pose);
   // Pole ahead of and above the hip: the knee goes forward when standing and up when sitting
   // (the up part is along the leg, and so ignored, when the ankle is below the hip).
-  rig.solve_two_bone(pose, kHip[s], kKnee[s], kAnkle[s], ankle, w.position[hip] + yaw_rotation(yaw).rotate({0, 0, 1}) + Vec3{0, 1, 0});
+  // A narrow soft zone (0.8% of the leg): planted feet of a person standing nearly straight miss
+  // their spot by at most 2-3 mm, and a walk's stance never reaches it (gait.h).
+  rig.solve_two_bone(pose, kHip[s], kKnee[s], kAnkle[s], ankle, w.position[hip] + yaw_rotation(yaw).rotate({0, 0, 1}) + Vec3{0, 1, 0},
+                     0.008);
   const WorldPose after = rig.forward(pose);
   pose.local[ankle_j] = (after.rotation[knee].conjugate() * foot).normalized();
   // An ankle bends about 50 degrees at most: beyond that (sitting with the knees up) the heel

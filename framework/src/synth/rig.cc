@@ -97,7 +97,7 @@ WorldPose Rig::forward(const Pose& pose) const {
 }
 
 double Rig::solve_two_bone(Pose& pose, int64_t upper, int64_t middle, int64_t end, const Vec3& target,
-                           const Vec3& pole) const {
+                           const Vec3& pole, double softness) const {
   if (parent(middle) != upper || parent(end) != middle) {
     throw DataError("two-bone IK needs a parent chain upper -> middle -> end");
   }
@@ -112,9 +112,9 @@ double Rig::solve_two_bone(Pose& pose, int64_t upper, int64_t middle, int64_t en
   // Soft reach: over the last 3% of the chain's length the reached distance approaches full
   // extension exponentially instead of linearly. Hard IK snaps the middle joint there (its
   // offset grows like sqrt(L - d)): a visible knee pop when a foot comes within reach.
-  const double reach = l1 + l2, soft = 0.97 * reach;
+  const double reach = l1 + l2, soft = (1.0 - softness) * reach;
   double d = dist;
-  if (d > soft) d = soft + (reach - soft) * (1.0 - std::exp(-(d - soft) / (reach - soft)));
+  if (d > soft && softness > 0) d = soft + (reach - soft) * (1.0 - std::exp(-(d - soft) / (reach - soft)));
   d = std::clamp(d, std::abs(l1 - l2) + 1e-9, reach - 1e-9);
   const double cos_a = std::clamp((l1 * l1 + d * d - l2 * l2) / (2 * l1 * d), -1.0, 1.0);
   const double sin_a = std::sqrt(1 - cos_a * cos_a);

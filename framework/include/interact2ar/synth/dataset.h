@@ -54,6 +54,10 @@ struct INTERACT2AR_API SynthDatasetReport {
 // GgggTtttAaaaRrrr for a group (from 1), take (from 0) and action.
 INTERACT2AR_API std::string synth_sequence_id(int64_t group, int64_t take, int64_t action);
 INTERACT2AR_API int64_t synth_group_count(int64_t sequences);
+// The ids of a dataset of `sequences` sequences (index i has action i % 40), and the seed of a
+// sequence's attempt (0: first choreography; later ones after plausibility rejections).
+INTERACT2AR_API std::vector<std::string> synth_sequence_ids(int64_t sequences, uint64_t seed);
+INTERACT2AR_API uint64_t synth_sequence_seed(uint64_t seed, const std::string& id, int64_t attempt);
 // The group (1..groups) of each sequence: balanced, shuffled by `seed`.
 INTERACT2AR_API std::vector<int64_t> synth_sequence_groups(int64_t sequences, int64_t groups, uint64_t seed);
 // Groups of the val and test splits (the rest is train), drawn from `seed`.

@@ -72,8 +72,9 @@ class INTERACT2AR_API Rig {
   // elbow). Shortest-arc rotations: the bones do not twist. Reach is soft over the last 3% of
   // the chain's length (no snap at full extension), so targets there are missed by a few mm.
   // Returns the distance left between `end` and `target` (0 when within 97% of the reach).
+  // `softness` is that zone as a fraction of the chain's length (0: hard IK).
   double solve_two_bone(Pose& pose, int64_t upper, int64_t middle, int64_t end, const Vec3& target,
-                        const Vec3& pole) const;
+                        const Vec3& pole, double softness = 0.03) const;
 
   // Turns `joint` (by its local rotation) so that the world direction of its bone to `child`
   // points at `target` by the shortest arc.
