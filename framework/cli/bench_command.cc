@@ -5,6 +5,8 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
+#include <unistd.h>
+
 #include <iostream>
 
 #include "cli_util.h"
@@ -15,6 +17,9 @@
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
 #include "interact2ar/suggest.h"
+#include "interact2ar/synth/actions.h"
+#include "interact2ar/synth/dataset.h"
+#include "interact2ar/synth/plausibility.h"
 
 namespace interact2ar::cli {
 
@@ -127,13 +132,41 @@ void BM_DataLoadCached(benchmark::State& state) {
   state.counters["sequences"] = static_cast<double>(n);
 }
 
+// --- synth: the synthetic Inter-X generator (target: >= 50 sequences/s on 2 cores) ---
+
+// One sequence on one thread: choreography + plausibility, actions in turn.
+void BM_SynthChoreograph(benchmark::State& state) {
+  const synth::Rig rig;
+  int64_t i = 0;
+  for (auto _ : state) {
+    const synth::SynthSequence s = synth::choreograph(rig, i % synth::kSynthActions, static_cast<uint64_t>(i));
+    benchmark::DoNotOptimize(synth::measure_plausibility(rig, {s.people[0], s.people[1]}, 30).max_joint_speed);
+    ++i;
+  }
+  state.counters["seq/s"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The whole writer on every configured thread: 400 sequences to npz files (deflated) and texts.
+void BM_SynthWrite(benchmark::State& state) {
+  const std::string dir = "/tmp/interact2ar_bench_synth_" + std::to_string(::getpid());
+  synth::SynthDatasetOptions o;
+  o.out = dir;
+  o.preset = "custom";
+  o.sequences = state.range(0);
+  for (auto _ : state) benchmark::DoNotOptimize(synth::write_synthetic_interx(o).sequences);
+  std::filesystem::remove_all(dir);
+  state.counters["seq/s"] = benchmark::Counter(static_cast<double>(o.sequences), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 
 int bench_command(const GlobalOptions&, const Args& args) {
-  const std::vector<std::string> suites = {"fk", "data"};
+  const std::vector<std::string> suites = {"fk", "data", "synth"};
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::cout << "usage: interact2ar bench <suite> [--benchmark_* flags]\nsuites: fk (forward kinematics, 256 x 60 "
-                 "frames x 2 persons)\n";
+    std::cout << "usage: interact2ar bench <suite> [--benchmark_* flags]\nsuites:\n"
+                 "  fk     forward kinematics, 256 x 60 frames x 2 persons\n"
+                 "  data   Inter-X loading, cold and cached [--sequences=N --dir=D]\n"
+                 "  synth  the synthetic Inter-X generator: one sequence, and 400 written to disk\n";
     return args.empty() ? 2 : 0;
   }
   const std::string suite = args[0];
@@ -143,6 +176,9 @@ int bench_command(const GlobalOptions&, const Args& args) {
   } else if (suite == "data") {
     benchmark::RegisterBenchmark("data/load_cold", BM_DataLoadCold)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
     benchmark::RegisterBenchmark("data/load_cached", BM_DataLoadCached)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
+  } else if (suite == "synth") {
+    benchmark::RegisterBenchmark("synth/choreograph+check/1thread", BM_SynthChoreograph)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("synth/write", BM_SynthWrite)->Arg(400)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
   } else {
     throw UsageError("bench: unknown suite '" + suite + "'" + did_you_mean(suite, suites));
   }

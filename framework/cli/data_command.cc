@@ -267,6 +267,7 @@ int sheet_command(const Args& args) {
       ("split", po::value<std::string>(&split)->default_value("all"), "all, train, val or test")
       ("frames", po::value<int>(&o.frames)->default_value(4), "frames per strip")
       ("columns", po::value<int>(&o.columns)->default_value(4), "strips per row")
+      ("title", po::value<std::string>(&o.title), "title line (default: the dataset folder)")
       ("set", po::value<std::vector<std::string>>(&sets)->composing(), "dataset option key=value (repeatable)");
   po::variables_map vm;
   if (!parse_command("data sheet", "data sheet <root> --out sheet.png [--split S] [--frames N] [--columns N]", args, options,
@@ -293,7 +294,7 @@ int sheet_command(const Args& args) {
     strips.push_back({seq->motion, "A" + std::string(action < 10 ? "00" : "0") + std::to_string(action) + " " +
                                        ds.actions[static_cast<size_t>(action)] + "  (" + seq->id + ")"});
   }
-  o.title = "one sequence per action: " + root;
+  if (o.title.empty()) o.title = "one sequence per action: " + root;
   render::render_strip_sheet(strips, out, o);
   std::cout << "wrote " << out << " (" << strips.size() << " actions)\n";
   return 0;

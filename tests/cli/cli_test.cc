@@ -212,6 +212,39 @@ TEST(Cli, DataInspectReportsCountsLengthsAndProblems) {
   expect_one_line_error(run_cli({"data", "inspect", root.string(), "--set", "min_frame=3"}), 3, "did you mean 'min_frames'");
 }
 
+TEST(Cli, DataSynthStatsAndSheet) {
+  TempDir dir;
+  const std::string root = (dir.path() / "synth").string(), cache = "cache_dir=" + (dir.path() / "cache").string();
+  const CliResult w = run_cli({"data", "synth", "--out", root, "--preset", "custom", "--sequences", "40", "--seed", "5"},
+                              "INTERACT2AR_PROGRESS=plain");
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.out.find("wrote 40 sequences (20 groups"), std::string::npos) << w.out;
+  EXPECT_NE(w.err.find("synth 40/40"), std::string::npos) << "progress: " << w.err;
+
+  const CliResult s = run_cli({"data", "stats", root, "--set", cache, "--json", (dir.path() / "stats.json").string()});
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_NE(s.out.find("problems: none"), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("sequences failing the plausibility limits: 0 of 40"), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("descriptions per sequence: 3.00"), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("Rock-paper-scissors"), std::string::npos) << s.out;
+  EXPECT_EQ(read_json_file(dir.path() / "stats.json").at("sequences").size(), 40u);
+
+  const std::string png = (dir.path() / "sheet.png").string();
+  const CliResult p = run_cli({"data", "sheet", root, "--out", png, "--set", cache, "--columns", "5"});
+  ASSERT_EQ(p.code, 0) << p.err;
+  EXPECT_NE(p.out.find("(40 actions)"), std::string::npos) << p.out;
+  EXPECT_EQ(read_text_file(png).substr(1, 3), "PNG");
+
+  expect_one_line_error(run_cli({"data", "synth"}), 2, "--out");
+  expect_one_line_error(run_cli({"data", "synth", "--out", root, "--preset", "quickstrat"}), 2, "did you mean 'quickstart'");
+  expect_one_line_error(run_cli({"data", "synth", "--out", root, "--preset", "custom"}), 2, "needs --sequences");
+  dir.write("mine/keep.txt", "mine");
+  expect_one_line_error(run_cli({"data", "synth", "--out", (dir.path() / "mine").string(), "--sequences", "2"}), 6, "holds no synthetic dataset");
+  EXPECT_EQ(read_text_file(dir.path() / "mine/keep.txt"), "mine");
+  expect_one_line_error(run_cli({"data", "shet", root}), 2, "did you mean 'sheet'");
+  expect_one_line_error(run_cli({"data", "sheet", root, "--out", (dir.path() / "x.jpg").string(), "--set", cache}), 2, ".png");
+}
+
 TEST(Cli, ExportAndRenderAnInterXSequence) {
   TempDir dir;
   const auto root = dir.path() / "interx";

@@ -268,6 +268,7 @@ void render_strip_sheet(const std::vector<SheetStrip>& strips, const fs::path& o
   if (out.extension() != ".png") throw UsageError("sheet: output must end in .png, got '" + out.string() + "'");
   if (strips.empty()) throw DataError("sheet: nothing to draw");
   if (o.frames < 1 || o.columns < 1 || o.frame_width < 32 || o.frame_height < 32) throw UsageError("sheet: bad layout");
+  if (!(0 <= o.from && o.from <= o.to && o.to <= 1)) throw UsageError("sheet: frames must come from within the clip (0 <= from <= to <= 1)");
   const int label_h = 20, title_h = o.title.empty() ? 0 : 34, gap = 6;
   const int strip_w = o.frames * o.frame_width, cell_w = strip_w + gap, cell_h = label_h + o.frame_height + gap;
   const int columns = std::min<int>(o.columns, static_cast<int>(strips.size()));
@@ -291,7 +292,8 @@ void render_strip_sheet(const std::vector<SheetStrip>& strips, const fs::path& o
     draw_text(cr.get(), x0 + 2, y0 + 15, strips[k].label, 13);
     const Camera cam = fit_camera(joints, o.frame_width, o.frame_height);
     for (int i = 0; i < o.frames; ++i) {
-      const int64_t f = o.frames == 1 ? 0 : static_cast<int64_t>(std::llround(static_cast<double>(i) * static_cast<double>(T - 1) / (o.frames - 1)));
+      const double u = o.frames == 1 ? 0.5 * (o.from + o.to) : o.from + (o.to - o.from) * i / (o.frames - 1);
+      const int64_t f = std::clamp<int64_t>(std::llround(u * static_cast<double>(T - 1)), 0, T - 1);
       draw_frame(cr.get(), joints[f], cam, o.frame_width - 2, o.frame_height - 2, x0 + i * o.frame_width + 1, y0 + label_h, "", "");
     }
   }

@@ -155,7 +155,7 @@ double standard_approach(Scene& s, double stop, double p_walk = 0.7) {
 double maybe_walk_away(Scene& s, double t, double p = 0.3) {
   s.finish(t);
   s.words["end"] = "";
-  if (t > 6.5 || !s.chance(p)) return t;
+  if (t > 6.0 || !s.chance(p)) return t;  // a turn and a walk take 2-4 s: stay within 10 s
   const double away = heading_towards(s.b.x(), s.b.z(), s.a.x(), s.a.z()) + s.uniform(-0.5, 0.5);
   const double len = s.uniform(1.0, 1.8);
   s.a.walk_to(s.a.x() + std::sin(away) * len, s.a.z() + std::cos(away) * len, away, s.gait_a);
@@ -678,7 +678,7 @@ void rock_paper_scissors(Scene& s) {
   s.words["ga"] = names[static_cast<size_t>(ga)];
   s.words["gb"] = names[static_cast<size_t>(gb)];
   const int outcome = (ga - gb + 3) % 3;  // 1: a wins
-  s.words["result"] = outcome == 0 ? "it is a tie" : outcome == 1 ? "{a} wins" : "{b} wins";
+  s.words["result"] = outcome == 0 ? "it is a tie, both showing {ga}" : outcome == 1 ? "{a} wins with {ga}" : "{b} wins with {gb}";
   s.params["gestures"] = {names[static_cast<size_t>(ga)], names[static_cast<size_t>(gb)]};
   s.templates = {"{a} and {b} play rock paper scissors; {a} shows {ga} and {b} shows {gb}.",
                  "two people play rock paper scissors and {result}.", "{a} plays {ga} against {b}'s {gb} in rock paper scissors."};
@@ -686,8 +686,8 @@ void rock_paper_scissors(Scene& s) {
 
 void dance(Scene& s) {
   const double t0 = standard_approach(s, s.uniform(0.6, 0.7), 0.4);
-  const int beats = s.integer(3, 6);
   const double hz = s.uniform(0.6, 0.9) * s.tempo;
+  const int beats = std::min(s.integer(3, 6), std::max(2, static_cast<int>((8.5 - t0) * hz)));
   const double t1 = t0 + 0.6, t2 = t1 + beats / hz, t3 = t2 + 0.6;
   s.finish(t3 + 0.3);
   const double amp = s.uniform(0.05, 0.09);
@@ -1203,6 +1203,10 @@ void place(std::vector<Pose>& poses, const Rig& rig, double yaw, double x, doubl
 
 }  // namespace
 
+namespace {
+SynthSequence choreograph_once(const Rig& rig, int64_t action, uint64_t seed, double fps);
+}  // namespace
+
 double synth_min_pelvis_distance(int64_t action) {
   switch (action) {
     case 0: case 18: case 34: return 0.25;  // hug, whisper, kiss on cheek
@@ -1217,6 +1221,22 @@ SynthSequence choreograph(const Rig& rig, int64_t action, uint64_t seed, double 
   if (action < 0 || action >= kSynthActions) {
     throw DataError("synthetic action " + std::to_string(action) + " is not in 0.." + std::to_string(kSynthActions - 1));
   }
+  // Sequences are 2-10 s: a draw whose choreography runs longer is drawn again (from a seed
+  // derived from this one) rather than cut, which could cut off what the text describes.
+  for (uint64_t redraw = 0;; ++redraw) {
+    SynthSequence out = choreograph_once(rig, action, redraw == 0 ? seed : seed ^ (0x9E3779B97F4A7C15ull * redraw), fps);
+    if (out.people[0].size() <= static_cast<size_t>(std::llround(10.0 * fps)) || redraw == 20) {
+      if (out.people[0].size() > static_cast<size_t>(std::llround(10.0 * fps))) {
+        for (auto& p : out.people) p.resize(static_cast<size_t>(std::llround(10.0 * fps)));
+      }
+      return out;
+    }
+  }
+}
+
+namespace {
+
+SynthSequence choreograph_once(const Rig& rig, int64_t action, uint64_t seed, double fps) {
   Scene s(rig, fps, seed);
   s.side = s.chance(0.7) ? Side::kRight : Side::kLeft;
   s.reps = s.integer(1, 3);
@@ -1231,9 +1251,8 @@ SynthSequence choreograph(const Rig& rig, int64_t action, uint64_t seed, double 
   s.b.hold(s.a.duration());
   kActions[action](s);
   // Equal lengths (the last frames held as they are: layers may still be on), at least 2 s
-  // (about Inter-X's shortest), at most 10 s.
-  const size_t frames = std::min(std::max({s.a.size(), s.b.size(), static_cast<size_t>(std::llround(2.0 * fps)) + 1}),
-                                 static_cast<size_t>(std::llround(10.0 * fps)));
+  // (about Inter-X's shortest).
+  const size_t frames = std::max({s.a.size(), s.b.size(), static_cast<size_t>(std::llround(2.0 * fps)) + 1});
   for (Track* t : {&s.a, &s.b}) t->frames().resize(frames, t->frames().back());
 
   SynthSequence out;
@@ -1251,16 +1270,24 @@ SynthSequence choreograph(const Rig& rig, int64_t action, uint64_t seed, double 
     place(people[p], rig, yaw, x, z);
     out.people[static_cast<size_t>(p)] = std::move(people[p]);
   }
-  // Texts: a neutral pair of names, the ordinal one (which says who initiates), and a third.
+  // Texts: the three templates in a random order, one of them with the ordinal names (which say
+  // who initiates: P1 is "the first person"), the other two with neutral names drawn at random.
   const std::string first = actor_first ? "the first person" : "the second person";
   const std::string second = actor_first ? "the second person" : "the first person";
-  const std::vector<std::pair<std::string, std::string>> names = {
-      {"one person", "the other person"}, {first, second}, {s.pick<std::string>({"a person", "someone"}), s.pick<std::string>({"another person", "their partner"})}};
+  const std::vector<std::pair<std::string, std::string>> neutral = {
+      {"one person", "the other person"}, {"a person", "another person"}, {"someone", "their partner"},
+      {"one of them", "the other"}, {"a person", "the other person"}, {"one person", "their partner"}};
+  std::vector<size_t> order = {0, 1, 2};
+  std::shuffle(order.begin(), order.end(), s.rng);
+  const size_t ordinal = static_cast<size_t>(s.integer(0, 2));
+  const size_t n1 = static_cast<size_t>(s.integer(0, static_cast<int>(neutral.size()) - 1));
+  const size_t n2 = (n1 + 1 + static_cast<size_t>(s.integer(0, static_cast<int>(neutral.size()) - 2))) % neutral.size();
   for (size_t k = 0; k < 3; ++k) {
     std::map<std::string, std::string> w = s.words;
-    w["a"] = names[k].first;
-    w["b"] = names[k].second;
-    out.texts.push_back(fill(s.templates.at(k), w));
+    const auto& names = k == ordinal ? std::pair<std::string, std::string>{first, second} : neutral[k == 0 || (k == 1 && ordinal == 0) ? n1 : n2];
+    w["a"] = names.first;
+    w["b"] = names.second;
+    out.texts.push_back(fill(s.templates.at(order[k]), w));
   }
   s.params["actor"] = actor_first ? "P1" : "P2";
   s.params["side"] = side_word(s.side);
@@ -1269,5 +1296,7 @@ SynthSequence choreograph(const Rig& rig, int64_t action, uint64_t seed, double 
   out.parameters = s.params;
   return out;
 }
+
+}  // namespace
 
 }  // namespace interact2ar::synth

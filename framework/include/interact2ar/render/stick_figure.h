@@ -66,6 +66,9 @@ struct INTERACT2AR_API StripSheetOptions {
   int columns = 4;        // strips per row
   int frame_width = 150;
   int frame_height = 150;
+  // Frames are spread evenly over this part of each clip: the first and last moments of a clip
+  // are usually people standing, not the interaction.
+  double from = 0.12, to = 0.88;
   std::string title;
 };
 INTERACT2AR_API void render_strip_sheet(const std::vector<SheetStrip>& strips, const std::filesystem::path& out,
