@@ -21,6 +21,8 @@ add_library(interact2ar_framework SHARED
   src/synth/gesture.cc
   src/synth/hand_shapes.cc
   src/synth/rig.cc
+  src/text/glove.cc
+  src/text/tokenizer.cc
   src/seed.cc
   src/suggest.cc
   src/threads.cc
@@ -69,6 +71,7 @@ add_executable(interact2ar
   cli/memory_command.cc
   cli/plugins_command.cc
   cli/run_command.cc
+  cli/text_command.cc
 )
 target_link_libraries(interact2ar PRIVATE ${INTERACT2AR_MALLOC_LIBS} interact2ar::framework Boost::program_options benchmark::benchmark TBB::tbb)
 target_compile_definitions(interact2ar PRIVATE INTERACT2AR_VERSION="${PROJECT_VERSION}")

@@ -94,3 +94,5 @@ interact2ar_add_test(synth_tests
     synth/actions_test.cc
     synth/dataset_test.cc
   LIBRARIES TBB::tbb)
+
+interact2ar_add_test(text_tests SOURCES text/text_test.cc)

@@ -20,6 +20,7 @@ int memory_command(const GlobalOptions& global, const Args& args);
 int run_command(const GlobalOptions& global, const Args& args);
 int bench_command(const GlobalOptions& global, const Args& args);
 int data_command(const GlobalOptions& global, const Args& args);
+int text_command(const GlobalOptions& global, const Args& args);
 int export_command(const GlobalOptions& global, const Args& args);
 int render_command(const GlobalOptions& global, const Args& args);
 int new_plugin_command(const GlobalOptions& global, const Args& args);

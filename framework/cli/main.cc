@@ -28,11 +28,12 @@ const CommandInfo kCommands[] = {
     {"plugins", "list plugins, or show one plugin's options (plugins show <id>)", cli::plugins_command},
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
-    {"data", "inspect a dataset folder (data inspect <root>)", cli::data_command},
+    {"data", "datasets: data inspect | synth | stats | sheet", cli::data_command},
+    {"text", "word vectors and tokens: text build-cache | tokenize", cli::text_command},
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
     {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},
-    {"bench", "speed benchmarks (bench fk | data)", cli::bench_command},
+    {"bench", "speed benchmarks (bench fk | data | synth)", cli::bench_command},
 };
 
 void print_usage(const po::options_description& global) {

@@ -102,7 +102,7 @@ TEST(Cli, MemoryInspectPrintsTheChosenFrames) {
 }
 
 TEST(Cli, EveryCommandHasHelpEvenWithRequiredOptions) {
-  for (const char* command : {"plugins", "memory", "run", "data", "export", "render", "bench"}) {
+  for (const char* command : {"plugins", "memory", "run", "data", "text", "export", "render", "bench"}) {
     const CliResult r = run_cli({command, "--help"});
     EXPECT_EQ(r.code, 0) << command << ": " << r.err;
     EXPECT_NE(r.out.find("usage: interact2ar"), std::string::npos) << command << ": " << r.out;
@@ -243,6 +243,25 @@ TEST(Cli, DataSynthStatsAndSheet) {
   EXPECT_EQ(read_text_file(dir.path() / "mine/keep.txt"), "mine");
   expect_one_line_error(run_cli({"data", "shet", root}), 2, "did you mean 'sheet'");
   expect_one_line_error(run_cli({"data", "sheet", root, "--out", (dir.path() / "x.jpg").string(), "--set", cache}), 2, ".png");
+}
+
+TEST(Cli, TextBuildCacheAndTokenize) {
+  TempDir dir;
+  // A two-dimensional package in the npm file's layout.
+  const auto json = dir.write("wink.json",
+                              R"({"precision":8,"dimensions":2,"size":3,"words":["two","people","an"],)"
+                              R"("vectors":{"two":[0.5,1,1.1,0],"people":[2,3,3.6,1],"an":[4,5,6.4,2]},"unkVector":[0,0,-1]})");
+  const std::string cache = (dir.path() / "glove.bin").string();
+  const CliResult b = run_cli({"text", "build-cache", "--json", json.string(), "--out", cache});
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_NE(b.out.find("3 words"), std::string::npos) << b.out;
+  const CliResult t = run_cli({"text", "tokenize", "Two people hug, a lot", "--cache", cache});
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("two\t0\npeople\t1\nhug\t3\t(unknown)\n,\t3\t(unknown)\na\t2\n"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("6 tokens, 3 unknown"), std::string::npos) << t.out;
+  expect_one_line_error(run_cli({"text", "tokenize", "hi", "--cache", (dir.path() / "none.bin").string()}), 5, "scripts/setup.sh");
+  expect_one_line_error(run_cli({"text", "build-cache", "--json", (dir.path() / "none.json").string(), "--out", cache}), 6, "cannot open");
+  expect_one_line_error(run_cli({"text", "tokenise"}), 2, "did you mean 'tokenize'");
 }
 
 TEST(Cli, ExportAndRenderAnInterXSequence) {

@@ -114,7 +114,10 @@ Reach keyed_reach(Side side, const std::vector<Key>& keys, double lead, double t
 }
 
 std::string side_word(Side s) { return s == Side::kLeft ? "left" : "right"; }
-std::string times_word(int n) { return n == 1 ? "once" : n == 2 ? "twice" : n == 3 ? "three times" : std::to_string(n) + " times"; }
+std::string times_word(int n) {
+  static const char* words[] = {"no times", "once", "twice", "three times", "four times", "five times", "six times"};
+  return n >= 0 && n <= 6 ? words[n] : std::to_string(n) + " times";
+}
 
 // The reactor turns to face the actor if it does not already (the reactor's yaw is jittered).
 void face_partner(Scene& s, Track& who, const Track& partner) {
@@ -1276,7 +1279,7 @@ SynthSequence choreograph_once(const Rig& rig, int64_t action, uint64_t seed, do
   const std::string second = actor_first ? "the second person" : "the first person";
   const std::vector<std::pair<std::string, std::string>> neutral = {
       {"one person", "the other person"}, {"a person", "another person"}, {"someone", "their partner"},
-      {"one of them", "the other"}, {"a person", "the other person"}, {"one person", "their partner"}};
+      {"someone", "the other person"}, {"a person", "the other person"}, {"one person", "their partner"}};
   std::vector<size_t> order = {0, 1, 2};
   std::shuffle(order.begin(), order.end(), s.rng);
   const size_t ordinal = static_cast<size_t>(s.integer(0, 2));
