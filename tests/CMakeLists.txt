@@ -96,3 +96,5 @@ interact2ar_add_test(synth_tests
   LIBRARIES TBB::tbb)
 
 interact2ar_add_test(text_tests SOURCES text/text_test.cc)
+
+interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc)
