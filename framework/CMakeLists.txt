@@ -1,6 +1,7 @@
 # libinteract2ar_framework.so: the stable core every plugin and the CLI link against.
 add_library(interact2ar_framework SHARED
   src/component.cc
+  src/denoiser.cc
   src/diffusion/diffusion.cc
   src/errors.cc
   src/experiment.cc

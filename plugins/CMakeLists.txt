@@ -1,3 +1,4 @@
 # Every plugin family has a folder; every plugin a folder of its own with its README.
 add_custom_target(interact2ar_plugins)
 add_subdirectory(memories)
+add_subdirectory(denoisers)

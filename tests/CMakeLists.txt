@@ -98,3 +98,10 @@ interact2ar_add_test(synth_tests
 interact2ar_add_test(text_tests SOURCES text/text_test.cc)
 
 interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc)
+
+interact2ar_add_test(denoiser_plugin_tests
+  SOURCES plugins/denoisers/denoiser_test.cc
+  DEFINITIONS
+    DENOISER_INTERGEN_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_intergen>"
+    DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>")
+add_dependencies(denoiser_plugin_tests interact2ar_plugins)

@@ -1,0 +1,55 @@
+// Denoisers: networks that predict the clean motion x0 from a noised one (diffusion/diffusion.h).
+//
+// A denoiser sees a batch of windows of P >= 2 people, each person a stream of frames of the
+// 315-value representation (normalised with the dataset's statistics), the diffusion step, a
+// condition vector (the pooled text features) that is dropped where keep_condition is false
+// (classifier-free guidance), padding masks for variable lengths, and optionally a prefix of
+// clean memory frames with their time offsets before the window (autoregressive generation,
+// memory_strategy.h). It returns the predicted x0 of the window frames.
+//
+// The interface keeps torch out of this header: the network itself is reached through module()
+// (a torch::nn::Module, for parameters, train/eval and saving), which only code that trains or
+// saves needs to include <torch/torch.h> for.
+#pragma once
+
+#include <cstdint>
+
+#include <ATen/core/Tensor.h>
+
+#include "interact2ar/component.h"
+#include "interact2ar/export.h"
+
+namespace torch::nn {
+class Module;
+}
+
+namespace interact2ar {
+
+struct INTERACT2AR_API DenoiserInput {
+  at::Tensor x_t;             // [B, T, P, D] float, noised motion
+  at::Tensor timesteps;       // [B] int64, diffusion steps
+  at::Tensor condition;       // [B, C] float, pooled text features
+  at::Tensor keep_condition;  // [B] bool; false: condition dropped (the unconditional pass). Undefined: all kept
+  at::Tensor frame_valid;     // [B, T] bool; undefined: every frame valid
+  // Clean memory frames before the window, all undefined when there is no memory.
+  at::Tensor memory;          // [B, M, P, D] float
+  at::Tensor memory_offsets;  // [B, M] int64, frame index - window start (< 0)
+  at::Tensor memory_valid;    // [B, M] bool
+};
+
+// Throws DataError naming the first tensor with a wrong shape, dtype or device.
+INTERACT2AR_API void check_denoiser_input(const DenoiserInput& input, int64_t features, int64_t condition_dims);
+
+class INTERACT2AR_API Denoiser : public Component {
+ public:
+  static constexpr PluginKind kind = PluginKind::kDenoiser;
+  ~Denoiser() override;
+
+  // Predicted x0 [B, T, P, D] for the window frames.
+  virtual at::Tensor forward(const DenoiserInput& input) = 0;
+  virtual torch::nn::Module& module() = 0;
+  virtual int64_t features() const = 0;        // D, 315
+  virtual int64_t condition_dims() const = 0;  // C
+};
+
+}  // namespace interact2ar

@@ -1,0 +1,76 @@
+#include "multihead_denoiser.h"
+
+#include "../cooperative/cooperative.h"
+#include "interact2ar/motion/representation.h"
+
+namespace interact2ar::plugins {
+
+using namespace cooperative;
+
+namespace {
+StackOptions to_stack(const MultiHeadDenoiser::Stack& s) { return {s.blocks, s.heads, s.latent, s.ff}; }
+MultiHeadDenoiser::Stack from_stack(const StackOptions& s) { return {s.blocks, s.heads, s.latent, s.ff}; }
+}  // namespace
+
+MultiHeadDenoiser::Options MultiHeadDenoiser::Options::read(OptionReader& r) {
+  Options o;
+  o.preset = r.choice("preset", o.preset, {"small", "paper"}, "sizes to start from: small (trains on 2 cores) or paper");
+  if (o.preset == "paper") {
+    o.encoder = {4, 8, 512, 1024};
+    o.trajectory = {4, 4, 256, 512};
+    o.body = {8, 8, 512, 1024};
+    o.hands = {8, 8, 512, 1024};
+  }
+  o.encoder = from_stack(StackOptions::read(r, "encoder_", to_stack(o.encoder), "encoder"));
+  o.trajectory = from_stack(StackOptions::read(r, "trajectory_", to_stack(o.trajectory), "trajectory head"));
+  o.body = from_stack(StackOptions::read(r, "body_", to_stack(o.body), "body head"));
+  o.hands = from_stack(StackOptions::read(r, "hands_", to_stack(o.hands), "hands head"));
+  o.dropout = r.get<double>("dropout", o.dropout, "dropout in attention and feed-forward layers", Bounds::in_range(0.0, 0.9));
+  o.condition_dims = r.get<int64_t>("condition_dims", o.condition_dims, "width of the text condition vector (the text encoder's output)", Bounds::in_range(1, 8192));
+  return o;
+}
+
+struct MultiHeadDenoiser::Network : torch::nn::Module {
+  struct Head {
+    torch::nn::Linear in{nullptr};
+    CooperativeStack stack{nullptr};
+    OutputHead out{nullptr};
+  };
+  explicit Network(const Options& o) {
+    const int64_t e = o.encoder.latent;
+    tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, e, o.condition_dims));
+    encoder = register_module("encoder", CooperativeStack(to_stack(o.encoder), e, o.dropout));
+    const std::pair<const char*, std::pair<Stack, int64_t>> parts[] = {
+        {"trajectory", {o.trajectory, motion::kTrajectorySize}}, {"body", {o.body, motion::kBodySize}}, {"hands", {o.hands, motion::kHandsSize}}};
+    for (const auto& [name, spec] : parts) {
+      Head h;
+      h.in = register_module(std::string(name) + "_in", torch::nn::Linear(e, spec.first.latent));
+      h.stack = register_module(std::string(name) + "_stack", CooperativeStack(to_stack(spec.first), e, o.dropout));
+      h.out = register_module(std::string(name) + "_out", OutputHead(spec.first.latent, e, spec.second));
+      heads.push_back(h);
+    }
+  }
+  Tokenizer tokenizer{nullptr};
+  CooperativeStack encoder{nullptr};
+  std::vector<Head> heads;
+};
+
+MultiHeadDenoiser::MultiHeadDenoiser(const Options& o) : options_(o), network_(std::make_unique<Network>(o)) {}
+MultiHeadDenoiser::~MultiHeadDenoiser() = default;
+
+at::Tensor MultiHeadDenoiser::forward(const DenoiserInput& in) {
+  check_denoiser_input(in, motion::kFeatures, options_.condition_dims);
+  const TokenizerImpl::Tokens tokens = network_->tokenizer->forward(in);
+  const torch::Tensor latent = network_->encoder->forward(tokens.h, tokens.embedding, tokens.valid);
+  std::vector<torch::Tensor> parts;
+  for (auto& head : network_->heads) {
+    const torch::Tensor h = head.stack->forward(head.in(latent), tokens.embedding, tokens.valid);
+    parts.push_back(head.out->forward(h, tokens.embedding, in.x_t.size(1)));
+  }
+  return torch::cat(parts, -1);  // trajectory | body | hands = the representation's order
+}
+
+torch::nn::Module& MultiHeadDenoiser::module() { return *network_; }
+int64_t MultiHeadDenoiser::features() const { return motion::kFeatures; }
+
+}  // namespace interact2ar::plugins
