@@ -3,6 +3,7 @@ add_library(interact2ar_framework SHARED
   src/component.cc
   src/denoiser.cc
   src/diffusion/diffusion.cc
+  src/diffusion/losses.cc
   src/errors.cc
   src/experiment.cc
   src/experiment_runner.cc

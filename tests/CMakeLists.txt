@@ -97,7 +97,7 @@ interact2ar_add_test(synth_tests
 
 interact2ar_add_test(text_tests SOURCES text/text_test.cc)
 
-interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc)
+interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc diffusion/losses_test.cc)
 
 interact2ar_add_test(denoiser_plugin_tests
   SOURCES plugins/denoisers/denoiser_test.cc

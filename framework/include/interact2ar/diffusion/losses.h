@@ -1,0 +1,48 @@
+// The training losses of the diffusion model, on the denoiser's x0 prediction:
+//
+//   L = w_repr  * mean |x̂ - x|^2                    the representation (normalised units)
+//     + w_root  * mean |φ̂ - φ|^2                    root orientation 6D
+//     + w_joint * mean |FK(x̂) - FK(x)|^2            global joint positions (metres)
+//     + w_vel   * mean |Δ FK(x̂) - Δ FK(x)|^2        joint velocities (per frame)
+//     + w_foot  * mean |Δ FK(x̂)_feet|^2 on contact  predicted foot velocity where the ground
+//                                                  truth foot is in contact (low and slow)
+//     + w_dist  * mean |D̂ - D|^2 on close pairs     pairwise distances between the joints of
+//                                                  different people, only where the ground
+//                                                  truth pair is closer than a threshold
+//
+// Defaults: 1.0, 0.1, 1.0, 1.0, 1.0, 0.5 (issue 5). FK and the root orientation use the
+// de-normalised motion (x * std + mean). Padding frames are masked out of every term (a velocity
+// needs both of its frames valid). Each term is reported on its own, unweighted.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include <ATen/core/Tensor.h>
+
+#include "interact2ar/export.h"
+#include "interact2ar/options.h"
+
+namespace interact2ar::diffusion {
+
+struct INTERACT2AR_API LossOptions {
+  double repr = 1.0, root_orientation = 0.1, joints = 1.0, velocity = 1.0, foot_contact = 1.0, distance_map = 0.5;
+  double contact_height = 0.05;    // m: a foot joint this close to the floor (y = 0) ...
+  double contact_speed = 0.2;      // m/s: ... and slower than this is in contact
+  double distance_threshold = 0.5; // m: joint pairs of two people closer than this in the ground truth
+  double fps = 30.0;               // frame rate, for the contact speed threshold
+
+  static LossOptions read(OptionReader& reader);
+};
+
+struct INTERACT2AR_API LossTerms {
+  at::Tensor total;                       // weighted sum, a scalar with gradient
+  std::map<std::string, at::Tensor> terms; // "repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map"
+};
+
+// predicted, target: [B, T, P, 315] normalised; mean, std: [315]; frame_valid: [B, T] bool or
+// undefined (all valid). Needs T >= 2 for the velocity terms (they are 0 otherwise).
+INTERACT2AR_API LossTerms diffusion_losses(const at::Tensor& predicted, const at::Tensor& target, const at::Tensor& mean,
+                                           const at::Tensor& std, const at::Tensor& frame_valid, const LossOptions& options);
+
+}  // namespace interact2ar::diffusion

@@ -1,0 +1,109 @@
+#include "interact2ar/diffusion/losses.h"
+
+#include <ATen/ATen.h>
+
+#include "interact2ar/errors.h"
+#include "interact2ar/motion/kinematics.h"
+#include "interact2ar/motion/representation.h"
+
+namespace interact2ar::diffusion {
+
+namespace {
+
+// Mean of `values` over the elements where `mask` (broadcastable) is true; 0 when none is.
+at::Tensor masked_mean(const at::Tensor& values, const at::Tensor& mask) {
+  const at::Tensor m = mask.to(values.scalar_type()).expand_as(values);
+  return (values * m).sum() / m.sum().clamp_min(1.0);
+}
+
+constexpr int64_t kFeet[4] = {7, 8, 10, 11};  // ankles and toes
+
+}  // namespace
+
+LossOptions LossOptions::read(OptionReader& r) {
+  LossOptions o;
+  const Bounds weight = Bounds::at_least(0);
+  o.repr = r.get<double>("repr", o.repr, "weight of the L2 loss on the representation", weight);
+  o.root_orientation = r.get<double>("root_orientation", o.root_orientation, "weight of the root orientation (6D) loss", weight);
+  o.joints = r.get<double>("joints", o.joints, "weight of the FK joint position loss", weight);
+  o.velocity = r.get<double>("velocity", o.velocity, "weight of the joint velocity loss", weight);
+  o.foot_contact = r.get<double>("foot_contact", o.foot_contact, "weight of the foot velocity loss on ground-truth contact frames", weight);
+  o.distance_map = r.get<double>("distance_map", o.distance_map, "weight of the loss on distances between the people's joints", weight);
+  o.contact_height = r.get<double>("contact_height", o.contact_height, "metres: a foot this close to the floor may be in contact", Bounds::greater_than(0));
+  o.contact_speed = r.get<double>("contact_speed", o.contact_speed, "m/s: a low foot slower than this is in contact", Bounds::greater_than(0));
+  o.distance_threshold = r.get<double>("distance_threshold", o.distance_threshold, "metres: distance-map pairs closer than this in the ground truth count", Bounds::greater_than(0));
+  o.fps = r.get<double>("fps", o.fps, "frame rate of the motion", Bounds::greater_than(0));
+  return o;
+}
+
+LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, const at::Tensor& mean, const at::Tensor& std,
+                           const at::Tensor& frame_valid, const LossOptions& o) {
+  if (pred.sizes() != target.sizes() || pred.dim() != 4 || pred.size(3) != motion::kFeatures) {
+    throw DataError("losses: prediction and target must both be [B, T, P, 315]");
+  }
+  const int64_t B = pred.size(0), T = pred.size(1), P = pred.size(2);
+  const at::Tensor valid = frame_valid.defined() ? frame_valid : at::ones({B, T}, at::kBool);
+  const at::Tensor v4 = valid.view({B, T, 1, 1});
+  LossTerms out;
+  out.terms["repr"] = masked_mean((pred - target).square(), v4);
+
+  const at::Tensor pred_raw = pred * std + mean, target_raw = target * std + mean;
+  out.terms["root_orientation"] = masked_mean(
+      (motion::root_6d(pred_raw) - motion::root_6d(target_raw)).square(), v4);
+
+  const at::Tensor jp = motion::forward_kinematics(pred_raw).positions;  // [B, T, P, 55, 3]
+  at::Tensor jt;
+  {
+    at::NoGradGuard no_grad;
+    jt = motion::forward_kinematics(target_raw).positions;
+  }
+  const at::Tensor v5 = valid.view({B, T, 1, 1, 1});
+  out.terms["joints"] = masked_mean((jp - jt).square(), v5);
+
+  if (T >= 2) {
+    const at::Tensor pair_valid = (valid.narrow(1, 1, T - 1) & valid.narrow(1, 0, T - 1)).view({B, T - 1, 1, 1, 1});
+    const at::Tensor vp = jp.narrow(1, 1, T - 1) - jp.narrow(1, 0, T - 1);
+    const at::Tensor vt = jt.narrow(1, 1, T - 1) - jt.narrow(1, 0, T - 1);
+    out.terms["velocity"] = masked_mean((vp - vt).square(), pair_valid);
+    // Contact from the ground truth: a foot joint low (both frames) and slow.
+    const at::Tensor feet = at::tensor(std::vector<int64_t>(std::begin(kFeet), std::end(kFeet)), at::kLong);
+    const at::Tensor ft = jt.index_select(3, feet), fvt = vt.index_select(3, feet), fvp = vp.index_select(3, feet);  // [B, T(-1), P, 4, 3]
+    const at::Tensor low = (ft.select(-1, 1) < o.contact_height);
+    const at::Tensor slow = fvt.norm(2, -1) * o.fps < o.contact_speed;
+    const at::Tensor contact = (low.narrow(1, 1, T - 1) & low.narrow(1, 0, T - 1) & slow).unsqueeze(-1) &
+                               pair_valid.view({B, T - 1, 1, 1, 1});
+    out.terms["foot_contact"] = masked_mean(fvp.square(), contact);
+  } else {
+    out.terms["velocity"] = at::zeros({}, pred.options());
+    out.terms["foot_contact"] = at::zeros({}, pred.options());
+  }
+
+  // Distances between the joints of every pair of different people, where they are close.
+  at::Tensor numerator = at::zeros({}, pred.options()), count = at::zeros({}, pred.options());
+  for (int64_t a = 0; a < P; ++a) {
+    for (int64_t b = a + 1; b < P; ++b) {
+      // sqrt(|d|^2 + eps): finite gradients where two joints touch (cdist's are not at 0).
+      auto distances = [](const at::Tensor& u, const at::Tensor& w) {
+        return (u.unsqueeze(-2) - w.unsqueeze(-3)).square().sum(-1).add(1e-8).sqrt();  // [B*T, 55, 55]
+      };
+      const at::Tensor dp = distances(jp.select(2, a).flatten(0, 1), jp.select(2, b).flatten(0, 1));
+      at::Tensor dt;
+      {
+        at::NoGradGuard no_grad;
+        dt = distances(jt.select(2, a).flatten(0, 1), jt.select(2, b).flatten(0, 1));
+      }
+      const at::Tensor close = (dt < o.distance_threshold) & valid.reshape({B * T, 1, 1});
+      const at::Tensor m = close.to(pred.scalar_type());
+      numerator = numerator + ((dp - dt).square() * m).sum();
+      count = count + m.sum();
+    }
+  }
+  out.terms["distance_map"] = numerator / count.clamp_min(1.0);
+
+  out.total = o.repr * out.terms["repr"] + o.root_orientation * out.terms["root_orientation"] + o.joints * out.terms["joints"] +
+              o.velocity * out.terms["velocity"] + o.foot_contact * out.terms["foot_contact"] +
+              o.distance_map * out.terms["distance_map"];
+  return out;
+}
+
+}  // namespace interact2ar::diffusion

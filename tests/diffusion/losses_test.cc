@@ -1,0 +1,111 @@
+// Each loss term responds to the error it is about and to nothing else it should ignore:
+// padding, feet in the air, people far apart.
+#include <gtest/gtest.h>
+
+#include <ATen/ATen.h>
+
+#include "interact2ar/diffusion/losses.h"
+#include "interact2ar/motion/representation.h"
+#include "interact2ar/synth/gait.h"
+
+namespace interact2ar::diffusion {
+namespace {
+
+// Two people standing face to face `gap` metres apart, as [1, T, 2, 315].
+at::Tensor standing(double gap, int64_t T = 12) {
+  const synth::Rig rig;
+  std::vector<synth::Pose> a(static_cast<size_t>(T), synth::standing_pose(rig, 0, 0, 0));
+  std::vector<synth::Pose> b(static_cast<size_t>(T), synth::standing_pose(rig, 0, gap, 3.14159265));
+  return synth::poses_to_motion({a, b}).unsqueeze(0);
+}
+
+const at::Tensor kMean = at::zeros({315}), kStd = at::ones({315});
+
+LossTerms losses(const at::Tensor& pred, const at::Tensor& target, const at::Tensor& valid = {}, LossOptions o = {}) {
+  return diffusion_losses(pred, target, kMean, kStd, valid, o);
+}
+
+TEST(Losses, ZeroForAPerfectPrediction) {
+  const at::Tensor x = standing(0.6);
+  const LossTerms l = losses(x, x);
+  for (const auto& [name, value] : l.terms) EXPECT_NEAR(value.item<double>(), 0.0, 1e-9) << name;
+  EXPECT_NEAR(l.total.item<double>(), 0.0, 1e-9);
+  EXPECT_EQ(l.terms.size(), 6u);
+}
+
+TEST(Losses, TranslationErrorsMoveJointsButNotTheRootOrientation) {
+  const at::Tensor x = standing(3.0);
+  at::Tensor p = x.clone();
+  p.narrow(-1, 0, 3).add_(at::tensor({0.1f, 0.0f, 0.0f}));
+  const LossTerms l = losses(p, x);
+  EXPECT_NEAR(l.terms.at("joints").item<double>(), 0.01 / 3, 1e-6);  // 10 cm on x, averaged over xyz
+  EXPECT_NEAR(l.terms.at("root_orientation").item<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(l.terms.at("velocity").item<double>(), 0.0, 1e-9);     // a constant offset has no velocity
+  EXPECT_GT(l.terms.at("repr").item<double>(), 0.0);
+}
+
+TEST(Losses, SlidingFeetArePenalisedOnlyWhereTheGroundTruthFootIsPlanted) {
+  const at::Tensor x = standing(3.0);
+  at::Tensor slide = x.clone();
+  slide.select(2, 0).narrow(-1, 0, 1).add_(at::arange(12, at::kFloat).view({1, 12, 1}) * 0.02f);  // person 0 glides 0.6 m/s
+  EXPECT_GT(losses(slide, x).terms.at("foot_contact").item<double>(), 1e-5);
+  // The same glide when the ground truth floats 20 cm up: no contact, no foot term.
+  at::Tensor up = x.clone();
+  up.narrow(-1, 1, 1).add_(0.2f);
+  at::Tensor slide_up = slide.clone();
+  slide_up.narrow(-1, 1, 1).add_(0.2f);
+  EXPECT_NEAR(losses(slide_up, up).terms.at("foot_contact").item<double>(), 0.0, 1e-12);
+  EXPECT_GT(losses(slide_up, up).terms.at("velocity").item<double>(), 1e-5);
+}
+
+TEST(Losses, DistanceMapCountsOnlyPairsCloseInTheGroundTruth) {
+  LossOptions o;
+  o.distance_threshold = 0.5;
+  const at::Tensor far = standing(3.0);
+  at::Tensor moved = far.clone();
+  moved.select(2, 1).narrow(-1, 2, 1).add_(-0.3f);  // person 1 steps 30 cm closer
+  EXPECT_NEAR(losses(moved, far, {}, o).terms.at("distance_map").item<double>(), 0.0, 1e-12);
+  const at::Tensor close = standing(0.45);
+  at::Tensor apart = close.clone();
+  apart.select(2, 1).narrow(-1, 2, 1).add_(0.2f);
+  EXPECT_GT(losses(apart, close, {}, o).terms.at("distance_map").item<double>(), 1e-3);
+}
+
+TEST(Losses, PaddingFramesAreIgnoredAndWeightsScaleTerms) {
+  const at::Tensor x = standing(0.5);
+  at::Tensor valid = at::ones({1, 12}, at::kBool);
+  valid.narrow(1, 8, 4).fill_(false);
+  at::Tensor p = x.clone();
+  p.narrow(1, 8, 4).normal_();  // garbage in the padding
+  const LossTerms l = losses(p, x, valid);
+  EXPECT_NEAR(l.total.item<double>(), 0.0, 1e-9);
+  at::Tensor q = x.clone();
+  q.narrow(-1, 0, 3).add_(0.05f);
+  LossOptions o;
+  const double base = losses(q, x, {}, o).total.item<double>();
+  o.joints *= 2;
+  const LossTerms doubled = losses(q, x, {}, o);
+  EXPECT_NEAR(doubled.total.item<double>() - base, doubled.terms.at("joints").item<double>(), 1e-7);
+}
+
+TEST(Losses, DenormalisesForKinematicsAndGradientsAreFinite) {
+  const at::Tensor x = standing(0.5);
+  const at::Tensor mean = at::rand({315}) * 0.1, std = at::rand({315}) + 0.5;
+  const at::Tensor xn = (x - mean) / std;
+  at::Tensor p = xn.clone();
+  p.narrow(-1, 0, 3).add_(0.1f);
+  p.set_requires_grad(true);
+  const LossTerms l = diffusion_losses(p, xn, mean, std, {}, LossOptions{});
+  EXPECT_GT(l.terms.at("joints").item<double>(), 0.0);
+  l.total.backward();
+  EXPECT_TRUE(p.grad().isfinite().all().item<bool>());
+  EXPECT_GT(p.grad().abs().sum().item<double>(), 0.0);
+  // Two people at the same spot (joints coincide): still finite.
+  const at::Tensor same = standing(0.0);
+  at::Tensor q = same.clone().set_requires_grad(true);
+  diffusion_losses(q, same, kMean, kStd, {}, LossOptions{}).total.backward();
+  EXPECT_TRUE(q.grad().isfinite().all().item<bool>());
+}
+
+}  // namespace
+}  // namespace interact2ar::diffusion
