@@ -100,8 +100,9 @@ interact2ar_add_test(text_tests SOURCES text/text_test.cc)
 interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc diffusion/losses_test.cc)
 
 interact2ar_add_test(denoiser_plugin_tests
-  SOURCES plugins/denoisers/denoiser_test.cc
+  SOURCES plugins/denoisers/denoiser_test.cc plugins/denoisers/text_encoder_test.cc
   DEFINITIONS
     DENOISER_INTERGEN_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_intergen>"
-    DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>")
+    DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>"
+    TEXT_GLOVE_TRANSFORMER_PLUGIN="$<TARGET_FILE:interact2ar_text_glove_transformer>")
 add_dependencies(denoiser_plugin_tests interact2ar_plugins)

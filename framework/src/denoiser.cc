@@ -1,4 +1,5 @@
 #include "interact2ar/denoiser.h"
+#include "interact2ar/text_encoder.h"
 
 #include <ATen/ATen.h>
 
@@ -7,6 +8,7 @@
 namespace interact2ar {
 
 Denoiser::~Denoiser() = default;
+TextEncoder::~TextEncoder() = default;
 
 namespace {
 std::string shape_of(const at::Tensor& t) {

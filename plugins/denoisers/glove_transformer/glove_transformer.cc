@@ -1,0 +1,88 @@
+#include "glove_transformer.h"
+
+#include <torch/torch.h>
+
+#include "../cooperative/cooperative.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/text/glove.h"
+#include "interact2ar/text/tokenizer.h"
+
+namespace interact2ar::plugins {
+
+GloveTransformerEncoder::Options GloveTransformerEncoder::Options::read(OptionReader& r) {
+  Options o;
+  o.cache = r.get<std::string>("cache", o.cache, "GloVe cache file (\"\": ~/.cache/interact2ar/glove/glove-100d.bin or $INTERACT2AR_GLOVE_CACHE)");
+  o.width = r.get<int64_t>("width", o.width, "token feature width (a multiple of heads)", Bounds::in_range(8, 4096));
+  o.layers = r.get<int64_t>("layers", o.layers, "transformer layers", Bounds::in_range(0, 24));
+  o.heads = r.get<int64_t>("heads", o.heads, "attention heads", Bounds::in_range(1, 64));
+  o.ff = r.get<int64_t>("ff", o.ff, "feed-forward width", Bounds::in_range(8, 16384));
+  o.dropout = r.get<double>("dropout", o.dropout, "dropout", Bounds::in_range(0.0, 0.9));
+  o.max_tokens = r.get<int64_t>("max_tokens", o.max_tokens, "tokens kept per text (the rest is cut)", Bounds::in_range(1, 512));
+  o.pooled_dims = r.get<int64_t>("pooled_dims", o.pooled_dims, "width of the pooled sentence vector (the denoiser's condition_dims)", Bounds::in_range(1, 8192));
+  if (o.width % o.heads != 0) r.fail("width", "width " + std::to_string(o.width) + " is not a multiple of heads " + std::to_string(o.heads));
+  return o;
+}
+
+struct GloveTransformerEncoder::Network : torch::nn::Module {
+  explicit Network(const Options& o) : glove(text::load_glove(o.cache.empty() ? text::default_glove_cache() : std::filesystem::path(o.cache))) {
+    // The word vectors are frozen and not part of the state: checkpoints stay small and the
+    // vectors come from the cache. Unknown words share one learned vector.
+    vectors = glove.vectors();
+    unknown = register_parameter("unknown", torch::zeros({glove.dims()}));
+    project = register_module("project", torch::nn::Linear(glove.dims(), o.width));
+    if (o.layers > 0) {
+      transformer = register_module("transformer", torch::nn::TransformerEncoder(
+          torch::nn::TransformerEncoderOptions(torch::nn::TransformerEncoderLayerOptions(o.width, o.heads).dim_feedforward(o.ff).dropout(o.dropout), o.layers)));
+    }
+    pool = register_module("pool", torch::nn::Linear(o.width, o.pooled_dims));
+  }
+  text::GloveVectors glove;
+  torch::Tensor vectors;
+  torch::Tensor unknown;
+  torch::nn::Linear project{nullptr}, pool{nullptr};
+  torch::nn::TransformerEncoder transformer{nullptr};
+};
+
+GloveTransformerEncoder::GloveTransformerEncoder(const Options& o) : options_(o), network_(std::make_unique<Network>(o)) {}
+GloveTransformerEncoder::~GloveTransformerEncoder() = default;
+
+TextFeatures GloveTransformerEncoder::encode(const std::vector<std::string>& texts) {
+  if (texts.empty()) throw DataError("text encoder: no texts");
+  Network& n = *network_;
+  const auto B = static_cast<int64_t>(texts.size());
+  std::vector<text::EncodedText> encoded;
+  int64_t L = 1;
+  for (const std::string& t : texts) {
+    encoded.push_back(text::encode(t, n.glove, options_.max_tokens));
+    L = std::max<int64_t>(L, static_cast<int64_t>(encoded.back().ids.size()));
+  }
+  const int64_t unk = text::unknown_id(n.glove);
+  torch::Tensor ids = torch::full({B, L}, unk, torch::kLong), mask = torch::zeros({B, L}, torch::kBool);
+  for (int64_t b = 0; b < B; ++b) {
+    const auto& e = encoded[static_cast<size_t>(b)];
+    for (size_t i = 0; i < e.ids.size(); ++i) {
+      ids[b][static_cast<int64_t>(i)] = e.ids[i];
+      mask[b][static_cast<int64_t>(i)] = true;
+    }
+  }
+  // An empty text still has one (unknown) token so that every row attends to something.
+  mask.select(1, 0).fill_(true);
+  const torch::Tensor known = ids != unk;
+  const torch::Tensor words = n.vectors.index_select(0, torch::where(known, ids, torch::zeros_like(ids)).flatten()).view({B, L, -1});
+  const torch::Tensor emb = torch::where(known.unsqueeze(-1), words, n.unknown.view({1, 1, -1}).expand_as(words));
+  torch::Tensor h = n.project(emb) + cooperative::sinusoid(torch::arange(L, torch::kFloat), options_.width);
+  if (n.transformer) {
+    // torch's encoder takes [L, B, width] and a padding mask that is true where to ignore.
+    h = n.transformer->forward(h.transpose(0, 1), {}, mask.logical_not()).transpose(0, 1);
+  }
+  const torch::Tensor m = mask.unsqueeze(-1).to(h.scalar_type());
+  TextFeatures f;
+  f.tokens = h * m;
+  f.mask = mask;
+  f.pooled = n.pool((h * m).sum(1) / m.sum(1));
+  return f;
+}
+
+torch::nn::Module& GloveTransformerEncoder::module() { return *network_; }
+
+}  // namespace interact2ar::plugins

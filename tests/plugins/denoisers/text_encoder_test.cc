@@ -1,0 +1,102 @@
+// text_encoder.glove_transformer from its plugin library, on a tiny GloVe cache the test writes.
+#include <gtest/gtest.h>
+
+#include <torch/torch.h>
+
+#include "framework/test_util.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/plugin_registry.h"
+#include "interact2ar/text/glove.h"
+#include "interact2ar/text_encoder.h"
+
+namespace interact2ar {
+namespace {
+
+using testing::TempDir;
+
+PluginRegistry& registry() {
+  static PluginRegistry* r = [] {
+    auto* reg = new PluginRegistry;
+    reg->load_library(TEXT_GLOVE_TRANSFORMER_PLUGIN);
+    return reg;
+  }();
+  return *r;
+}
+
+std::string tiny_cache(const TempDir& dir) {
+  const std::vector<std::string> words = {"two", "people", "shake", "hands", "hug", "an", "the", "."};
+  std::string j = R"({"dimensions":3,"words":[)";
+  for (size_t i = 0; i < words.size(); ++i) j += (i ? ",\"" : "\"") + words[i] + "\"";
+  j += R"(],"vectors":{)";
+  for (size_t i = 0; i < words.size(); ++i) {
+    j += (i ? ",\"" : "\"") + words[i] + "\":[" + std::to_string(0.1 * i) + "," + std::to_string(1.0 - 0.1 * i) + ",0.5,1," + std::to_string(i) + "]";
+  }
+  j += "}}";
+  const auto json = dir.write("wink.json", j);
+  const std::string cache = (dir.path() / "glove.bin").string();
+  text::convert_wink_embeddings(json, cache);
+  return cache;
+}
+
+std::unique_ptr<TextEncoder> make(const std::string& cache, int64_t layers = 1) {
+  auto e = registry().create_as<TextEncoder>(
+      {{"type", "text_encoder.glove_transformer"}, {"cache", cache}, {"width", 16}, {"heads", 2}, {"ff", 32}, {"layers", layers}, {"pooled_dims", 8}},
+      "/model/text");
+  e->module().eval();
+  return e;
+}
+
+TEST(GloveTransformer, TokensMaskAndPooledVector) {
+  TempDir dir;
+  auto e = make(tiny_cache(dir));
+  const TextFeatures f = e->encode({"Two people shake hands.", "hug"});
+  EXPECT_EQ(f.tokens.sizes(), at::IntArrayRef({2, 5, 16}));
+  EXPECT_EQ(f.pooled.sizes(), at::IntArrayRef({2, 8}));
+  EXPECT_EQ(f.mask.sum(1)[0].item<int64_t>(), 5);
+  EXPECT_EQ(f.mask.sum(1)[1].item<int64_t>(), 1);
+  EXPECT_EQ(f.tokens[1].narrow(0, 1, 4).abs().sum().item<float>(), 0.0f);  // padding is zero
+  EXPECT_EQ(e->token_dims(), 16);
+  EXPECT_EQ(e->pooled_dims(), 8);
+}
+
+TEST(GloveTransformer, PaddingInABatchDoesNotChangeAText) {
+  TempDir dir;
+  auto e = make(tiny_cache(dir), 2);
+  torch::NoGradGuard no_grad;
+  const at::Tensor alone = e->encode({"two people hug"}).pooled;
+  const at::Tensor batched = e->encode({"two people hug", "the two people shake hands . the people hug ."}).pooled;
+  EXPECT_TRUE(torch::allclose(alone[0], batched[0], 1e-5, 1e-6));
+  EXPECT_FALSE(torch::allclose(batched[0], batched[1], 1e-3, 1e-3));
+}
+
+TEST(GloveTransformer, UnknownWordsShareOneLearnedVectorAndGradientsFlow) {
+  TempDir dir;
+  auto e = make(tiny_cache(dir), 0);  // no transformer layers: tokens are projected vectors + positions
+  torch::NoGradGuard no_grad;
+  const TextFeatures a = e->encode({"zebra"}), b = e->encode({"giraffe"});
+  EXPECT_TRUE(torch::allclose(a.tokens, b.tokens));
+  EXPECT_FALSE(torch::allclose(e->encode({"hug"}).tokens, a.tokens));
+  {
+    torch::AutoGradMode enable(true);
+    e->module().train();
+    e->encode({"two zebras hug"}).pooled.square().sum().backward();
+    for (const auto& p : e->module().named_parameters()) {
+      ASSERT_TRUE(p.value().grad().defined()) << p.key();
+      EXPECT_GT(p.value().grad().abs().sum().item<float>(), 0.0f) << p.key();
+    }
+  }
+}
+
+TEST(GloveTransformer, AMissingCacheIsAClearError) {
+  TempDir dir;
+  try {
+    make((dir.path() / "none.bin").string());
+    ADD_FAILURE();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("scripts/setup.sh"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(registry().create_as<TextEncoder>({{"type", "text_encoder.glove_transformer"}, {"width", 30}, {"heads", 4}}, ""), ConfigError);
+}
+
+}  // namespace
+}  // namespace interact2ar
