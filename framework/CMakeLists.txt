@@ -66,6 +66,7 @@ interact2ar_project_warnings(interact2ar_framework)
 find_package(benchmark REQUIRED)
 add_executable(interact2ar
   cli/bench_command.cc
+  cli/bench_denoiser.cc
   cli/data_command.cc
   cli/export_command.cc
   cli/render_command.cc

@@ -160,16 +160,18 @@ void BM_SynthWrite(benchmark::State& state) {
 
 }  // namespace
 
-int bench_command(const GlobalOptions&, const Args& args) {
-  const std::vector<std::string> suites = {"fk", "data", "synth"};
+int bench_command(const GlobalOptions& global, const Args& args) {
+  const std::vector<std::string> suites = {"fk", "data", "synth", "denoiser"};
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << "usage: interact2ar bench <suite> [--benchmark_* flags]\nsuites:\n"
                  "  fk     forward kinematics, 256 x 60 frames x 2 persons\n"
                  "  data   Inter-X loading, cold and cached [--sequences=N --dir=D]\n"
-                 "  synth  the synthetic Inter-X generator: one sequence, and 400 written to disk\n";
+                 "  synth  the synthetic Inter-X generator: one sequence, and 400 written to disk\n"
+                 "  denoiser  forward, training step and guided sampling, fp32 and bf16 [--preset=small|paper --model=multihead|intergen]\n";
     return args.empty() ? 2 : 0;
   }
   const std::string suite = args[0];
+  if (suite == "denoiser") return bench_denoiser(global, Args(args.begin() + 1, args.end()));
   if (suite == "fk") {
     benchmark::RegisterBenchmark("fk/forward/256x60x2", BM_FkForward)->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark("fk/forward_backward/256x60x2", BM_FkForwardBackward)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -264,6 +264,20 @@ TEST(Cli, TextBuildCacheAndTokenize) {
   expect_one_line_error(run_cli({"text", "tokenise"}), 2, "did you mean 'tokenize'");
 }
 
+TEST(Cli, BenchSuitesRunAndRejectBadArguments) {
+  const CliResult d = run_cli({"bench", "denoiser", "--preset=small", "--benchmark_filter=fp32/(matmul|forward|sample)", "--benchmark_min_time=0.01"});
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_NE(d.out.find("denoiser.multihead preset small: 1558395 parameters"), std::string::npos) << d.out;
+  EXPECT_NE(d.out.find("frames/s="), std::string::npos) << d.out;
+  EXPECT_NE(d.out.find("of_peak="), std::string::npos) << d.out;
+  const CliResult s = run_cli({"bench", "synth", "--benchmark_filter=choreograph", "--benchmark_min_time=0.01"});
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_NE(s.out.find("seq/s="), std::string::npos) << s.out;
+  expect_one_line_error(run_cli({"bench", "denoiser", "--preset=huge"}), 2, "small or paper");
+  expect_one_line_error(run_cli({"bench", "denoiser", "--model=intergne"}), 2, "did you mean 'intergen'");
+  expect_one_line_error(run_cli({"bench", "fkk"}), 2, "did you mean 'fk'");
+}
+
 TEST(Cli, ExportAndRenderAnInterXSequence) {
   TempDir dir;
   const auto root = dir.path() / "interx";

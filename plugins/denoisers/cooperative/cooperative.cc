@@ -48,16 +48,20 @@ AttentionImpl::AttentionImpl(int64_t dim, int64_t h, double dropout) : heads(h) 
 }
 
 torch::Tensor AttentionImpl::forward(const torch::Tensor& query, const torch::Tensor& source, const torch::Tensor& allowed) {
-  const int64_t N = query.size(0), Lq = query.size(1), Lk = source.size(1), d = query.size(2), dh = d / heads;
-  auto split = [&](const torch::Tensor& x, int64_t L) { return x.view({N, L, heads, dh}).transpose(1, 2); };  // [N, H, L, dh]
-  const torch::Tensor Q = split(q(query), Lq), K = split(k(source), Lk), V = split(v(source), Lk);
-  torch::Tensor scores = torch::matmul(Q, K.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh));  // [N, H, Lq, Lk]
-  const torch::Tensor mask = allowed.unsqueeze(1);                                                       // [N, 1, 1|Lq, Lk]
+  // `source` may hold one sequence per group of G consecutive queries (N = N' G): keys and values
+  // are projected once per group and broadcast, not copied G times.
+  const int64_t N = query.size(0), Ns = source.size(0), G = N / Ns;
+  const int64_t Lq = query.size(1), Lk = source.size(1), d = query.size(2), dh = d / heads;
+  const torch::Tensor Q = q(query).view({Ns, G, Lq, heads, dh}).permute({0, 1, 3, 2, 4});       // [N', G, H, Lq, dh]
+  const torch::Tensor K = k(source).view({Ns, 1, Lk, heads, dh}).permute({0, 1, 3, 2, 4});      // [N', 1, H, Lk, dh]
+  const torch::Tensor V = v(source).view({Ns, 1, Lk, heads, dh}).permute({0, 1, 3, 2, 4});
+  torch::Tensor scores = torch::matmul(Q, K.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh));  // [N', G, H, Lq, Lk]
+  const torch::Tensor mask = allowed.view({Ns, G, 1, allowed.size(1), Lk});
   scores = scores.masked_fill(mask.logical_not(), -1e9);
   torch::Tensor weights = torch::softmax(scores, -1);
   // Rows with nothing to attend to would spread evenly over masked keys: zero them instead.
   weights = weights * mask.any(-1, true).to(weights.scalar_type());
-  const torch::Tensor mixed = torch::matmul(drop(weights), V).transpose(1, 2).reshape({N, Lq, d});
+  const torch::Tensor mixed = torch::matmul(drop(weights), V).permute({0, 1, 3, 2, 4}).reshape({N, Lq, d});
   return out(mixed);
 }
 
@@ -81,8 +85,7 @@ torch::Tensor CooperativeBlockImpl::forward(const torch::Tensor& h, const torch:
   const torch::Tensor a = norm_self(flat, emb);
   torch::Tensor x = flat + drop(self_attention(a, a, own_valid));
   // Cross-attention: each person's queries to every other person's tokens of this block's input.
-  const torch::Tensor keys = norm_cross(flat, emb).view({B, P * L, d});
-  const torch::Tensor source = keys.unsqueeze(1).expand({B, P, P * L, d}).reshape({B * P, P * L, d});
+  const torch::Tensor source = norm_cross(flat, emb).view({B, P * L, d});  // one key sequence per sample
   const torch::Tensor person_of_key = torch::arange(P, torch::kLong).repeat_interleave(L);  // [P*L]
   const torch::Tensor other = person_of_key.unsqueeze(0) != torch::arange(P, torch::kLong).unsqueeze(1);  // [P, P*L]
   const torch::Tensor allowed = (other.unsqueeze(0) & valid.reshape({B, 1, P * L})).reshape({B * P, 1, P * L});

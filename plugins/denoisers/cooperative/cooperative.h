@@ -38,8 +38,9 @@ TORCH_MODULE(AdaLayerNorm);
 
 struct AttentionImpl : torch::nn::Module {
   AttentionImpl(int64_t dim, int64_t heads, double dropout);
-  // query [N, Lq, d], source [N, Lk, d], allowed [N, 1 or Lq, Lk] bool (true = may attend).
-  // A query with nothing allowed gets zeros.
+  // query [N, Lq, d], source [N', Lk, d] with N' dividing N (one source per group of N / N'
+  // consecutive queries), allowed [N, 1 or Lq, Lk] bool (true = may attend). A query with
+  // nothing allowed gets zeros.
   torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& source, const torch::Tensor& allowed);
   int64_t heads;
   torch::nn::Linear q{nullptr}, k{nullptr}, v{nullptr}, out{nullptr};
