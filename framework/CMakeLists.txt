@@ -30,6 +30,7 @@ add_library(interact2ar_framework SHARED
   src/suggest.cc
   src/threads.cc
   src/jobs/memory_report.cc
+  src/jobs/train.cc
   src/data/interx.cc
   src/io/npy.cc
   src/motion/bvh.cc

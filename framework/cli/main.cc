@@ -28,6 +28,7 @@ const CommandInfo kCommands[] = {
     {"plugins", "list plugins, or show one plugin's options (plugins show <id>)", cli::plugins_command},
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
+    {"train", "train a diffusion model (train <experiment.json> [--resume]): run for job \"train\"", cli::train_command},
     {"data", "datasets: data inspect | synth | stats | sheet", cli::data_command},
     {"text", "word vectors and tokens: text build-cache | tokenize", cli::text_command},
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},

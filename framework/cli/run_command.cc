@@ -1,32 +1,51 @@
 #include <iostream>
 
 #include "cli_util.h"
+#include "interact2ar/experiment.h"
 #include "interact2ar/job.h"
 #include "interact2ar/plugin_registry.h"
 
 namespace interact2ar::cli {
 
-int run_command(const GlobalOptions& global, const Args& args) {
+namespace {
+
+// `run` and `train` share everything; `train` insists that the experiment's job is "train".
+int run_or_train(const GlobalOptions& global, const Args& args, const std::string& command) {
   std::string file, output_dir;
   std::vector<std::string> sets;
-  bool dry_run = false;
-  po::options_description options("run options");
+  bool dry_run = false, resume = false;
+  po::options_description options(command + " options");
   options.add_options()
       ("set", po::value<std::vector<std::string>>(&sets)->composing(),
        "override, dotted.path=value (repeatable); the value is JSON or a bare string")
       ("output-dir", po::value<std::string>(&output_dir), "replaces the experiment's output_dir")
+      ("resume", po::bool_switch(&resume), "continue training from each run folder's checkpoint.pt")
       ("dry-run", po::bool_switch(&dry_run), "validate and print the resolved runs; run nothing");
   po::variables_map vm;
-  if (!parse_command("run", "run <experiment.json> [--set a.b=v]... [--output-dir D] [--dry-run]", args, options,
+  if (!parse_command(command, command + " <experiment.json> [--set a.b=v]... [--output-dir D] [--resume] [--dry-run]", args, options,
                      {{"experiment", &file}}, vm)) {
     return 0;
   }
-  if (file.empty()) throw UsageError("run: which experiment? e.g. interact2ar run experiments/memory_ablation.json");
+  if (file.empty()) {
+    throw UsageError(command + ": which experiment? e.g. interact2ar " + command + " experiments/" +
+                     (command == "train" ? "quickstart_train.json" : "memory_ablation.json"));
+  }
 
   ExperimentRunOptions run_options;
   for (const std::string& s : sets) run_options.overrides.push_back(Override::parse(s));
   if (!output_dir.empty()) run_options.output_dir = output_dir;
   run_options.dry_run = dry_run;
+  run_options.resume = resume;
+  if (command == "train") {
+    const nlohmann::json composed = compose_experiment(file, run_options.overrides);
+    const std::string job = composed.value("job", std::string());
+    if (job != "train") {
+      ConfigError e("interact2ar train runs experiments whose job is \"train\", this one's is \"" + job + "\" (use interact2ar run)");
+      e.set_file(file);
+      e.set_pointer("/job");
+      throw e;
+    }
+  }
 
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
@@ -43,5 +62,10 @@ int run_command(const GlobalOptions& global, const Args& args) {
             << " run(s); summary.md)\n";
   return 0;
 }
+
+}  // namespace
+
+int run_command(const GlobalOptions& global, const Args& args) { return run_or_train(global, args, "run"); }
+int train_command(const GlobalOptions& global, const Args& args) { return run_or_train(global, args, "train"); }
 
 }  // namespace interact2ar::cli

@@ -15,9 +15,10 @@ Job::~Job() = default;
 
 // Defined in jobs/*.cc.
 JobSpec memory_report_job_spec();
+JobSpec train_job_spec();
 
 const std::vector<JobSpec>& job_specs() {
-  static const std::vector<JobSpec> specs = {memory_report_job_spec()};
+  static const std::vector<JobSpec> specs = {memory_report_job_spec(), train_job_spec()};
   return specs;
 }
 
@@ -143,6 +144,7 @@ ExperimentResult run_experiment(const fs::path& file, const PluginRegistry& regi
     context.output_dir = swept ? result.output_dir / run.name : result.output_dir;
     context.seed = headers[i].seed;
     context.registry = &registry;
+    context.resume = options.resume;
     std::error_code ec;
     fs::create_directories(context.output_dir, ec);
     if (ec) throw IoError("cannot create folder: " + ec.message(), context.output_dir.string());

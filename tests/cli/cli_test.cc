@@ -278,6 +278,84 @@ TEST(Cli, BenchSuitesRunAndRejectBadArguments) {
   expect_one_line_error(run_cli({"bench", "fkk"}), 2, "did you mean 'fk'");
 }
 
+// A tiny training set-up: 40 synthetic sequences, a 3-word GloVe cache, tiny models.
+struct TinyTraining {
+  TempDir dir;
+  std::string experiment;
+  TinyTraining() {
+    const std::string root = (dir.path() / "data").string();
+    EXPECT_EQ(run_cli({"data", "synth", "--out", root, "--preset", "custom", "--sequences", "40"}).code, 0);
+    const auto wink = dir.write("wink.json", R"({"dimensions":2,"words":["two","people","an"],)"
+                                             R"("vectors":{"two":[0.5,1,1.1,0],"people":[2,3,3.6,1],"an":[4,5,6.4,2]}})");
+    const std::string cache = (dir.path() / "glove.bin").string();
+    EXPECT_EQ(run_cli({"text", "build-cache", "--json", wink.string(), "--out", cache}).code, 0);
+    const json e = {{"name", "tiny"}, {"seed", 4}, {"job", "train"}, {"output_dir", (dir.path() / "out").string()},
+                    {"data", {{"root", root}, {"cache_dir", (dir.path() / "cache").string()}}},
+                    {"model", {{"text_encoder", {{"type", "text_encoder.glove_transformer"}, {"cache", cache}, {"width", 16}, {"heads", 2},
+                                                 {"ff", 16}, {"layers", 1}, {"pooled_dims", 8}}},
+                               {"denoiser", {{"type", "denoiser.intergen"}, {"condition_dims", 8}, {"blocks", 1}, {"heads", 2},
+                                             {"latent", 16}, {"ff", 16}}}}},
+                    {"training", {{"steps", 6}, {"batch_size", 3}, {"crop_frames", 12}, {"log_every", 1}, {"checkpoint_every", 3}}}};
+    experiment = dir.write("tiny.json", e.dump(2)).string();
+  }
+  std::string out(const std::string& name) const { return (dir.path() / name).string(); }
+};
+
+std::string last_line(const std::string& file) {
+  std::istringstream in(read_text_file(file));
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  return last;
+}
+
+TEST(Cli, TrainWritesLogCurveCheckpointAndResumesExactly) {
+  TinyTraining t;
+  const CliResult full = run_cli({"train", t.experiment, "--output-dir", t.out("full")});
+  ASSERT_EQ(full.code, 0) << full.err;
+  for (const char* f : {"checkpoint.pt", "train_log.jsonl", "loss_curve.png", "config.resolved.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(t.out("full") + "/" + f)) << f;
+  }
+  const json last = json::parse(last_line(t.out("full") + "/train_log.jsonl"));
+  EXPECT_EQ(last.at("step"), 6);
+  for (const char* term : {"repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "total", "lr", "grad_norm"}) {
+    EXPECT_TRUE(last.contains(term)) << term;
+  }
+  const json resolved = read_json_file(t.out("full") + "/config.resolved.json");
+  EXPECT_EQ(resolved.at("training").at("learning_rate"), 1e-4);  // defaults filled in
+  EXPECT_EQ(resolved.at("model").at("denoiser").at("dropout"), 0.1);
+
+  // Three steps, then --resume to six: the same as six in one go.
+  ASSERT_EQ(run_cli({"train", t.experiment, "--output-dir", t.out("split"), "--set", "training.steps=3"}).code, 0);
+  const CliResult resumed = run_cli({"train", t.experiment, "--output-dir", t.out("split"), "--resume"});
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(last_line(t.out("split") + "/train_log.jsonl"), last_line(t.out("full") + "/train_log.jsonl"));
+
+  // Divergence: an absurd learning rate makes the loss infinite; the last good checkpoint stays.
+  const std::string before = read_text_file(t.out("split") + "/checkpoint.pt");
+  const CliResult diverged = run_cli({"--log-level", "warn", "train", t.experiment, "--output-dir", t.out("split"), "--resume", "--set", "training.steps=12",
+                                      "--set", "training.learning_rate=1e12", "--set", "training.warmup_steps=0",
+                                      "--set", "training.checkpoint_every=100"});
+  expect_one_line_error(diverged, 5, "training diverged");
+  EXPECT_EQ(read_text_file(t.out("split") + "/checkpoint.pt"), before);
+
+  expect_one_line_error(run_cli({"--log-level", "warn", "train", t.experiment, "--output-dir", t.out("none"), "--resume"}), 6, "no checkpoint");
+  expect_one_line_error(run_cli({"train", "experiments/memory_ablation.json", "--dry-run"}), 3, "job is \"train\"");
+  expect_one_line_error(run_cli({"train", t.experiment, "--set", "training.batchsize=4"}), 3, "did you mean 'batch_size'");
+}
+
+TEST(Cli, TrainSavesACheckpointOnCtrlC) {
+  TinyTraining t;
+  const std::string out = t.out("interrupted");
+  const std::string cmd = "cd " + quote(SOURCE_DIR) + " && (" + quote(INTERACT2AR_EXE) + " train " + quote(t.experiment) + " --output-dir " + quote(out) +
+                          " --set training.steps=100000 --set training.checkpoint_every=100000 >/dev/null 2>" + quote(out + ".err") +
+                          " & pid=$!; for i in $(seq 1 300); do [ -s " + quote(out + "/train_log.jsonl") +
+                          " ] && break; sleep 0.1; done; kill -INT $pid; wait $pid)";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_TRUE(std::filesystem::exists(out + "/checkpoint.pt"));
+  EXPECT_NE(read_text_file(out + ".err").find("interrupted at step"), std::string::npos) << read_text_file(out + ".err");
+}
+
 TEST(Cli, ExportAndRenderAnInterXSequence) {
   TempDir dir;
   const auto root = dir.path() / "interx";

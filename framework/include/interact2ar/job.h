@@ -30,6 +30,7 @@ struct INTERACT2AR_API RunContext {
   std::filesystem::path output_dir; // exists when run() is called
   uint64_t seed = 0;                // the experiment seed; derive per component (seed.h)
   const PluginRegistry* registry = nullptr;
+  bool resume = false;              // continue from the run folder's checkpoint (jobs that train)
 };
 
 class INTERACT2AR_API Job {
@@ -57,6 +58,7 @@ struct INTERACT2AR_API ExperimentRunOptions {
   std::vector<Override> overrides;
   std::optional<std::string> output_dir;  // replaces the experiment's "output_dir"
   bool dry_run = false;                   // validate and print, run nothing, write nothing
+  bool resume = false;                    // handed to every run (RunContext::resume)
 };
 
 struct INTERACT2AR_API ExperimentResult {

@@ -1,0 +1,362 @@
+// Job "train": trains a text encoder and a denoiser (plugins) as a diffusion model on an
+// Inter-X-layout dataset.
+//
+// Each step draws a batch of training sequences, a random crop of `crop_frames` frames of each
+// (shorter ones padded and masked), one of its descriptions, a diffusion step t uniformly, and
+// drops the condition with probability `condition_dropout` (classifier-free guidance); the
+// denoiser predicts x0 from the noised crop and diffusion/losses.h scores it. AdamW with linear
+// warm-up, gradient clipping by norm, and an exponential moving average of the weights (EMA,
+// what generation uses).
+//
+// Outputs in the run folder: checkpoint.pt (written to a temporary file, then renamed: model,
+// EMA, optimizer, step, random-generator states and the resolved configuration), train_log.jsonl
+// (every `log_every` steps: each loss term, the total, the learning rate, the gradient norm),
+// loss_curve.png (refreshed at every checkpoint). `--resume` continues from checkpoint.pt where
+// it stopped, bit for bit. A NaN or infinite loss stops training with an error and leaves the
+// last good checkpoint untouched; Ctrl-C saves a checkpoint and stops.
+#include <torch/torch.h>
+
+#include <cairo.h>
+
+#include <atomic>
+#include <csignal>
+#include <fstream>
+
+#include "interact2ar/data/interx.h"
+#include "interact2ar/denoiser.h"
+#include "interact2ar/diffusion/diffusion.h"
+#include "interact2ar/diffusion/losses.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/files.h"
+#include "interact2ar/job.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/plugin_registry.h"
+#include "interact2ar/progress.h"
+#include "interact2ar/seed.h"
+#include "interact2ar/text_encoder.h"
+
+namespace interact2ar {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted = true; }
+
+struct TrainSettings {
+  int64_t batch_size = 16;
+  int64_t steps = 2000;
+  double learning_rate = 1e-4;
+  double weight_decay = 2e-5;
+  int64_t warmup_steps = 100;
+  double grad_clip = 1.0;
+  double ema_decay = 0.999;
+  int64_t crop_frames = 60;
+  double condition_dropout = 0.1;
+  int64_t log_every = 10;
+  int64_t checkpoint_every = 500;
+
+  static TrainSettings read(OptionReader& r) {
+    TrainSettings s;
+    s.batch_size = r.get<int64_t>("batch_size", s.batch_size, "sequences per step", Bounds::at_least(1));
+    s.steps = r.get<int64_t>("steps", s.steps, "optimizer steps in total", Bounds::at_least(1));
+    s.learning_rate = r.get<double>("learning_rate", s.learning_rate, "AdamW learning rate after warm-up", Bounds::greater_than(0));
+    s.weight_decay = r.get<double>("weight_decay", s.weight_decay, "AdamW weight decay", Bounds::at_least(0));
+    s.warmup_steps = r.get<int64_t>("warmup_steps", s.warmup_steps, "steps of linear learning-rate warm-up", Bounds::at_least(0));
+    s.grad_clip = r.get<double>("grad_clip", s.grad_clip, "gradient norm clip (0: none)", Bounds::at_least(0));
+    s.ema_decay = r.get<double>("ema_decay", s.ema_decay, "decay of the weights' moving average", Bounds::in_range(0, 1));
+    s.crop_frames = r.get<int64_t>("crop_frames", s.crop_frames, "frames of each training crop (at the dataset rate)", Bounds::at_least(2));
+    s.condition_dropout = r.get<double>("condition_dropout", s.condition_dropout, "probability of dropping the text (classifier-free guidance)", Bounds::in_range(0, 1));
+    s.log_every = r.get<int64_t>("log_every", s.log_every, "steps between log lines", Bounds::at_least(1));
+    s.checkpoint_every = r.get<int64_t>("checkpoint_every", s.checkpoint_every, "steps between checkpoints", Bounds::at_least(1));
+    return s;
+  }
+};
+
+// Training state that a checkpoint holds besides the modules' own parameters.
+struct Model {
+  std::unique_ptr<TextEncoder> text;
+  std::unique_ptr<Denoiser> denoiser;
+  std::vector<torch::Tensor> parameters() {
+    std::vector<torch::Tensor> p = text->module().parameters();
+    const auto d = denoiser->module().parameters();
+    p.insert(p.end(), d.begin(), d.end());
+    return p;
+  }
+};
+
+void save_checkpoint(const fs::path& file, Model& m, const std::vector<torch::Tensor>& ema, torch::optim::AdamW& optimizer,
+                     int64_t step, at::Generator& generator, const nlohmann::json& config) {
+  torch::serialize::OutputArchive archive, text, denoiser, opt, averages;
+  m.text->module().save(text);
+  m.denoiser->module().save(denoiser);
+  optimizer.save(opt);
+  for (size_t i = 0; i < ema.size(); ++i) averages.write(std::to_string(i), ema[i]);
+  archive.write("text_encoder", text);
+  archive.write("denoiser", denoiser);
+  archive.write("optimizer", opt);
+  archive.write("ema", averages);
+  archive.write("step", torch::tensor(step, torch::kLong));
+  archive.write("generator", generator.get_state());
+  archive.write("default_generator", at::detail::getDefaultCPUGenerator().get_state());
+  archive.write("config", c10::IValue(config.dump()));
+  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid());
+  archive.save_to(tmp.string());
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw IoError("cannot write checkpoint: " + ec.message(), file.string());
+  }
+}
+
+int64_t load_checkpoint(const fs::path& file, Model& m, std::vector<torch::Tensor>& ema, torch::optim::AdamW& optimizer,
+                        at::Generator& generator) {
+  torch::serialize::InputArchive archive, text, denoiser, opt, averages;
+  try {
+    archive.load_from(file.string());
+    archive.read("text_encoder", text);
+    archive.read("denoiser", denoiser);
+    archive.read("optimizer", opt);
+    archive.read("ema", averages);
+    m.text->module().load(text);
+    m.denoiser->module().load(denoiser);
+    optimizer.load(opt);
+    for (size_t i = 0; i < ema.size(); ++i) averages.read(std::to_string(i), ema[i]);
+    torch::Tensor step, state, default_state;
+    archive.read("step", step);
+    archive.read("generator", state);
+    archive.read("default_generator", default_state);
+    generator.set_state(state);
+    at::Generator global = at::detail::getDefaultCPUGenerator();  // a handle: shares the global state
+    global.set_state(default_state);
+    return step.item<int64_t>();
+  } catch (const c10::Error& e) {
+    throw IoError(std::string("cannot resume from checkpoint (does it belong to this experiment?): ") + e.what_without_backtrace(),
+                  file.string());
+  }
+}
+
+void plot_losses(const fs::path& file, const std::vector<std::pair<int64_t, double>>& points) {
+  if (points.size() < 2) return;
+  const int W = 640, H = 360, L = 60, R = 20, T = 30, B = 40;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  double lo = 1e300, hi = -1e300;
+  for (const auto& [s, v] : points) {
+    lo = std::min(lo, std::log10(std::max(v, 1e-12)));
+    hi = std::max(hi, std::log10(std::max(v, 1e-12)));
+  }
+  if (hi - lo < 1e-6) hi = lo + 1;
+  const double s0 = static_cast<double>(points.front().first), s1 = std::max(static_cast<double>(points.back().first), s0 + 1);
+  auto x = [&](double s) { return L + (W - L - R) * (s - s0) / (s1 - s0); };
+  auto y = [&](double v) { return H - B - (H - T - B) * (std::log10(std::max(v, 1e-12)) - lo) / (hi - lo); };
+  cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+  cairo_rectangle(cr, L, T, W - L - R, H - T - B);
+  cairo_stroke(cr);
+  cairo_set_source_rgb(cr, 0.12, 0.35, 0.75);
+  cairo_set_line_width(cr, 1.5);
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (i == 0) cairo_move_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
+    else cairo_line_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
+  }
+  cairo_stroke(cr);
+  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 13);
+  char text[160];
+  std::snprintf(text, sizeof text, "training loss (log scale): %.4g at step %lld", points.back().second, static_cast<long long>(points.back().first));
+  cairo_move_to(cr, L, 20);
+  cairo_show_text(cr, text);
+  std::snprintf(text, sizeof text, "step %lld .. %lld", static_cast<long long>(points.front().first), static_cast<long long>(points.back().first));
+  cairo_move_to(cr, L, H - 12);
+  cairo_show_text(cr, text);
+  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, hi));
+  cairo_move_to(cr, 4, T + 10);
+  cairo_show_text(cr, text);
+  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, lo));
+  cairo_move_to(cr, 4, H - B);
+  cairo_show_text(cr, text);
+  cairo_destroy(cr);
+  cairo_surface_flush(surface);
+  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid()) + ".png";
+  const cairo_status_t status = cairo_surface_write_to_png(surface, tmp.c_str());
+  cairo_surface_destroy(surface);
+  if (status != CAIRO_STATUS_SUCCESS) throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+}
+
+class TrainJob : public Job {
+ public:
+  TrainJob(data::InterXOptions data, nlohmann::json text, nlohmann::json denoiser, diffusion::LossOptions losses, TrainSettings s)
+      : data_(std::move(data)), text_config_(std::move(text)), denoiser_config_(std::move(denoiser)), losses_(losses), s_(s) {}
+
+  nlohmann::json run(const RunContext& context) override {
+    const data::InterXDataset ds = data::load_interx(data_);
+    const auto& train = ds.splits.at("train").sequences;
+    if (train.empty()) {
+      DataError e("the train split has no sequences");
+      e.set_file(data_.root);
+      throw e;
+    }
+    const torch::Tensor mean = ds.mean.to(torch::kFloat), std = ds.std.to(torch::kFloat).clamp_min(1e-2);
+    losses_.fps = static_cast<double>(data_.target_fps);
+
+    torch::manual_seed(derive_seed(context.seed, "train/init"));
+    Model m;
+    m.text = context.registry->create_as<TextEncoder>(text_config_, "/model/text_encoder");
+    m.denoiser = context.registry->create_as<Denoiser>(denoiser_config_, "/model/denoiser");
+    if (m.text->pooled_dims() != m.denoiser->condition_dims()) {
+      ConfigError e("the text encoder's pooled_dims (" + std::to_string(m.text->pooled_dims()) + ") must equal the denoiser's condition_dims (" +
+                    std::to_string(m.denoiser->condition_dims()) + ")");
+      e.set_pointer("/model/denoiser/condition_dims");
+      throw e;
+    }
+    std::vector<torch::Tensor> params = m.parameters();
+    torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(s_.learning_rate).weight_decay(s_.weight_decay));
+    std::vector<torch::Tensor> ema;
+    for (const auto& p : params) ema.push_back(p.detach().clone());
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/batches"));
+    const diffusion::CosineSchedule schedule;
+
+    const fs::path checkpoint = context.output_dir / "checkpoint.pt", log_file = context.output_dir / "train_log.jsonl";
+    int64_t step = 0;
+    if (context.resume) {
+      std::error_code ec;
+      if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no checkpoint in the run folder", checkpoint.string());
+      step = load_checkpoint(checkpoint, m, ema, optimizer, gen);
+      log_info("train: resuming ", context.name, " at step ", step);
+    } else {
+      std::ofstream(log_file, std::ios::trunc);
+    }
+    const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
+    std::vector<std::pair<int64_t, double>> curve;
+    {
+      std::ifstream in(log_file);
+      std::string line;
+      while (std::getline(in, line)) {
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (j.is_object() && j.contains("step") && j["step"].get<int64_t>() <= step) curve.emplace_back(j["step"].get<int64_t>(), j["total"].get<double>());
+      }
+    }
+    std::ofstream log(log_file, std::ios::app);
+    g_interrupted = false;
+    const auto previous = std::signal(SIGINT, on_interrupt);
+    ProgressOptions po;
+    po.unit = "step";
+    ProgressBar bar("train " + context.name, s_.steps, po);
+    bar.advance(step);
+    m.text->module().train();
+    m.denoiser->module().train();
+    double last_total = 0;
+    bool interrupted = false;
+    while (step < s_.steps) {
+      const auto B = s_.batch_size, T = s_.crop_frames;
+      // Batch: sequences, crops and texts, all from the job's own generator.
+      const torch::Tensor pick = torch::randint(0, static_cast<int64_t>(train.size()), {B}, gen, torch::kLong);
+      torch::Tensor x0 = torch::zeros({B, T, 2, 315}), valid = torch::zeros({B, T}, torch::kBool);
+      std::vector<std::string> texts;
+      for (int64_t b = 0; b < B; ++b) {
+        const data::MotionSequence& seq = train[static_cast<size_t>(pick[b].item<int64_t>())];
+        int64_t start = 0;
+        const torch::Tensor crop = data::random_crop(seq, T, gen, &start);
+        const int64_t n = crop.size(0);
+        x0[b].narrow(0, 0, n).copy_((crop.narrow(1, 0, 2) - mean) / std);
+        valid[b].narrow(0, 0, n).fill_(true);
+        texts.push_back(seq.texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq.texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
+      }
+      const torch::Tensor t = torch::randint(0, schedule.steps(), {B}, gen, torch::kLong);
+      const torch::Tensor noise = torch::randn({B, T, 2, 315}, gen);
+      DenoiserInput in;
+      in.x_t = schedule.add_noise(x0, t, noise);
+      in.timesteps = t;
+      in.condition = m.text->encode(texts).pooled;
+      in.keep_condition = torch::rand({B}, gen) >= s_.condition_dropout;
+      in.frame_valid = valid;
+      const diffusion::LossTerms loss = diffusion::diffusion_losses(m.denoiser->forward(in), x0, mean, std, valid, losses_);
+      last_total = loss.total.item<double>();
+      if (!std::isfinite(last_total)) {
+        std::signal(SIGINT, previous);
+        DataError e(std::string("training diverged: the loss is ") + (std::isnan(last_total) ? "NaN" : "infinite") + " at step " + std::to_string(step + 1) +
+                    "; the last good checkpoint is untouched (lower training.learning_rate or raise warmup_steps)");
+        e.set_file(checkpoint.string());
+        throw e;
+      }
+      optimizer.zero_grad();
+      loss.total.backward();
+      const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(params, s_.grad_clip) : 0.0;
+      const double lr = s_.learning_rate * std::min(1.0, static_cast<double>(step + 1) / static_cast<double>(std::max<int64_t>(1, s_.warmup_steps)));
+      for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+      optimizer.step();
+      {
+        torch::NoGradGuard no_grad;
+        for (size_t i = 0; i < params.size(); ++i) ema[i].mul_(s_.ema_decay).add_(params[i].detach(), 1 - s_.ema_decay);
+      }
+      ++step;
+      bar.set_field("loss", last_total);
+      bar.advance();
+      if (step % s_.log_every == 0 || step == s_.steps) {
+        nlohmann::json line = {{"step", step}, {"total", last_total}, {"lr", lr}, {"grad_norm", grad_norm}};
+        for (const auto& [name, value] : loss.terms) line[name] = value.item<double>();
+        log << line.dump() << "\n";
+        log.flush();
+        curve.emplace_back(step, last_total);
+      }
+      interrupted = g_interrupted.load();
+      if (step % s_.checkpoint_every == 0 || step == s_.steps || interrupted) {
+        save_checkpoint(checkpoint, m, ema, optimizer, step, gen, config);
+        plot_losses(context.output_dir / "loss_curve.png", curve);
+      }
+      if (interrupted) {
+        log_warn("train: interrupted at step ", step, "; checkpoint saved, continue with --resume");
+        break;
+      }
+    }
+    bar.finish();
+    std::signal(SIGINT, previous);
+    return {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
+  }
+
+ private:
+  data::InterXOptions data_;
+  nlohmann::json text_config_, denoiser_config_;
+  diffusion::LossOptions losses_;
+  TrainSettings s_;
+};
+
+}  // namespace
+
+JobSpec train_job_spec() {
+  JobSpec spec;
+  spec.name = "train";
+  spec.description = "train a text encoder and a denoiser as a diffusion model on an Inter-X-layout dataset";
+  spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
+    OptionReader d(experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options)"), "/data", "data");
+    const data::InterXOptions data = data::InterXOptions::read(d);
+    d.finish();
+    experiment.set_resolved("data", d.resolved());
+    OptionReader model(experiment.raw("model", nlohmann::json::object(), "text encoder and denoiser plugins"), "/model", "model");
+    const nlohmann::json text = model.raw("text_encoder", {{"type", "text_encoder.glove_transformer"}}, "text encoder plugin and its options");
+    const nlohmann::json denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");
+    model.set_resolved("text_encoder", registry.resolve(text, "/model/text_encoder", PluginKind::kTextEncoder));
+    model.set_resolved("denoiser", registry.resolve(denoiser, "/model/denoiser", PluginKind::kDenoiser));
+    model.finish();
+    experiment.set_resolved("model", model.resolved());
+    OptionReader l(experiment.raw("losses", nlohmann::json::object(), "loss weights and thresholds"), "/losses", "losses");
+    const diffusion::LossOptions losses = diffusion::LossOptions::read(l);
+    l.finish();
+    experiment.set_resolved("losses", l.resolved());
+    OptionReader t(experiment.raw("training", nlohmann::json::object(), "optimisation settings"), "/training", "training");
+    const TrainSettings settings = TrainSettings::read(t);
+    t.finish();
+    experiment.set_resolved("training", t.resolved());
+    return std::make_unique<TrainJob>(data, text, denoiser, losses, settings);
+  };
+  return spec;
+}
+
+}  // namespace interact2ar
