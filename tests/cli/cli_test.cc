@@ -102,7 +102,7 @@ TEST(Cli, MemoryInspectPrintsTheChosenFrames) {
 }
 
 TEST(Cli, EveryCommandHasHelpEvenWithRequiredOptions) {
-  for (const char* command : {"plugins", "memory", "run", "data", "text", "export", "render", "bench"}) {
+  for (const char* command : {"plugins", "memory", "run", "train", "data", "text", "export", "render", "bench"}) {
     const CliResult r = run_cli({command, "--help"});
     EXPECT_EQ(r.code, 0) << command << ": " << r.err;
     EXPECT_NE(r.out.find("usage: interact2ar"), std::string::npos) << command << ": " << r.out;

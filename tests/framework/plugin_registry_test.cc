@@ -25,15 +25,17 @@ std::string load_error(const std::string& path, bool with_real_plugins = false) 
   return "";
 }
 
-TEST(PluginRegistry, LoadsTheThreeMemoryPluginsFromTheirOwnLibraries) {
+TEST(PluginRegistry, LoadsEveryShippedPluginFromItsOwnLibrary) {
   PluginRegistry registry;
   registry.load_directory(PLUGIN_DIR);
   EXPECT_EQ(registry.ids(PluginKind::kMemory),
             (std::vector<std::string>{"memory.mixed", "memory.none", "memory.regular"}));
+  EXPECT_EQ(registry.ids(PluginKind::kDenoiser), (std::vector<std::string>{"denoiser.intergen", "denoiser.multihead"}));
+  EXPECT_EQ(registry.ids(PluginKind::kTextEncoder), (std::vector<std::string>{"text_encoder.glove_transformer"}));
   std::set<std::string> libraries;
   for (const PluginEntry* e : registry.list()) libraries.insert(e->library);
-  EXPECT_EQ(libraries.size(), 3u);
-  EXPECT_TRUE(registry.ids(PluginKind::kDenoiser).empty());
+  EXPECT_EQ(libraries.size(), 6u);
+  EXPECT_TRUE(registry.ids(PluginKind::kEvaluator).empty());
 }
 
 TEST(PluginRegistry, LoadingTheSameLibraryTwiceIsHarmless) {
