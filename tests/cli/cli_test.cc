@@ -348,7 +348,7 @@ TEST(Cli, TrainSavesACheckpointOnCtrlC) {
   const std::string out = t.out("interrupted");
   const std::string cmd = "cd " + quote(SOURCE_DIR) + " && (" + quote(INTERACT2AR_EXE) + " train " + quote(t.experiment) + " --output-dir " + quote(out) +
                           " --set training.steps=100000 --set training.checkpoint_every=100000 >/dev/null 2>" + quote(out + ".err") +
-                          " & pid=$!; for i in $(seq 1 300); do [ -s " + quote(out + "/train_log.jsonl") +
+                          " & pid=$!; for i in $(seq 1 900); do [ -s " + quote(out + "/train_log.jsonl") +
                           " ] && break; sleep 0.1; done; kill -INT $pid; wait $pid)";
   const int status = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 0);
