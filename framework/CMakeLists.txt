@@ -70,6 +70,7 @@ add_executable(interact2ar
   cli/bench_denoiser.cc
   cli/data_command.cc
   cli/export_command.cc
+  cli/generate_command.cc
   cli/render_command.cc
   cli/main.cc
   cli/new_plugin_command.cc

@@ -29,6 +29,7 @@ const CommandInfo kCommands[] = {
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
     {"train", "train a diffusion model (train <experiment.json> [--resume]): run for job \"train\"", cli::train_command},
+    {"generate", "sample interactions from a checkpoint (generate --checkpoint C --prompt \"...\" --out DIR)", cli::generate_command},
     {"data", "datasets: data inspect | synth | stats | sheet", cli::data_command},
     {"text", "word vectors and tokens: text build-cache | tokenize", cli::text_command},
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},

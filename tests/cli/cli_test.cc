@@ -102,7 +102,7 @@ TEST(Cli, MemoryInspectPrintsTheChosenFrames) {
 }
 
 TEST(Cli, EveryCommandHasHelpEvenWithRequiredOptions) {
-  for (const char* command : {"plugins", "memory", "run", "train", "data", "text", "export", "render", "bench"}) {
+  for (const char* command : {"plugins", "memory", "run", "train", "generate", "data", "text", "export", "render", "bench"}) {
     const CliResult r = run_cli({command, "--help"});
     EXPECT_EQ(r.code, 0) << command << ": " << r.err;
     EXPECT_NE(r.out.find("usage: interact2ar"), std::string::npos) << command << ": " << r.out;
@@ -339,6 +339,28 @@ TEST(Cli, TrainWritesLogCurveCheckpointAndResumesExactly) {
   EXPECT_EQ(read_text_file(t.out("split") + "/checkpoint.pt"), before);
 
   expect_one_line_error(run_cli({"--log-level", "warn", "train", t.experiment, "--output-dir", t.out("none"), "--resume"}), 6, "no checkpoint");
+
+  // Generation from the trained checkpoint (EMA weights): every file, and the same seed gives
+  // the same motion.
+  const std::string ckpt = t.out("full") + "/checkpoint.pt";
+  const CliResult g = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples",
+                               "2", "--steps", "3", "--seed", "5", "--out", t.out("gen")});
+  ASSERT_EQ(g.code, 0) << g.err;
+  const json summary = read_json_file(t.out("gen") + "/generate.json");
+  EXPECT_EQ(summary.at("samples").size(), 2u);
+  EXPECT_EQ(summary.at("step"), 6);
+  EXPECT_GT(summary.at("samples")[0].at("min_right_wrist_distance_m").get<double>(), 0.0);
+  for (const char* f : {"motion.npz", "P1.npz", "P2.npz", "P1.bvh", "joints.npy", "render.mp4", "sheet.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(t.out("gen") + "/sample-1/" + f)) << f;
+  }
+  ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples", "2",
+                     "--steps", "3", "--seed", "5", "--out", t.out("gen2"), "--no-render"}).code, 0);
+  EXPECT_EQ(read_text_file(t.out("gen") + "/sample-1/joints.npy"), read_text_file(t.out("gen2") + "/sample-1/joints.npy"));
+  ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--steps", "3",
+                     "--seed", "6", "--out", t.out("gen3"), "--no-render"}).code, 0);
+  EXPECT_NE(read_text_file(t.out("gen") + "/sample-0/joints.npy"), read_text_file(t.out("gen3") + "/sample-0/joints.npy"));
+  expect_one_line_error(run_cli({"generate", "--checkpoint", t.out("nope.pt"), "--prompt", "x", "--out", t.out("g4")}), 6, "checkpoint not found");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "x", "--frames", "1", "--out", t.out("g4")}), 2, "--frames");
   expect_one_line_error(run_cli({"train", "experiments/memory_ablation.json", "--dry-run"}), 3, "job is \"train\"");
   expect_one_line_error(run_cli({"train", t.experiment, "--set", "training.batchsize=4"}), 3, "did you mean 'batch_size'");
 }

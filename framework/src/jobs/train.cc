@@ -22,6 +22,7 @@
 #include <csignal>
 #include <fstream>
 
+#include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
@@ -86,8 +87,13 @@ struct Model {
   }
 };
 
+struct Normalisation {
+  torch::Tensor mean, std;
+  double fps;
+};
+
 void save_checkpoint(const fs::path& file, Model& m, const std::vector<torch::Tensor>& ema, torch::optim::AdamW& optimizer,
-                     int64_t step, at::Generator& generator, const nlohmann::json& config) {
+                     int64_t step, at::Generator& generator, const nlohmann::json& config, const Normalisation& norm) {
   torch::serialize::OutputArchive archive, text, denoiser, opt, averages;
   m.text->module().save(text);
   m.denoiser->module().save(denoiser);
@@ -101,6 +107,9 @@ void save_checkpoint(const fs::path& file, Model& m, const std::vector<torch::Te
   archive.write("generator", generator.get_state());
   archive.write("default_generator", at::detail::getDefaultCPUGenerator().get_state());
   archive.write("config", c10::IValue(config.dump()));
+  archive.write("mean", norm.mean);
+  archive.write("std", norm.std);
+  archive.write("fps", torch::tensor(norm.fps, torch::kDouble));
   const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid());
   archive.save_to(tmp.string());
   std::error_code ec;
@@ -308,7 +317,7 @@ class TrainJob : public Job {
       }
       interrupted = g_interrupted.load();
       if (step % s_.checkpoint_every == 0 || step == s_.steps || interrupted) {
-        save_checkpoint(checkpoint, m, ema, optimizer, step, gen, config);
+        save_checkpoint(checkpoint, m, ema, optimizer, step, gen, config, {mean, std, losses_.fps});
         plot_losses(context.output_dir / "loss_curve.png", curve);
       }
       if (interrupted) {
@@ -329,6 +338,55 @@ class TrainJob : public Job {
 };
 
 }  // namespace
+
+TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
+  TrainedModel out;
+  torch::serialize::InputArchive archive, text, denoiser, averages;
+  c10::IValue config;
+  try {
+    archive.load_from(file.string());
+    archive.read("config", config);
+  } catch (const c10::Error& e) {
+    throw IoError(std::string("not a checkpoint of interact2ar train: ") + e.what_without_backtrace(), file.string());
+  }
+  out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
+  if (!out.config.is_object() || !out.config.contains("model")) throw IoError("checkpoint has no model configuration", file.string());
+  const nlohmann::json& model = out.config.at("model");
+  out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
+  out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
+  try {
+    archive.read("text_encoder", text);
+    archive.read("denoiser", denoiser);
+    out.text->module().load(text);
+    out.denoiser->module().load(denoiser);
+    torch::Tensor step, fps;
+    archive.read("step", step);
+    archive.read("mean", out.mean);
+    archive.read("std", out.std);
+    archive.read("fps", fps);
+    out.step = step.item<int64_t>();
+    out.fps = fps.item<double>();
+    if (ema) {
+      archive.read("ema", averages);
+      std::vector<torch::Tensor> params = out.text->module().parameters();
+      const auto d = out.denoiser->module().parameters();
+      params.insert(params.end(), d.begin(), d.end());
+      torch::NoGradGuard no_grad;
+      for (size_t i = 0; i < params.size(); ++i) {
+        torch::Tensor average;
+        averages.read(std::to_string(i), average);
+        params[i].copy_(average);
+      }
+    }
+  } catch (const c10::Error& e) {
+    throw IoError(std::string("checkpoint does not match its own configuration: ") + e.what_without_backtrace(), file.string());
+  }
+  out.text->module().eval();
+  out.denoiser->module().eval();
+  return out;
+}
 
 JobSpec train_job_spec() {
   JobSpec spec;
