@@ -201,14 +201,18 @@ int bench_command(const GlobalOptions& global, const Args& args) {
     if (data_bench().dir.empty()) data_bench().dir = "/tmp/interact2ar_bench_data_" + std::to_string(data_bench().sequences);
     make_bench_dataset(data_bench().dir, data_bench().sequences);
   }
+  run_registered_benchmarks(storage);
+  return 0;
+}
+
+void run_registered_benchmarks(std::vector<std::string>& arguments) {
   std::vector<char*> argv;
-  for (std::string& s : storage) argv.push_back(s.data());
+  for (std::string& s : arguments) argv.push_back(s.data());
   int argc = static_cast<int>(argv.size());
   benchmark::Initialize(&argc, argv.data());
   std::cout << "threads: " << at::get_num_threads() << "\n";
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  return 0;
 }
 
 }  // namespace interact2ar::cli

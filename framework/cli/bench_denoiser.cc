@@ -159,12 +159,7 @@ void BM_Sample(benchmark::State& state) {
   const diffusion::CosineSchedule schedule;
   const torch::Tensor condition = torch::randn({1, d.condition_dims()});
   const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
-    DenoiserInput in;
-    in.x_t = x;
-    in.timesteps = t;
-    in.condition = condition.expand({x.size(0), condition.size(1)});
-    in.keep_condition = keep;
-    return d.forward(in).to(torch::kFloat);
+    return denoise_with_condition(d, x, t, keep, condition);
   };
   diffusion::DdimOptions o;
   o.steps = 10;
@@ -203,13 +198,7 @@ int bench_denoiser(const GlobalOptions& global, const Args& args) {
     benchmark::RegisterBenchmark(("denoiser/" + tag + "/train_step_16x54x2").c_str(), BM_TrainStep)->Arg(bf16)->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark(("denoiser/" + tag + "/sample_10steps_guided_30x2").c_str(), BM_Sample)->Arg(bf16)->Unit(benchmark::kMillisecond)->UseRealTime();
   }
-  std::vector<char*> argv;
-  for (std::string& s : storage) argv.push_back(s.data());
-  int argc = static_cast<int>(argv.size());
-  benchmark::Initialize(&argc, argv.data());
-  std::cout << "threads: " << at::get_num_threads() << "\n";
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
+  run_registered_benchmarks(storage);
   bench().denoiser.reset();
   return 0;
 }

@@ -22,6 +22,8 @@ int train_command(const GlobalOptions& global, const Args& args);  // run_comman
 int generate_command(const GlobalOptions& global, const Args& args);
 int bench_command(const GlobalOptions& global, const Args& args);
 int bench_denoiser(const GlobalOptions& global, const Args& args);  // bench_denoiser.cc
+// Runs the Google Benchmarks registered so far; `arguments` = program name + --benchmark_* flags.
+void run_registered_benchmarks(std::vector<std::string>& arguments);  // bench_command.cc
 int data_command(const GlobalOptions& global, const Args& args);
 int text_command(const GlobalOptions& global, const Args& args);
 int export_command(const GlobalOptions& global, const Args& args);

@@ -64,12 +64,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   const torch::Tensor condition = model.text->encode({prompt}).pooled;  // [1, C]
   const diffusion::CosineSchedule schedule;
   const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
-    DenoiserInput in;
-    in.x_t = x;
-    in.timesteps = t;
-    in.condition = condition.expand({x.size(0), condition.size(1)});
-    in.keep_condition = keep;
-    return model.denoiser->forward(in);
+    return denoise_with_condition(*model.denoiser, x, t, keep, condition);
   };
   diffusion::DdimOptions o;
   o.steps = steps;

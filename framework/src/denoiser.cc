@@ -50,4 +50,14 @@ void check_denoiser_input(const DenoiserInput& in, int64_t D, int64_t C) {
   }
 }
 
+at::Tensor denoise_with_condition(Denoiser& denoiser, const at::Tensor& x_t, const at::Tensor& timesteps,
+                                  const at::Tensor& keep_condition, const at::Tensor& condition) {
+  DenoiserInput in;
+  in.x_t = x_t;
+  in.timesteps = timesteps;
+  in.condition = condition.expand({x_t.size(0), condition.size(1)});
+  in.keep_condition = keep_condition;
+  return denoiser.forward(in).to(at::kFloat);
+}
+
 }  // namespace interact2ar

@@ -52,4 +52,9 @@ class INTERACT2AR_API Denoiser : public Component {
   virtual int64_t condition_dims() const = 0;  // C
 };
 
+// One call of `denoiser` as diffusion sampling makes it (diffusion::Denoiser): x_t [B, ...], t [B],
+// keep_condition [B], with the same condition [1, C] for every sample.
+INTERACT2AR_API at::Tensor denoise_with_condition(Denoiser& denoiser, const at::Tensor& x_t, const at::Tensor& timesteps,
+                                                  const at::Tensor& keep_condition, const at::Tensor& condition);
+
 }  // namespace interact2ar
