@@ -88,26 +88,9 @@ struct Precision {
   bool on;
 };
 
-void BM_Peak(benchmark::State& state) {
-  const bool bf16 = state.range(0) == 1;
-  const int64_t n = 2048;
-  const torch::Tensor a = torch::randn({n, n}).to(bf16 ? torch::kBFloat16 : torch::kFloat);
-  const torch::Tensor b = torch::randn({n, n}).to(a.scalar_type());
-  torch::NoGradGuard no_grad;
-  const auto start = std::chrono::steady_clock::now();
-  int64_t iterations = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(torch::matmul(a, b).data_ptr());
-    ++iterations;
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  bench().peak[bf16 ? 1 : 0] = 2.0 * n * n * n * static_cast<double>(iterations) / seconds / 1e9;
-  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * n * n * n / 1e9, benchmark::Counter::kIsIterationInvariantRate);
-}
-
 // Times `body` per iteration and reports GFLOP/s and the fraction of this run's peak.
 template <typename Body>
-void timed(benchmark::State& state, double flops, bool bf16, Body body) {
+double timed(benchmark::State& state, double flops, bool bf16, Body body) {
   const auto start = std::chrono::steady_clock::now();
   int64_t iterations = 0;
   for (auto _ : state) {
@@ -118,6 +101,18 @@ void timed(benchmark::State& state, double flops, bool bf16, Body body) {
   const double rate = flops * static_cast<double>(iterations) / seconds / 1e9;
   state.counters["GFLOP/s"] = rate;
   if (bench().peak[bf16 ? 1 : 0] > 0) state.counters["of_peak"] = rate / bench().peak[bf16 ? 1 : 0];
+  return rate;
+}
+
+// The peak the other figures are compared with; registered first for each dtype.
+void BM_Peak(benchmark::State& state) {
+  const bool bf16 = state.range(0) == 1;
+  const int64_t n = 2048;
+  const torch::Tensor a = torch::randn({n, n}).to(bf16 ? torch::kBFloat16 : torch::kFloat);
+  const torch::Tensor b = torch::randn({n, n}).to(a.scalar_type());
+  torch::NoGradGuard no_grad;
+  const double rate = timed(state, 2.0 * n * n * n, bf16, [&] { benchmark::DoNotOptimize(torch::matmul(a, b).data_ptr()); });
+  bench().peak[bf16 ? 1 : 0] = rate;
 }
 
 void BM_Forward(benchmark::State& state) {

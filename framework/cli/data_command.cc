@@ -149,8 +149,8 @@ int synth_command(const Args& args) {
 
 // Plausibility per sequence of a loaded dataset, in the files' own world (floor at y = 0).
 struct SequenceFigures {
-  std::string id, split;
-  int64_t action;
+  const data::MotionSequence* sequence;
+  std::string split;
   synth::PlausibilityReport report;
   std::vector<std::string> violations;
 };
@@ -158,20 +158,16 @@ struct SequenceFigures {
 std::vector<SequenceFigures> measure_dataset(const data::InterXDataset& ds) {
   std::vector<SequenceFigures> all;
   for (const std::string& split : ds.options.splits) {
-    for (const auto& s : ds.splits.at(split).sequences) all.push_back({s.id, split, s.action, {}, {}});
-  }
-  std::map<std::string, const data::MotionSequence*> by_id;
-  for (const auto& [name, split] : ds.splits) {
-    for (const auto& s : split.sequences) by_id[s.id] = &s;
+    for (const auto& s : ds.splits.at(split).sequences) all.push_back({&s, split, {}, {}});
   }
   const double fps = static_cast<double>(ds.options.target_fps);
   tbb::parallel_for(size_t{0}, all.size(), [&](size_t i) {
     ScopedTorchThreads single(1);
-    const data::MotionSequence& s = *by_id.at(all[i].id);
+    const data::MotionSequence& s = *all[i].sequence;
     at::Tensor x = s.motion.clone();
     x.select(-1, 1).add_(s.world_offset[1]);  // undo the reader's floor normalisation
     all[i].report = synth::measure_plausibility(x, fps);
-    const double min_distance = all[i].action >= 0 && all[i].action < synth::kSynthActions ? synth::synth_min_pelvis_distance(all[i].action) : 0.0;
+    const double min_distance = s.action >= 0 && s.action < synth::kSynthActions ? synth::synth_min_pelvis_distance(s.action) : 0.0;
     all[i].violations = all[i].report.violations(synth::PlausibilityLimits{}, min_distance);
   });
   return all;
@@ -220,7 +216,7 @@ int stats_command(const Args& args) {
     int64_t n = 0, failed = 0;
     double foot = 1e9, slide = 0, slide_max = 0, pelvis = 1e9, speed = 0, limit = 0;
     for (const auto& f : figures) {
-      if (f.action != a) continue;
+      if (f.sequence->action != a) continue;
       ++n;
       failed += f.violations.empty() ? 0 : 1;
       foot = std::min(foot, f.report.min_foot_height);
@@ -241,12 +237,12 @@ int stats_command(const Args& args) {
                "fastest joint (m/s), worst joint-limit excess (rad), sequences failing the generator's limits\n";
   std::cout << "sequences failing the plausibility limits: " << failed_total << " of " << figures.size() << "\n";
   for (const auto& f : figures) {
-    if (!f.violations.empty()) std::cout << "  " << f.id << ": " << f.violations.front() << "\n";
+    if (!f.violations.empty()) std::cout << "  " << f.sequence->id << ": " << f.violations.front() << "\n";
   }
   if (!json_out.empty()) {
     for (const auto& f : figures) {
       nlohmann::json j = f.report.to_json();
-      j["id"] = f.id;
+      j["id"] = f.sequence->id;
       j["split"] = f.split;
       j["violations"] = f.violations;
       per_sequence.push_back(j);

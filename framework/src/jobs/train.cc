@@ -75,7 +75,8 @@ struct TrainSettings {
   }
 };
 
-// Training state that a checkpoint holds besides the modules' own parameters.
+// The two trained modules; parameters() lists the text encoder's first, then the denoiser's (the
+// order of the EMA copies in a checkpoint).
 struct Model {
   std::unique_ptr<TextEncoder> text;
   std::unique_ptr<Denoiser> denoiser;

@@ -33,7 +33,7 @@ struct Scene {
   Side side = Side::kRight;  // the actor's hand or leg
   int reps = 1;
   double tempo = 1.0;        // gestures take (nominal duration) / tempo
-  std::vector<std::string> templates;  // three descriptions with {placeholders}
+  std::vector<std::string> templates;  // three descriptions with {slots} filled from `words`
   std::map<std::string, std::string> words;
   nlohmann::json params = nlohmann::json::object();
 
@@ -706,7 +706,7 @@ void dance(Scene& s) {
   const World wa = s.snap(s.a), wb = s.snap(s.b);
   for (Side side : {Side::kLeft, Side::kRight}) {
     const Target meet = midpoint(on(wa, s.fps, joint::shoulder(side)), on(wb, s.fps, joint::shoulder(other(side))), {0, -0.3, 0});
-    s.reach(s.a, make_reach(side, e, offset_by(meet, {0, 0, 0}), "grasp"));
+    s.reach(s.a, make_reach(side, e, meet, "grasp"));
     s.reach(s.b, make_reach(other(side), e, offset_by(meet, {0, 0.02, 0}), "grasp"));
   }
   s.words["speed"] = hz < 0.7 ? "slowly " : hz > 0.9 ? "quickly " : "";
@@ -816,19 +816,21 @@ void carry_on_back(Scene& s) {
     const Vec3 seat = body_point(pb, joint::kPelvis, {0, 0.17, -0.22});
     const Vec3 now = fa[i].trans + s.rig.rest(0);
     fa[i].trans = fa[i].trans + (seat - now) * w;
-    fa[i].local[0] = nlerp(fa[i].local[0], (Quat::about(body_frame(pb).left, 0.35) * yaw_rotation(std::atan2(body_frame(pb).forward.x, body_frame(pb).forward.z))), w);
+    const BodyFrame carrier = body_frame(pb);
+    fa[i].local[0] = nlerp(fa[i].local[0], Quat::about(carrier.left, 0.35) * yaw_rotation(std::atan2(carrier.forward.x, carrier.forward.z)), w);
   }
-  const World wa0 = s.snap(s.a);
+  // Knees around the carrier's hips, arms over their shoulders; then the carrier's hands go to
+  // the knees where they ended up.
   for (Side side : {Side::kLeft, Side::kRight}) {
-    // Knees around the carrier's hips, arms over their shoulders.
     leg_reach(s.rig, fa, s.fps, carried, side, on(wb, s.fps, joint::hip(side), sided(side, {0.14, -0.05, 0.12})));
     Reach r = make_reach(side, {t0 - 0.2, t_on - 0.3, 1e9, 1e9}, on(wb, s.fps, joint::shoulder(side), {0, -0.05, 0.1}), "grasp");
     r.pole = {0.7, 0.0, -0.2};
     s.reach(s.a, r);
-    Reach rb = make_reach(side, {t0, t_on, 1e9, 1e9}, on(s.snap(s.a), s.fps, joint::knee(side), {0, 0, -0.02}), "grasp");
-    s.reach(s.b, rb);
   }
-  (void)wa0;
+  const World wa = s.snap(s.a);
+  for (Side side : {Side::kLeft, Side::kRight}) {
+    s.reach(s.b, make_reach(side, {t0, t_on, 1e9, 1e9}, on(wa, s.fps, joint::knee(side), {0, 0, -0.02}), "grasp"));
+  }
   s.templates = {"{b} carries {a} on their back.", "{a} climbs onto {b}'s back and {b} walks forward carrying them piggyback.",
                  "{b} crouches, {a} jumps on their back, and {b} carries {a} a few steps."};
 }
@@ -1177,7 +1179,7 @@ const ActionFn kActions[kSynthActions] = {
     pat_on_cheek, thumb_up, touch_head, imitate, kiss_on_cheek, help_up, cover_mouth, look_back, block, fly_kiss};
 
 std::string fill(std::string text, const std::map<std::string, std::string>& words) {
-  // Placeholders may expand to text with placeholders ({back} -> "... {b} ..."): a few passes.
+  // A slot's text may hold slots itself ({back} -> "... {b} ..."): a few passes.
   for (int pass = 0; pass < 4; ++pass) {
     bool changed = false;
     for (const auto& [key, value] : words) {
@@ -1189,7 +1191,7 @@ std::string fill(std::string text, const std::map<std::string, std::string>& wor
     }
     if (!changed) break;
   }
-  if (text.find('{') != std::string::npos) throw std::logic_error("synthetic text has an unfilled placeholder: " + text);
+  if (text.find('{') != std::string::npos) throw std::logic_error("synthetic text has a slot no word fills: " + text);
   if (!text.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
   return text;
 }
