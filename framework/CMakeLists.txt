@@ -14,6 +14,7 @@ add_library(interact2ar_framework SHARED
   src/memory_strategy.cc
   src/options.cc
   src/plugin_registry.cc
+  src/postprocess.cc
   src/progress.cc
   src/render/stick_figure.cc
   src/synth/actions.cc
@@ -37,6 +38,7 @@ add_library(interact2ar_framework SHARED
   src/motion/exporters.cc
   src/motion/kinematics.cc
   src/motion/motion_file.cc
+  src/motion/quality.cc
   src/motion/representation.cc
   src/motion/rotations.cc
   src/motion/skeleton.cc
@@ -70,6 +72,7 @@ add_executable(interact2ar
   cli/bench_denoiser.cc
   cli/data_command.cc
   cli/export_command.cc
+  cli/refine_command.cc
   cli/generate_command.cc
   cli/render_command.cc
   cli/main.cc

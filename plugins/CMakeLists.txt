@@ -2,3 +2,4 @@
 add_custom_target(interact2ar_plugins)
 add_subdirectory(memories)
 add_subdirectory(denoisers)
+add_subdirectory(postprocess)

@@ -80,6 +80,7 @@ interact2ar_add_test(motion_tests
     motion/rotations_test.cc
     motion/kinematics_test.cc
     motion/export_test.cc
+    motion/quality_test.cc
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
 
 interact2ar_add_test(render_tests SOURCES render/render_test.cc)
@@ -106,3 +107,8 @@ interact2ar_add_test(denoiser_plugin_tests
     DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>"
     TEXT_GLOVE_TRANSFORMER_PLUGIN="$<TARGET_FILE:interact2ar_text_glove_transformer>")
 add_dependencies(denoiser_plugin_tests interact2ar_plugins)
+
+interact2ar_add_test(postprocess_plugin_tests
+  SOURCES plugins/postprocess/foot_contact_ceres_test.cc
+  DEFINITIONS POSTPROCESS_FOOT_CONTACT_CERES_PLUGIN="$<TARGET_FILE:interact2ar_postprocess_foot_contact_ceres>")
+add_dependencies(postprocess_plugin_tests interact2ar_plugins)

@@ -13,6 +13,9 @@
 #include "interact2ar/data/interx.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/motion/kinematics.h"
+#include "interact2ar/motion/quality.h"
+#include "interact2ar/plugin_registry.h"
+#include "interact2ar/postprocess.h"
 #include "interact2ar/progress.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
@@ -158,15 +161,60 @@ void BM_SynthWrite(benchmark::State& state) {
   state.counters["seq/s"] = benchmark::Counter(static_cast<double>(o.sequences), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// --- refine: postprocess.foot_contact_ceres (target: 300 frames x 2 people in < 1 s) ---
+
+PluginRegistry& bench_registry() {
+  static PluginRegistry registry;  // libraries stay loaded for the life of the process
+  return registry;
+}
+
+// A 300-frame two-person synthetic sequence (a walk, played forward then backward) with the
+// test's corruption: a 3 cm, 2 Hz horizontal wobble of the root and a 4 cm sink. `contacts`
+// receives the clean motion's foot contacts: the wobble (0.38 m/s) is faster than the default
+// contact speed threshold, so contacts detected on the corrupted motion would find none.
+at::Tensor bench_refine_motion(at::Tensor* contacts) {
+  const synth::Rig rig;
+  const synth::SynthSequence s = synth::choreograph(rig, 13, 5);
+  at::Tensor x = synth::poses_to_motion({s.people[0], s.people[1]});
+  while (x.size(0) < 300) x = at::cat({x, x.flip(0)}, 0);
+  x = x.narrow(0, 0, 300).clone();
+  *contacts = motion::detect_foot_contacts(motion::forward_kinematics(x).positions, 30.0, motion::ContactOptions());
+  at::Tensor r = motion::translation(x);
+  for (int64_t t = 0; t < 300; ++t) {
+    const double sec = static_cast<double>(t) / 30.0;
+    r[t].select(1, 0).add_(0.03 * std::sin(2 * M_PI * 2 * sec));
+    r[t].select(1, 2).add_(0.03 * std::cos(2 * M_PI * 2 * sec));
+    r[t].select(1, 1).sub_(0.04 * std::pow(std::sin(M_PI * static_cast<double>(t) / 299.0), 2));
+  }
+  return x;
+}
+
+void BM_Refine(benchmark::State& state) {
+  at::Tensor contacts;
+  const at::Tensor x = bench_refine_motion(&contacts);
+  auto step = bench_registry().create_as<Postprocess>(nlohmann::json{{"type", "postprocess.foot_contact_ceres"}}, "bench");
+  nlohmann::json report;
+  for (auto _ : state) report = step->apply(x, 30.0, contacts).report;
+  state.counters["skating_before"] = report["before"]["foot_skating_m_per_s"].get<double>();
+  state.counters["skating_after"] = report["after"]["foot_skating_m_per_s"].get<double>();
+  state.counters["iterations"] = report["people"][0]["iterations"].get<double>();
+  state.counters["solve_s"] = report["people"][0]["seconds"].get<double>();
+  state.counters["solve1_s"] = report["people"][1]["seconds"].get<double>();
+  state.counters["total_s"] = report["seconds"].get<double>();
+  state.counters["jacobian_s"] = report["people"][0]["jacobian_seconds"].get<double>();
+  state.counters["linear_s"] = report["people"][0]["linear_solver_seconds"].get<double>();
+}
+
 }  // namespace
 
 int bench_command(const GlobalOptions& global, const Args& args) {
-  const std::vector<std::string> suites = {"fk", "data", "synth", "denoiser"};
+  const std::vector<std::string> suites = {"fk", "data", "synth", "denoiser", "refine"};
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << "usage: interact2ar bench <suite> [--benchmark_* flags]\nsuites:\n"
                  "  fk     forward kinematics, 256 x 60 frames x 2 persons\n"
                  "  data   Inter-X loading, cold and cached [--sequences=N --dir=D]\n"
                  "  synth  the synthetic Inter-X generator: one sequence, and 400 written to disk\n"
+                 "  refine the Ceres foot-contact refinement of a 300-frame two-person sequence\n"
                  "  denoiser  forward, training step and guided sampling, fp32 and bf16 [--preset=small|paper --model=multihead|intergen]\n";
     return args.empty() ? 2 : 0;
   }
@@ -181,6 +229,9 @@ int bench_command(const GlobalOptions& global, const Args& args) {
   } else if (suite == "synth") {
     benchmark::RegisterBenchmark("synth/choreograph+check/1thread", BM_SynthChoreograph)->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark("synth/write", BM_SynthWrite)->Arg(400)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
+  } else if (suite == "refine") {
+    load_plugins(bench_registry(), global.plugin_dirs);
+    benchmark::RegisterBenchmark("refine/foot_contact_ceres/300x2", BM_Refine)->Unit(benchmark::kMillisecond)->UseRealTime();
   } else {
     throw UsageError("bench: unknown suite '" + suite + "'" + did_you_mean(suite, suites));
   }

@@ -27,6 +27,7 @@ void run_registered_benchmarks(std::vector<std::string>& arguments);  // bench_c
 int data_command(const GlobalOptions& global, const Args& args);
 int text_command(const GlobalOptions& global, const Args& args);
 int export_command(const GlobalOptions& global, const Args& args);
+int refine_command(const GlobalOptions& global, const Args& args);
 int render_command(const GlobalOptions& global, const Args& args);
 int new_plugin_command(const GlobalOptions& global, const Args& args);
 

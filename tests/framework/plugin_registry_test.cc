@@ -32,9 +32,10 @@ TEST(PluginRegistry, LoadsEveryShippedPluginFromItsOwnLibrary) {
             (std::vector<std::string>{"memory.mixed", "memory.none", "memory.regular"}));
   EXPECT_EQ(registry.ids(PluginKind::kDenoiser), (std::vector<std::string>{"denoiser.intergen", "denoiser.multihead"}));
   EXPECT_EQ(registry.ids(PluginKind::kTextEncoder), (std::vector<std::string>{"text_encoder.glove_transformer"}));
+  EXPECT_EQ(registry.ids(PluginKind::kPostprocess), (std::vector<std::string>{"postprocess.foot_contact_ceres"}));
   std::set<std::string> libraries;
   for (const PluginEntry* e : registry.list()) libraries.insert(e->library);
-  EXPECT_EQ(libraries.size(), 6u);
+  EXPECT_EQ(libraries.size(), 7u);
   EXPECT_TRUE(registry.ids(PluginKind::kEvaluator).empty());
 }
 
