@@ -5,9 +5,11 @@ add_library(interact2ar_framework SHARED
   src/diffusion/diffusion.cc
   src/diffusion/losses.cc
   src/errors.cc
+  src/autoregressive.cc
   src/experiment.cc
   src/experiment_runner.cc
   src/files.cc
+  src/generation.cc
   src/json_pointer.cc
   src/logging.cc
   src/memory_plot.cc
@@ -32,6 +34,7 @@ add_library(interact2ar_framework SHARED
   src/threads.cc
   src/jobs/memory_report.cc
   src/jobs/train.cc
+  src/jobs/quickstart.cc
   src/data/interx.cc
   src/io/npy.cc
   src/motion/bvh.cc

@@ -100,6 +100,11 @@ interact2ar_add_test(text_tests SOURCES text/text_test.cc)
 
 interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc diffusion/losses_test.cc)
 
+interact2ar_add_test(autoregressive_tests
+  SOURCES diffusion/autoregressive_test.cc
+  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}")
+add_dependencies(autoregressive_tests interact2ar_plugins)
+
 interact2ar_add_test(denoiser_plugin_tests
   SOURCES plugins/denoisers/denoiser_test.cc plugins/denoisers/text_encoder_test.cc
   DEFINITIONS

@@ -3,103 +3,159 @@
 //   generate --checkpoint C --prompt "..." [--frames N] [--num-samples K] [--seed S]
 //            [--guidance G] [--steps D] --out DIR [--no-render]
 //
+// Autoregressive generation (autoregressive.h) is on when the checkpoint was trained in windows
+// (training.window_frames > 0: its memory plugin and window length are the defaults) or when
+// --memory is given: windows of --window frames, --steps (default 10) DDIM steps each, memory
+// from the frames generated so far. --schedule replaces --prompt/--frames by a prompt schedule
+// (temporal composition), --disturbances displaces people between windows.
+// --postprocess runs the given steps (postprocess.h) on every sample before it is written.
 // Per sample, in DIR/sample-<k>/: the exports of the motion module (P1.npz, P2.npz in Inter-X
 // and AMASS form, P1.bvh, P2.bvh, joints.npy, export.json), motion.npz (the toolkit's own
 // file, for `render` and `export`), render.mp4 and sheet.png; in DIR/: generate.json with the
 // prompt, the settings, the checkpoint's step and, per sample, the files and the closest
 // distance between the two people's right wrists (a handshake's check).
-#include <torch/torch.h>
+#include <ATen/ATen.h>
 
 #include <chrono>
 #include <iostream>
 
 #include "cli_util.h"
-#include "interact2ar/checkpoint.h"
-#include "interact2ar/diffusion/diffusion.h"
+#include "interact2ar/autoregressive.h"
 #include "interact2ar/files.h"
+#include "interact2ar/memory_strategy.h"
+#include "interact2ar/generation.h"
 #include "interact2ar/logging.h"
-#include "interact2ar/motion/exporters.h"
-#include "interact2ar/motion/kinematics.h"
-#include "interact2ar/motion/motion_file.h"
 #include "interact2ar/plugin_registry.h"
-#include "interact2ar/render/stick_figure.h"
+#include "interact2ar/postprocess.h"
 
 namespace interact2ar::cli {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// A JSON file, or JSON text: the value of --schedule, --disturbances or --memory.
+nlohmann::json json_argument(const std::string& option, const std::string& value) {
+  std::error_code ec;
+  const bool looks_inline = !value.empty() && (value.front() == '[' || value.front() == '{' || value.front() == '"');
+  if (!looks_inline && fs::is_regular_file(value, ec)) return read_json_file(value);
+  const nlohmann::json j = nlohmann::json::parse(value, nullptr, false);
+  if (j.is_discarded()) throw UsageError("--" + option + ": \"" + value + "\" is neither a JSON file nor JSON text");
+  return j;
+}
+
+}  // namespace
+
 int generate_command(const GlobalOptions& global, const Args& args) {
-  std::string checkpoint, prompt, out;
-  int64_t frames = 120, samples = 1, seed = 0, steps = 50;
+  std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg;
+  int64_t frames = 120, samples = 1, seed = 0, steps = 0, window = 0;
   double guidance = 2.5;
   bool no_render = false;
+  std::string postprocess;
   po::options_description options("generate options");
   options.add_options()
       ("checkpoint", po::value<std::string>(&checkpoint)->required(), "checkpoint.pt written by interact2ar train")
-      ("prompt", po::value<std::string>(&prompt)->required(), "what the people do")
+      ("prompt", po::value<std::string>(&prompt), "what the people do (or --schedule)")
       ("frames", po::value<int64_t>(&frames)->default_value(frames), "length, at the model's frame rate")
       ("num-samples", po::value<int64_t>(&samples)->default_value(samples), "samples of the prompt")
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale (1: none)")
-      ("steps", po::value<int64_t>(&steps)->default_value(steps), "DDIM steps")
+      ("steps", po::value<int64_t>(&steps), "DDIM steps (default 50; 10 per window when autoregressive)")
+      ("memory", po::value<std::string>(&memory_arg), "autoregressive: memory plugin id or JSON (default: the checkpoint's, when trained in windows)")
+      ("window", po::value<int64_t>(&window), "autoregressive: frames per window (default: the checkpoint's window_frames, else 30)")
+      ("schedule", po::value<std::string>(&schedule_arg), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
+      ("disturbances", po::value<std::string>(&disturbances_arg), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
       ("out", po::value<std::string>(&out)->required(), "output folder")
-      ("no-render", po::bool_switch(&no_render), "skip the mp4 and png renders");
+      ("no-render", po::bool_switch(&no_render), "skip the mp4 and png renders")
+      ("postprocess", po::value<std::string>(&postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C --prompt \"...\" --out DIR [--frames N --num-samples K --seed S --guidance G --steps D]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --memory M --window N --disturbances E --postprocess P]",
                      args, options, {}, vm)) {
     return 0;
   }
   if (frames < 2 || frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(frames));
   if (samples < 1 || samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(samples));
-  if (steps < 1 || steps > 1000) throw UsageError("generate: --steps must be 1..1000, got " + std::to_string(steps));
+  if (vm.count("steps") && (steps < 1 || steps > 1000)) throw UsageError("generate: --steps must be 1..1000, got " + std::to_string(steps));
+  if (vm.count("window") && window < 1) throw UsageError("generate: --window must be >= 1, got " + std::to_string(window));
   if (seed < 0) throw UsageError("generate: --seed must be >= 0");
-  if (prompt.empty()) throw UsageError("generate: --prompt is empty");
+  if (schedule_arg.empty() && prompt.empty()) throw UsageError("generate: give --prompt (or --schedule)");
+  if (!schedule_arg.empty() && !prompt.empty()) throw UsageError("generate: --prompt and --schedule exclude each other");
 
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
+  const PostprocessChain chain =
+      PostprocessChain::build(registry, postprocess.empty() ? nlohmann::json() : read_postprocess_argument(postprocess), "--postprocess");
+  std::vector<PromptSegment> schedule;
+  if (!schedule_arg.empty()) schedule = read_prompt_schedule(json_argument("schedule", schedule_arg), "--schedule");
+  std::vector<DisturbanceEvent> events;
+  if (!disturbances_arg.empty()) events = read_disturbances(json_argument("disturbances", disturbances_arg), "--disturbances");
   TrainedModel model = load_trained_model(checkpoint, registry);
-  const auto start = std::chrono::steady_clock::now();
-  torch::NoGradGuard no_grad;
-  torch::manual_seed(static_cast<uint64_t>(seed));
-  const torch::Tensor condition = model.text->encode({prompt}).pooled;  // [1, C]
-  const diffusion::CosineSchedule schedule;
-  const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
-    return denoise_with_condition(*model.denoiser, x, t, keep, condition);
-  };
-  diffusion::DdimOptions o;
-  o.steps = steps;
-  o.guidance = guidance;
-  at::Generator gen = at::detail::createCPUGenerator(static_cast<uint64_t>(seed));
-  const torch::Tensor x = diffusion::ddim_sample(schedule, call, {samples, frames, 2, 315}, o, gen) * model.std + model.mean;
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  log_info("generate: ", samples, " sample(s) of ", frames, " frames in ", seconds, " s");
 
-  const torch::Tensor joints = motion::forward_kinematics(x.to(torch::kDouble)).positions;  // [K, T, 2, 55, 3]
-  nlohmann::json summary = {{"prompt", prompt}, {"checkpoint", fs::absolute(checkpoint).string()}, {"step", model.step},
-                            {"frames", frames}, {"fps", model.fps}, {"seed", seed}, {"guidance", guidance}, {"steps", steps},
-                            {"seconds", seconds}, {"samples", nlohmann::json::array()}};
-  for (int64_t k = 0; k < samples; ++k) {
-    const fs::path dir = fs::path(out) / ("sample-" + std::to_string(k));
-    motion::MotionClip clip;
-    clip.motion = x[k].to(torch::kFloat).contiguous();
-    clip.fps = model.fps;
-    clip.texts = {prompt};
-    clip.world_offset = torch::zeros({3});
-    fs::create_directories(dir);
-    motion::write_motion(dir / "motion.npz", clip);
-    motion::ExportOptions e;
-    e.formats = {"npz", "bvh", "joints"};
-    std::vector<std::string> files = {"motion.npz"};
-    for (const fs::path& f : motion::export_clip(clip, e, dir)) files.push_back(f.filename().string());
-    if (!no_render) {
-      render::RenderOptions r;
-      render::render_clip(clip, dir / "render.mp4", r);
-      render::render_clip(clip, dir / "sheet.png", r);
-      files.insert(files.end(), {"render.mp4", "sheet.png"});
-    }
-    const double wrists = (joints[k].select(1, 0).select(1, 21) - joints[k].select(1, 1).select(1, 21)).norm(2, -1).min().item<double>();
-    summary["samples"].push_back({{"folder", dir.filename().string()}, {"files", files}, {"min_right_wrist_distance_m", wrists}});
+  // Autoregressive when asked for, or when the model was trained in windows.
+  const nlohmann::json training = model.config.value("training", nlohmann::json::object());
+  const int64_t trained_window = training.value("window_frames", int64_t{0});
+  nlohmann::json memory_config;
+  if (!memory_arg.empty()) {
+    const bool looks_json = memory_arg.front() == '{' || memory_arg.front() == '"';
+    memory_config = looks_json ? json_argument("memory", memory_arg) : nlohmann::json(memory_arg);
+  } else if (trained_window > 0 || !schedule.empty() || !events.empty() || vm.count("window")) {
+    memory_config = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
   }
+  const bool autoregressive = !memory_config.is_null();
+  if (!autoregressive && !events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");
+  if (schedule.empty()) schedule = {{prompt, frames}};
+  int64_t total = 0;
+  for (const auto& segment : schedule) total += segment.frames;
+  if (!vm.count("steps")) steps = autoregressive ? 10 : 50;
+  if (!vm.count("window")) window = trained_window > 0 ? trained_window : 30;
+
+  const auto start = std::chrono::steady_clock::now();
+  at::Tensor x;
+  nlohmann::json windows = nlohmann::json::array();
+  nlohmann::json summary = {{"prompt", schedule.size() == 1 ? schedule[0].text : std::string()}, {"checkpoint", fs::absolute(checkpoint).string()},
+                            {"step", model.step}, {"frames", total}, {"fps", model.fps}, {"seed", seed}, {"guidance", guidance},
+                            {"steps", steps}, {"postprocess", chain.config()}};
+  if (autoregressive) {
+    const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
+    if (trained_window == 0 && memory->size() > 0) {
+      log_warn("generate: this checkpoint was trained on whole crops, never with memory; --memory ", memory->config().dump(), " may not help");
+    }
+    AutoregressiveOptions o;
+    o.window_frames = window;
+    o.steps = steps;
+    o.guidance = guidance;
+    o.samples = samples;
+    o.seed = static_cast<uint64_t>(seed);
+    AutoregressiveHooks hooks;
+    hooks.on_window = [&](const WindowRecord& r) {
+      windows.push_back({{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}});
+      log_info("generate: window ", r.index, " (frames ", r.start, "..", r.start + r.frames - 1, ") in ", r.seconds, " s");
+    };
+    x = sample_autoregressive(autoregressive_model(model), *memory, schedule, events, o, hooks);
+    summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", window}, {"windows", windows}};
+    nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
+    for (const auto& segment : schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});
+    for (const auto& e : events) events_json.push_back({{"person", e.person}, {"frame", e.frame}, {"dx", e.dx}, {"dz", e.dz}, {"yaw_deg", e.yaw_deg}});
+    summary["schedule"] = schedule_json;
+    summary["disturbances"] = events_json;
+  } else {
+    SamplingOptions sampling;
+    sampling.frames = total;
+    sampling.samples = samples;
+    sampling.seed = static_cast<uint64_t>(seed);
+    sampling.guidance = guidance;
+    sampling.steps = steps;
+    x = sample_motions(model, schedule[0].text, sampling);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary["seconds"] = seconds;
+  log_info("generate: ", samples, " sample(s) of ", total, " frames in ", seconds, " s");
+  SampleWriteOptions write;
+  write.render = !no_render;
+  write.postprocess = &chain;
+  std::string caption;
+  for (const auto& segment : schedule) caption += (caption.empty() ? "" : " | ") + segment.text;
+  summary["samples"] = write_samples(x, model.fps, caption, out, write);
   write_json_atomic(fs::path(out) / "generate.json", summary);
   std::cout << "wrote " << samples << " sample(s) to " << out << " (generate.json)\n";
   return 0;

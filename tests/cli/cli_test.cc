@@ -9,6 +9,7 @@
 #include "../framework/test_util.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/files.h"
+#include "interact2ar/io/npy.h"
 #include <ATen/ATen.h>
 
 namespace interact2ar {
@@ -229,6 +230,12 @@ TEST(Cli, DataSynthStatsAndSheet) {
   EXPECT_NE(s.out.find("Rock-paper-scissors"), std::string::npos) << s.out;
   EXPECT_EQ(read_json_file(dir.path() / "stats.json").at("sequences").size(), 40u);
 
+  // A subset of action classes (data option "actions"): one sequence of each here.
+  const CliResult sub = run_cli({"data", "stats", root, "--set", cache, "--set", R"(actions=["Handshake","Hug"])"});
+  ASSERT_EQ(sub.code, 0) << sub.err;
+  EXPECT_NE(sub.out.find("sequences failing the plausibility limits: 0 of 2"), std::string::npos) << sub.out;
+  expect_one_line_error(run_cli({"data", "stats", root, "--set", cache, "--set", R"(actions=["Handshak"])"}), 3, "did you mean 'Handshake'");
+
   const std::string png = (dir.path() / "sheet.png").string();
   const CliResult p = run_cli({"data", "sheet", root, "--out", png, "--set", cache, "--columns", "5"});
   ASSERT_EQ(p.code, 0) << p.err;
@@ -359,10 +366,156 @@ TEST(Cli, TrainWritesLogCurveCheckpointAndResumesExactly) {
   ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--steps", "3",
                      "--seed", "6", "--out", t.out("gen3"), "--no-render"}).code, 0);
   EXPECT_NE(read_text_file(t.out("gen") + "/sample-0/joints.npy"), read_text_file(t.out("gen3") + "/sample-0/joints.npy"));
+  // --postprocess refines every sample before it is written, and says so in generate.json.
+  const CliResult refined = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--steps", "3",
+                                     "--seed", "5", "--out", t.out("gen_pp"), "--no-render", "--postprocess",
+                                     R"([{"type": "postprocess.foot_contact_ceres", "max_iterations": 3}])"});
+  ASSERT_EQ(refined.code, 0) << refined.err;
+  const json pp = read_json_file(t.out("gen_pp") + "/generate.json");
+  EXPECT_EQ(pp.at("postprocess")[0].at("max_iterations"), 3);
+  EXPECT_TRUE(pp.at("samples")[0].at("postprocess")[0].contains("after"));
+  EXPECT_NE(read_text_file(t.out("gen") + "/sample-0/joints.npy"), read_text_file(t.out("gen_pp") + "/sample-0/joints.npy"));
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "x", "--out", t.out("g5"), "--postprocess",
+                                 R"([{"type": "postprocess.foot_contact_ceres", "max_iteration": 3}])"}),
+                        3, "did you mean 'max_iterations'");
   expect_one_line_error(run_cli({"generate", "--checkpoint", t.out("nope.pt"), "--prompt", "x", "--out", t.out("g4")}), 6, "checkpoint not found");
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "x", "--frames", "1", "--out", t.out("g4")}), 2, "--frames");
   expect_one_line_error(run_cli({"train", "experiments/memory_ablation.json", "--dry-run"}), 3, "job is \"train\"");
   expect_one_line_error(run_cli({"train", t.experiment, "--set", "training.batchsize=4"}), 3, "did you mean 'batch_size'");
+}
+
+// The quickstart job end to end at toy size: dataset, training, generation with a check.
+TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
+  TinyTraining t;
+  json e = read_json_file(t.experiment);
+  e["job"] = "quickstart";
+  e["dataset"] = {{"out", t.out("qs_data")}, {"preset", "custom"}, {"sequences", 40}, {"seed", 1}};
+  e["data"].erase("root");  // defaults to the dataset's folder
+  e["training"]["steps"] = 2;
+  e["generation"] = {{"prompts", {{{"text", "two people shake hands"}, {"max_right_wrist_distance_m", 5.0}},
+                                  {{"text", "two people wave"}, {"max_right_wrist_distance_m", 0.001}},
+                                  "two people hug"}},
+                     {"frames", 12}, {"samples", 2}, {"steps", 2}, {"render", false}};
+  const std::string file = t.dir.write("quickstart.json", e.dump(2)).string();
+  const CliResult r = run_cli({"run", file, "--output-dir", t.out("qs")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(t.out("qs_data") + "/synth.json"));
+  EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/checkpoint.pt"));
+  EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_shake_hands/sample-1/motion.npz"));
+  EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_hug/sample-0/P1.bvh"));
+  const json q = read_json_file(t.out("qs") + "/quickstart.json");
+  EXPECT_EQ(q.at("checks"), 2);
+  // A check passes when every sample's closest right-wrist distance is within its limit (an
+  // untrained model puts both people on the mean pose, so the values themselves say nothing).
+  int passed = 0;
+  for (const json& p : q.at("prompts")) {
+    bool all = true;
+    for (const json& s : p.at("samples")) all = all && s.at("min_right_wrist_distance_m").get<double>() <= p.at("check_max_right_wrist_distance_m").get<double>();
+    EXPECT_EQ(p.at("check_passed").get<bool>(), all) << p.dump();
+    if (p.at("check_max_right_wrist_distance_m").get<double>() > 0) passed += all ? 1 : 0;
+  }
+  EXPECT_EQ(q.at("checks_passed"), passed);
+  EXPECT_EQ(q.at("prompts")[0].at("samples").size(), 2u);
+  const std::string md = read_text_file(t.out("qs") + "/quickstart.md");
+  EXPECT_NE(md.find("| two people shake hands | `samples/two_people_shake_hands/` |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("FAIL") != std::string::npos, passed < 2) << md;
+  // A second run finds the dataset up to date and does not rewrite it.
+  const auto stamp = std::filesystem::last_write_time(t.out("qs_data") + "/synth.json");
+  const CliResult again = run_cli({"run", file, "--output-dir", t.out("qs"), "--resume"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.err.find("is up to date"), std::string::npos) << again.err;
+  EXPECT_EQ(std::filesystem::last_write_time(t.out("qs_data") + "/synth.json"), stamp);
+  expect_one_line_error(run_cli({"run", file, "--set", "data.root=/elsewhere", "--dry-run"}), 3, "/data/root");
+  expect_one_line_error(run_cli({"run", file, "--set", "generation.prompts=[]", "--dry-run"}), 3, "/generation/prompts");
+}
+
+// `refine` on an Inter-X sequence: the refined file, its report, the table; bad contacts rejected.
+TEST(Cli, RefineWritesTheMotionAndABeforeAfterReport) {
+  TempDir dir;
+  const std::string root = (dir.path() / "data").string();
+  ASSERT_EQ(run_cli({"data", "synth", "--out", root, "--preset", "custom", "--sequences", "40"}).code, 0);
+  const std::string id = read_text_file(root + "/splits/train.txt").substr(0, 16);
+  const std::string out = (dir.path() / "refined.npz").string();
+  const CliResult r = run_cli({"refine", root + "/motions/" + id, "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("foot_skating_m_per_s"), std::string::npos) << r.out;
+  const json report = read_json_file((dir.path() / "refined.report.json").string());
+  EXPECT_EQ(report.at("steps")[0].at("type"), "postprocess.foot_contact_ceres");
+  EXPECT_TRUE(report.at("reports")[0].contains("before"));
+  EXPECT_LT(report.at("reports")[0].at("mean_joint_displacement_m").get<double>(), 0.01);  // clean input: barely moved
+  EXPECT_TRUE(std::filesystem::exists(out));
+  const std::string bad = (dir.path() / "bad.npy").string();
+  io::write_npy(bad, io::NpyArray::from_tensor(at::zeros({3, 2, 4}, at::kBool)));
+  expect_one_line_error(run_cli({"refine", root + "/motions/" + id, "--out", out, "--contacts", bad}), 5, "contacts must be");
+  expect_one_line_error(run_cli({"refine", root + "/motions/" + id, "--out", (dir.path() / "x.bvh").string()}), 2, "must end in .npz");
+  expect_one_line_error(run_cli({"refine", root + "/motions/" + id, "--out", out, "--postprocess", "{oops"}), 2, "neither a JSON file");
+}
+
+// parallel_shards: two slices of the batch on two threads give the loss of the whole batch
+// (up to masked means weighted per slice), and without dropout the same run twice is identical.
+TEST(Cli, TrainInParallelShardsMatchesTheWholeBatch) {
+  TinyTraining t;
+  const std::vector<std::string> no_dropout = {"--set", "model.denoiser.dropout=0", "--set", "model.text_encoder.dropout=0", "--set", "training.steps=2"};
+  auto train = [&](const std::string& out, const std::string& shards) {
+    std::vector<std::string> args = {"train", t.experiment, "--output-dir", t.out(out), "--set", "training.parallel_shards=" + shards};
+    args.insert(args.end(), no_dropout.begin(), no_dropout.end());
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::istringstream in(read_text_file(t.out(out) + "/train_log.jsonl"));
+    std::string first;
+    std::getline(in, first);
+    return json::parse(first);
+  };
+  const json one = train("one", "1"), two = train("two", "2"), again = train("again", "2");
+  EXPECT_NEAR(two.at("total").get<double>(), one.at("total").get<double>(), 0.1 * one.at("total").get<double>());
+  EXPECT_NEAR(two.at("repr").get<double>(), one.at("repr").get<double>(), 1e-4 * one.at("repr").get<double>());  // a plain mean: exact
+  EXPECT_EQ(again.dump(), two.dump());
+}
+
+// Autoregressive training (windows with memory from the ground truth before them) and
+// generation: by default in the checkpoint's windows and memory, with a prompt schedule and a
+// disturbance; the same model also samples without memory.
+TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
+  TinyTraining t;
+  const CliResult trained = run_cli({"train", t.experiment, "--output-dir", t.out("ar"), "--set", "training.window_frames=6", "--set",
+                                     R"(training.memory={"type": "memory.mixed", "short_frames": 2, "long_frames": 4, "stride": 2})",
+                                     "--set", "training.steps=3"});
+  ASSERT_EQ(trained.code, 0) << trained.err;
+  const json last = json::parse(last_line(t.out("ar") + "/train_log.jsonl"));
+  EXPECT_TRUE(last.contains("seam_velocity")) << last.dump();
+  const json resolved = read_json_file(t.out("ar") + "/config.resolved.json");
+  EXPECT_EQ(resolved.at("training").at("memory").at("stride"), 2);
+  EXPECT_EQ(resolved.at("training").at("memory_dropout"), 0.1);
+
+  const std::string ckpt = t.out("ar") + "/checkpoint.pt";
+  const std::string schedule = t.dir.write("schedule.json", R"([{"text": "two people hug", "frames": 9}, {"text": "two people wave", "frames": 5}])").string();
+  const CliResult g = run_cli({"generate", "--checkpoint", ckpt, "--schedule", schedule, "--disturbances",
+                               R"([{"person": 1, "frame": 6, "dx": 0.5}])", "--steps", "2", "--num-samples", "2", "--out", t.out("ar_gen"), "--no-render"});
+  ASSERT_EQ(g.code, 0) << g.err;
+  const json summary = read_json_file(t.out("ar_gen") + "/generate.json");
+  EXPECT_EQ(summary.at("frames"), 14);
+  EXPECT_EQ(summary.at("autoregressive").at("window_frames"), 6);  // the checkpoint's
+  EXPECT_EQ(summary.at("autoregressive").at("memory").at("long_frames"), 4);
+  const json& windows = summary.at("autoregressive").at("windows");
+  ASSERT_EQ(windows.size(), 3u);  // 6 + 6 + 2
+  EXPECT_EQ(windows[1].at("text"), "two people hug");  // starts at 6, inside the first segment
+  EXPECT_EQ(windows[2].at("text"), "two people wave");  // starts at 12
+  EXPECT_EQ(summary.at("disturbances")[0].at("dx"), 0.5);
+  const io::NpyArray joints = io::read_npy(t.out("ar_gen") + "/sample-1/joints.npy");
+  EXPECT_EQ(joints.shape.at(0), 14);
+
+  const CliResult none = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people hug", "--frames", "12", "--memory", "memory.none",
+                                  "--steps", "2", "--out", t.out("ar_none"), "--no-render"});
+  ASSERT_EQ(none.code, 0) << none.err;
+  EXPECT_EQ(read_json_file(t.out("ar_none") + "/generate.json").at("autoregressive").at("memory").at("type"), "memory.none");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--schedule", R"([{"text": "a", "frame": 3}])", "--out", t.out("bad")}), 3,
+                        "frames");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--disturbances", R"([{"person": 5, "frame": 0}])",
+                                 "--out", t.out("bad")}),
+                        3, "person 5");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--schedule", schedule, "--out", t.out("bad")}), 2,
+                        "exclude each other");
+  expect_one_line_error(run_cli({"train", t.experiment, "--set", "training.window_frames=1", "--dry-run"}), 3, "window_frames");
 }
 
 TEST(Cli, TrainSavesACheckpointOnCtrlC) {

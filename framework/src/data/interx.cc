@@ -1,4 +1,5 @@
 #include "interact2ar/data/interx.h"
+#include "interact2ar/suggest.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -6,6 +7,9 @@
 #include <unistd.h>
 
 #include <ATen/ATen.h>
+
+#include <algorithm>
+#include <set>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -311,13 +315,18 @@ InterXOptions InterXOptions::read(OptionReader& r) {
   o.use_cache = r.get<bool>("cache", o.use_cache, "keep a processed copy for fast reloads");
   o.cache_dir = r.get<std::string>("cache_dir", o.cache_dir, "\"\" = ~/.cache/interact2ar/datasets/<hash of root>");
   o.splits = r.get<std::vector<std::string>>("splits", o.splits, "splits to load");
+  o.actions = r.get<std::vector<std::string>>("actions", o.actions, "only these action classes (names, e.g. \"Handshake\"); [] = all");
+  const std::vector<std::string>& known = interx_actions();
+  for (const std::string& a : o.actions) {
+    if (std::find(known.begin(), known.end(), a) == known.end()) r.fail("actions", "unknown action class '" + a + "'" + did_you_mean(a, known));
+  }
   return o;
 }
 
 nlohmann::json InterXOptions::to_json() const {
   return {{"root", root}, {"source_fps", source_fps}, {"target_fps", target_fps}, {"min_frames", min_frames},
           {"max_frames", max_frames}, {"on_problem", on_problem}, {"cache", use_cache}, {"cache_dir", cache_dir},
-          {"splits", splits}};
+          {"splits", splits}, {"actions", actions}};
 }
 
 int64_t ProblemCounts::total() const {
@@ -427,11 +436,25 @@ InterXDataset load_interx(const InterXOptions& options) {
       e.set_file(split_file.string());
       throw e;
     }
-    const std::vector<std::string> ids = read_lines(split_file);
+    std::vector<std::string> ids = read_lines(split_file);
+    std::string cache_name = name;
+    if (!options.actions.empty()) {
+      // Keep the ids of the chosen classes (ids that do not parse stay: the load reports them).
+      std::set<int64_t> keep;
+      for (const std::string& a : options.actions) {
+        keep.insert(std::find(ds.actions.begin(), ds.actions.end(), a) - ds.actions.begin());
+      }
+      ids.erase(std::remove_if(ids.begin(), ids.end(), [&](const std::string& id) {
+                  const int64_t a = parse_action(id);
+                  return a >= 0 && keep.count(a) == 0;
+                }), ids.end());
+      // A subset has its own cache file, so it does not evict the whole split's.
+      cache_name += "-" + std::to_string(fnv1a(nlohmann::json(options.actions).dump()) % 1000000007ULL);
+    }
     DatasetSplit split;
     split.name = name;
     const uint64_t key = cache_key(options, name, ids);
-    const fs::path cache_file = cache_dir / (name + ".cache");
+    const fs::path cache_file = cache_dir / (cache_name + ".cache");
     if (options.use_cache && fs::exists(cache_file, ec)) {
       const std::shared_ptr<MappedFile> mapped = map_file(cache_file);
       if (mapped && deserialize_split(mapped, key, &split)) {

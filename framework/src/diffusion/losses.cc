@@ -33,6 +33,8 @@ LossOptions LossOptions::read(OptionReader& r) {
   o.contact_speed = r.get<double>("contact_speed", o.contact_speed, "m/s: a low foot slower than this is in contact", Bounds::greater_than(0));
   o.distance_threshold = r.get<double>("distance_threshold", o.distance_threshold, "metres: distance-map pairs closer than this in the ground truth count", Bounds::greater_than(0));
   o.fps = r.get<double>("fps", o.fps, "frame rate of the motion", Bounds::greater_than(0));
+  o.seam_velocity = r.get<double>("seam_velocity", o.seam_velocity,
+                                  "weight of the velocity continuity across the memory/window seam (autoregressive training)", weight);
   return o;
 }
 
@@ -104,6 +106,21 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
               o.velocity * out.terms["velocity"] + o.foot_contact * out.terms["foot_contact"] +
               o.distance_map * out.terms["distance_map"];
   return out;
+}
+
+void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& pred, const at::Tensor& target, const at::Tensor& previous,
+                            const at::Tensor& previous_valid, const at::Tensor& first_valid, const at::Tensor& mean, const at::Tensor& std,
+                            const LossOptions& o) {
+  const at::Tensor jp = motion::forward_kinematics(pred.select(1, 0) * std + mean).positions;  // [B, P, 55, 3]
+  at::Tensor jt, jm;
+  {
+    at::NoGradGuard no_grad;
+    jt = motion::forward_kinematics(target.select(1, 0) * std + mean).positions;
+    jm = motion::forward_kinematics(previous * std + mean).positions;
+  }
+  const at::Tensor both = (previous_valid & first_valid).view({-1, 1, 1, 1});
+  terms.terms["seam_velocity"] = masked_mean(((jp - jm) - (jt - jm)).square(), both);
+  terms.total = terms.total + o.seam_velocity * terms.terms["seam_velocity"];
 }
 
 }  // namespace interact2ar::diffusion

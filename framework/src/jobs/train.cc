@@ -21,6 +21,7 @@
 #include <atomic>
 #include <csignal>
 #include <fstream>
+#include <thread>
 
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
@@ -30,50 +31,52 @@
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/job.h"
+#include "train_job.h"
 #include "interact2ar/logging.h"
+#include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/representation.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/text_encoder.h"
+#include "interact2ar/threads.h"
 
 namespace interact2ar {
 
 namespace fs = std::filesystem;
 
+TrainSettings TrainSettings::read(OptionReader& r) {
+  TrainSettings s;
+  s.batch_size = r.get<int64_t>("batch_size", s.batch_size, "sequences per step", Bounds::at_least(1));
+  s.steps = r.get<int64_t>("steps", s.steps, "optimizer steps in total", Bounds::at_least(1));
+  s.learning_rate = r.get<double>("learning_rate", s.learning_rate, "AdamW learning rate after warm-up", Bounds::greater_than(0));
+  s.weight_decay = r.get<double>("weight_decay", s.weight_decay, "AdamW weight decay", Bounds::at_least(0));
+  s.warmup_steps = r.get<int64_t>("warmup_steps", s.warmup_steps, "steps of linear learning-rate warm-up", Bounds::at_least(0));
+  s.grad_clip = r.get<double>("grad_clip", s.grad_clip, "gradient norm clip (0: none)", Bounds::at_least(0));
+  s.ema_decay = r.get<double>("ema_decay", s.ema_decay, "decay of the weights' moving average", Bounds::in_range(0, 1));
+  s.crop_frames = r.get<int64_t>("crop_frames", s.crop_frames, "frames of each training crop (at the dataset rate)", Bounds::at_least(2));
+  s.condition_dropout = r.get<double>("condition_dropout", s.condition_dropout, "probability of dropping the text (classifier-free guidance)", Bounds::in_range(0, 1));
+  s.log_every = r.get<int64_t>("log_every", s.log_every, "steps between log lines", Bounds::at_least(1));
+  s.checkpoint_every = r.get<int64_t>("checkpoint_every", s.checkpoint_every, "steps between checkpoints", Bounds::at_least(1));
+  s.parallel_shards = r.get<int64_t>("parallel_shards", s.parallel_shards,
+                                     "batch slices computed at once, one torch thread each (1: the whole batch on every thread)", Bounds::in_range(1, 64));
+  s.normalise_rotations = r.get<bool>("normalise_rotations", s.normalise_rotations,
+                                      "normalise the 6D rotation parts with the dataset's mean and std (false: only the translation)");
+  s.window_frames = r.get<int64_t>("window_frames", s.window_frames,
+                                   "autoregressive training: frames per window, with memory of the frames before it (0: off, whole crops)",
+                                   Bounds::at_least(0));
+  s.memory = r.raw("memory", "memory.mixed", "memory plugin of autoregressive training (used when window_frames > 0)");
+  s.memory_dropout = r.get<double>("memory_dropout", s.memory_dropout,
+                                   "probability of masking a sample's whole memory (the model also learns to start without one)",
+                                   Bounds::in_range(0, 1));
+  if (s.window_frames == 1) r.fail("window_frames", "window_frames must be 0 (off) or >= 2 (the velocity terms need two frames)");
+  return s;
+}
+
 namespace {
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted = true; }
-
-struct TrainSettings {
-  int64_t batch_size = 16;
-  int64_t steps = 2000;
-  double learning_rate = 1e-4;
-  double weight_decay = 2e-5;
-  int64_t warmup_steps = 100;
-  double grad_clip = 1.0;
-  double ema_decay = 0.999;
-  int64_t crop_frames = 60;
-  double condition_dropout = 0.1;
-  int64_t log_every = 10;
-  int64_t checkpoint_every = 500;
-
-  static TrainSettings read(OptionReader& r) {
-    TrainSettings s;
-    s.batch_size = r.get<int64_t>("batch_size", s.batch_size, "sequences per step", Bounds::at_least(1));
-    s.steps = r.get<int64_t>("steps", s.steps, "optimizer steps in total", Bounds::at_least(1));
-    s.learning_rate = r.get<double>("learning_rate", s.learning_rate, "AdamW learning rate after warm-up", Bounds::greater_than(0));
-    s.weight_decay = r.get<double>("weight_decay", s.weight_decay, "AdamW weight decay", Bounds::at_least(0));
-    s.warmup_steps = r.get<int64_t>("warmup_steps", s.warmup_steps, "steps of linear learning-rate warm-up", Bounds::at_least(0));
-    s.grad_clip = r.get<double>("grad_clip", s.grad_clip, "gradient norm clip (0: none)", Bounds::at_least(0));
-    s.ema_decay = r.get<double>("ema_decay", s.ema_decay, "decay of the weights' moving average", Bounds::in_range(0, 1));
-    s.crop_frames = r.get<int64_t>("crop_frames", s.crop_frames, "frames of each training crop (at the dataset rate)", Bounds::at_least(2));
-    s.condition_dropout = r.get<double>("condition_dropout", s.condition_dropout, "probability of dropping the text (classifier-free guidance)", Bounds::in_range(0, 1));
-    s.log_every = r.get<int64_t>("log_every", s.log_every, "steps between log lines", Bounds::at_least(1));
-    s.checkpoint_every = r.get<int64_t>("checkpoint_every", s.checkpoint_every, "steps between checkpoints", Bounds::at_least(1));
-    return s;
-  }
-};
 
 // The two trained modules; parameters() lists the text encoder's first, then the denoiser's (the
 // order of the EMA copies in a checkpoint).
@@ -213,7 +216,12 @@ class TrainJob : public Job {
       e.set_file(data_.root);
       throw e;
     }
-    const torch::Tensor mean = ds.mean.to(torch::kFloat), std = ds.std.to(torch::kFloat).clamp_min(1e-2);
+    torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat).clamp_min(1e-2);
+    if (!s_.normalise_rotations) {
+      const int64_t rotations = motion::kFeatures - motion::kTranslationSize;
+      mean.narrow(0, motion::kTranslationSize, rotations).zero_();
+      std.narrow(0, motion::kTranslationSize, rotations).fill_(1.0f);
+    }
     losses_.fps = static_cast<double>(data_.target_fps);
 
     torch::manual_seed(derive_seed(context.seed, "train/init"));
@@ -264,30 +272,118 @@ class TrainJob : public Job {
     m.denoiser->module().train();
     double last_total = 0;
     bool interrupted = false;
+    const bool autoregressive = s_.window_frames > 0;
+    std::unique_ptr<MemoryStrategy> memory;
+    if (autoregressive) memory = context.registry->create_as<MemoryStrategy>(s_.memory, "/training/memory");
+    const int64_t M = autoregressive ? memory->size() : 0;
     while (step < s_.steps) {
-      const auto B = s_.batch_size, T = s_.crop_frames;
-      // Batch: sequences, crops and texts, all from the job's own generator.
+      const auto B = s_.batch_size, T = autoregressive ? s_.window_frames : s_.crop_frames;
+      // Batch: sequences, crops (or windows and their memory) and texts, all from the job's own
+      // generator.
       const torch::Tensor pick = torch::randint(0, static_cast<int64_t>(train.size()), {B}, gen, torch::kLong);
       torch::Tensor x0 = torch::zeros({B, T, 2, 315}), valid = torch::zeros({B, T}, torch::kBool);
+      torch::Tensor memory_frames, memory_offsets, memory_valid, seam_frame, seam_valid;
+      if (M > 0) {
+        memory_frames = torch::zeros({B, M, 2, 315});
+        memory_offsets = torch::zeros({B, M}, torch::kLong);
+        memory_valid = torch::zeros({B, M}, torch::kBool);
+      }
+      if (autoregressive) {
+        seam_frame = torch::zeros({B, 2, 315});  // the ground-truth frame before each window
+        seam_valid = torch::zeros({B}, torch::kBool);
+      }
       std::vector<std::string> texts;
       for (int64_t b = 0; b < B; ++b) {
         const data::MotionSequence& seq = train[static_cast<size_t>(pick[b].item<int64_t>())];
-        int64_t start = 0;
-        const torch::Tensor crop = data::random_crop(seq, T, gen, &start);
-        const int64_t n = crop.size(0);
-        x0[b].narrow(0, 0, n).copy_((crop.narrow(1, 0, 2) - mean) / std);
-        valid[b].narrow(0, 0, n).fill_(true);
+        if (!autoregressive) {
+          int64_t start = 0;
+          const torch::Tensor crop = data::random_crop(seq, T, gen, &start);
+          const int64_t n = crop.size(0);
+          x0[b].narrow(0, 0, n).copy_((crop.narrow(1, 0, 2) - mean) / std);
+          valid[b].narrow(0, 0, n).fill_(true);
+        } else {
+          // A window at a uniformly random start (0 included: the first window has no memory).
+          const torch::Tensor full = (seq.motion.narrow(1, 0, 2) - mean) / std;  // [L, 2, D]
+          const int64_t L = full.size(0);
+          const int64_t start = torch::randint(0, std::max<int64_t>(1, L - T + 1), {1}, gen, torch::kLong).item<int64_t>();
+          const int64_t n = std::min(T, L - start);
+          x0[b].narrow(0, 0, n).copy_(full.narrow(0, start, n));
+          valid[b].narrow(0, 0, n).fill_(true);
+          const bool dropped = torch::rand({1}, gen).item<double>() < s_.memory_dropout;
+          if (M > 0 && !dropped) {
+            const MemorySelection sel = memory->select(full.narrow(0, 0, start).unsqueeze(0), torch::full({1}, start, torch::kLong));
+            memory_frames[b].copy_(sel.frames[0]);
+            memory_offsets[b].copy_(sel.offsets[0]);
+            memory_valid[b].copy_(sel.valid[0]);
+          } else if (M > 0) {
+            memory_offsets[b].copy_(torch::tensor(memory->offsets(), torch::kLong));  // all invalid: no memory
+          }
+          if (start >= 1 && M > 0 && !dropped) {
+            seam_frame[b].copy_(full[start - 1]);
+            seam_valid[b] = true;
+          }
+        }
         texts.push_back(seq.texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq.texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
       }
       const torch::Tensor t = torch::randint(0, schedule.steps(), {B}, gen, torch::kLong);
       const torch::Tensor noise = torch::randn({B, T, 2, 315}, gen);
-      DenoiserInput in;
-      in.x_t = schedule.add_noise(x0, t, noise);
-      in.timesteps = t;
-      in.condition = m.text->encode(texts).pooled;
-      in.keep_condition = torch::rand({B}, gen) >= s_.condition_dropout;
-      in.frame_valid = valid;
-      const diffusion::LossTerms loss = diffusion::diffusion_losses(m.denoiser->forward(in), x0, mean, std, valid, losses_);
+      const torch::Tensor x_t = schedule.add_noise(x0, t, noise);
+      const torch::Tensor keep = torch::rand({B}, gen) >= s_.condition_dropout;
+      // Forward and backward, on `shards` slices of the batch at once (each on one torch
+      // thread; gradients accumulate into the shared parameters). Each slice's loss is weighted
+      // by its share of the batch, so the gradient is that of the batch mean.
+      optimizer.zero_grad();
+      const int64_t shards = std::min<int64_t>(s_.parallel_shards, B);
+      std::vector<diffusion::LossTerms> shard_loss(static_cast<size_t>(shards));
+      std::vector<std::exception_ptr> shard_error(static_cast<size_t>(shards));
+      auto run_shard = [&](int64_t k) {
+        const int64_t b0 = k * B / shards, n = (k + 1) * B / shards - b0;
+        DenoiserInput in;
+        in.x_t = x_t.narrow(0, b0, n);
+        in.timesteps = t.narrow(0, b0, n);
+        in.condition = m.text->encode(std::vector<std::string>(texts.begin() + b0, texts.begin() + b0 + n)).pooled;
+        in.keep_condition = keep.narrow(0, b0, n);
+        in.frame_valid = valid.narrow(0, b0, n);
+        if (M > 0) {
+          in.memory = memory_frames.narrow(0, b0, n);
+          in.memory_offsets = memory_offsets.narrow(0, b0, n);
+          in.memory_valid = memory_valid.narrow(0, b0, n);
+        }
+        const torch::Tensor predicted = m.denoiser->forward(in);
+        diffusion::LossTerms l = diffusion::diffusion_losses(predicted, x0.narrow(0, b0, n), mean, std, in.frame_valid, losses_);
+        if (autoregressive) {
+          diffusion::add_seam_velocity_loss(l, predicted, x0.narrow(0, b0, n), seam_frame.narrow(0, b0, n), seam_valid.narrow(0, b0, n),
+                                            in.frame_valid.select(1, 0), mean, std, losses_);
+        }
+        const double share = static_cast<double>(n) / static_cast<double>(B);
+        (l.total * share).backward();
+        l.total = l.total.detach() * share;
+        for (auto& [name, value] : l.terms) value = value.detach() * share;
+        shard_loss[static_cast<size_t>(k)] = std::move(l);
+      };
+      if (shards == 1) {
+        run_shard(0);
+      } else {
+        std::vector<std::thread> workers;
+        for (int64_t k = 0; k < shards; ++k) {
+          workers.emplace_back([&, k] {
+            try {
+              ScopedTorchThreads one(1);
+              run_shard(k);
+            } catch (...) {
+              shard_error[static_cast<size_t>(k)] = std::current_exception();
+            }
+          });
+        }
+        for (auto& w : workers) w.join();
+        for (const auto& e : shard_error)
+          if (e) std::rethrow_exception(e);
+      }
+      diffusion::LossTerms loss = shard_loss.front();
+      for (size_t k = 1; k < shard_loss.size(); ++k) {
+        loss.total = loss.total + shard_loss[k].total;
+        for (auto& [name, value] : loss.terms) value = value + shard_loss[k].terms.at(name);
+      }
       last_total = loss.total.item<double>();
       if (!std::isfinite(last_total)) {
         std::signal(SIGINT, previous);
@@ -296,8 +392,6 @@ class TrainJob : public Job {
         e.set_file(checkpoint.string());
         throw e;
       }
-      optimizer.zero_grad();
-      loss.total.backward();
       const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(params, s_.grad_clip) : 0.0;
       const double lr = s_.learning_rate * std::min(1.0, static_cast<double>(step + 1) / static_cast<double>(std::max<int64_t>(1, s_.warmup_steps)));
       for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
@@ -389,31 +483,44 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   return out;
 }
 
+TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root) {
+  TrainSpec spec;
+  nlohmann::json data_json = experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options)");
+  if (!default_data_root.empty() && data_json.is_object() && !data_json.contains("root")) data_json["root"] = default_data_root;
+  OptionReader d(data_json, "/data", "data");
+  spec.data = data::InterXOptions::read(d);
+  d.finish();
+  experiment.set_resolved("data", d.resolved());
+  OptionReader model(experiment.raw("model", nlohmann::json::object(), "text encoder and denoiser plugins"), "/model", "model");
+  spec.text_encoder = model.raw("text_encoder", {{"type", "text_encoder.glove_transformer"}}, "text encoder plugin and its options");
+  spec.denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");
+  model.set_resolved("text_encoder", registry.resolve(spec.text_encoder, "/model/text_encoder", PluginKind::kTextEncoder));
+  model.set_resolved("denoiser", registry.resolve(spec.denoiser, "/model/denoiser", PluginKind::kDenoiser));
+  model.finish();
+  experiment.set_resolved("model", model.resolved());
+  OptionReader l(experiment.raw("losses", nlohmann::json::object(), "loss weights and thresholds"), "/losses", "losses");
+  spec.losses = diffusion::LossOptions::read(l);
+  l.finish();
+  experiment.set_resolved("losses", l.resolved());
+  OptionReader t(experiment.raw("training", nlohmann::json::object(), "optimisation settings"), "/training", "training");
+  spec.settings = TrainSettings::read(t);
+  spec.settings.memory = registry.resolve(spec.settings.memory, "/training/memory", PluginKind::kMemory);
+  t.set_resolved("memory", spec.settings.memory);
+  t.finish();
+  experiment.set_resolved("training", t.resolved());
+  return spec;
+}
+
+std::unique_ptr<Job> make_train_job(const TrainSpec& spec) {
+  return std::make_unique<TrainJob>(spec.data, spec.text_encoder, spec.denoiser, spec.losses, spec.settings);
+}
+
 JobSpec train_job_spec() {
   JobSpec spec;
   spec.name = "train";
   spec.description = "train a text encoder and a denoiser as a diffusion model on an Inter-X-layout dataset";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
-    OptionReader d(experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options)"), "/data", "data");
-    const data::InterXOptions data = data::InterXOptions::read(d);
-    d.finish();
-    experiment.set_resolved("data", d.resolved());
-    OptionReader model(experiment.raw("model", nlohmann::json::object(), "text encoder and denoiser plugins"), "/model", "model");
-    const nlohmann::json text = model.raw("text_encoder", {{"type", "text_encoder.glove_transformer"}}, "text encoder plugin and its options");
-    const nlohmann::json denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");
-    model.set_resolved("text_encoder", registry.resolve(text, "/model/text_encoder", PluginKind::kTextEncoder));
-    model.set_resolved("denoiser", registry.resolve(denoiser, "/model/denoiser", PluginKind::kDenoiser));
-    model.finish();
-    experiment.set_resolved("model", model.resolved());
-    OptionReader l(experiment.raw("losses", nlohmann::json::object(), "loss weights and thresholds"), "/losses", "losses");
-    const diffusion::LossOptions losses = diffusion::LossOptions::read(l);
-    l.finish();
-    experiment.set_resolved("losses", l.resolved());
-    OptionReader t(experiment.raw("training", nlohmann::json::object(), "optimisation settings"), "/training", "training");
-    const TrainSettings settings = TrainSettings::read(t);
-    t.finish();
-    experiment.set_resolved("training", t.resolved());
-    return std::make_unique<TrainJob>(data, text, denoiser, losses, settings);
+    return make_train_job(read_train_spec(experiment, registry));
   };
   return spec;
 }

@@ -47,6 +47,9 @@ struct INTERACT2AR_API InterXOptions {
   bool use_cache = true;
   std::string cache_dir;             // "" = ~/.cache/interact2ar/datasets/<hash of root>
   std::vector<std::string> splits = {"train", "val", "test"};
+  // Only sequences of these action classes (names as in interx_actions(), e.g. "Handshake");
+  // empty: all. For training and evaluating on a subset at small scale.
+  std::vector<std::string> actions;
 
   static InterXOptions read(OptionReader& reader);
   nlohmann::json to_json() const;

@@ -31,6 +31,7 @@ struct INTERACT2AR_API LossOptions {
   double contact_speed = 0.2;      // m/s: ... and slower than this is in contact
   double distance_threshold = 0.5; // m: joint pairs of two people closer than this in the ground truth
   double fps = 30.0;               // frame rate, for the contact speed threshold
+  double seam_velocity = 1.0;      // autoregressive training: velocity continuity across the memory/window seam
 
   static LossOptions read(OptionReader& reader);
 };
@@ -44,5 +45,17 @@ struct INTERACT2AR_API LossTerms {
 // undefined (all valid). Needs T >= 2 for the velocity terms (they are 0 otherwise).
 INTERACT2AR_API LossTerms diffusion_losses(const at::Tensor& predicted, const at::Tensor& target, const at::Tensor& mean,
                                            const at::Tensor& std, const at::Tensor& frame_valid, const LossOptions& options);
+
+// Autoregressive training: adds the term "seam_velocity" to `terms` (and its weighted value to
+// the total): mean |(FK(x̂_0) - FK(m)) - (FK(x_0) - FK(m))|^2, the velocity from the last memory
+// frame m (offset -1) into the window's first frame, predicted against true, over the samples
+// where m and the first window frame are valid. The velocity term inside the window does not see
+// the seam; without this one a window may start off at the right pose but the wrong speed.
+// predicted, target: [B, T, P, 315] normalised; previous: [B, P, 315] normalised; previous_valid,
+// first_valid: [B] bool.
+INTERACT2AR_API void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& predicted, const at::Tensor& target,
+                                            const at::Tensor& previous, const at::Tensor& previous_valid,
+                                            const at::Tensor& first_valid, const at::Tensor& mean, const at::Tensor& std,
+                                            const LossOptions& options);
 
 }  // namespace interact2ar::diffusion

@@ -1,0 +1,100 @@
+// Autoregressive generation: a motion of any length, window by window, each window denoised with
+// guided DDIM conditioned on memory frames of what was generated before it (memory_strategy.h).
+//
+// Window k covers frames kn .. kn+n-1 (the last one may be shorter). Before it is denoised:
+//   1. disturbance events whose frame lies at or before the window start and that have not been
+//      applied yet displace (and optionally turn) their person's whole history in the ground
+//      plane, about the person's last pelvis position: what the model conditions on is the
+//      displaced state, so the motion continues from there. The output keeps the frames already
+//      generated where they were; the disturbance shows as the jump it is;
+//   2. the memory strategy picks its frames of the (normalised) history;
+//   3. the condition is the prompt of the schedule segment the window starts in (temporal
+//      composition: the text switches at window boundaries, memory carries the past across).
+// With `memory.none` every window is generated independently (the paper's Interact2Ar*).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
+#include <nlohmann/json.hpp>
+
+#include "interact2ar/export.h"
+
+namespace interact2ar {
+
+class Denoiser;
+class MemoryStrategy;
+struct TrainedModel;
+
+// One prompt of a schedule: `frames` frames of `text`.
+struct INTERACT2AR_API PromptSegment {
+  std::string text;
+  int64_t frames = 0;
+};
+
+// A displacement of one person, applied before the first window starting at or after `frame`.
+struct INTERACT2AR_API DisturbanceEvent {
+  int64_t person = 0;
+  int64_t frame = 0;
+  double dx = 0, dz = 0;   // metres in the ground plane (x, z; y is up)
+  double yaw_deg = 0;      // turn about the vertical axis through the person's pelvis
+};
+
+struct INTERACT2AR_API AutoregressiveOptions {
+  int64_t window_frames = 30;   // n
+  int64_t steps = 10;           // DDIM steps per window
+  double guidance = 2.5;
+  int64_t samples = 1;
+  uint64_t seed = 0;
+};
+
+// What one window saw and made, for callers that stream or inspect (tests check the memory).
+struct INTERACT2AR_API WindowRecord {
+  int64_t index = 0, start = 0, frames = 0;
+  std::string text;
+  std::vector<int64_t> memory_indices;  // absolute frames the strategy picked (invalid ones < 0 or masked)
+  at::Tensor memory;                    // [K, M, P, D] normalised frames fed to the denoiser
+  at::Tensor memory_valid;              // [K, M]
+  at::Tensor window;                    // [K, n, P, D] generated frames, world units
+  double seconds = 0;
+};
+
+// The model pieces the sampler needs, so tests can pass a denoiser of their own.
+struct INTERACT2AR_API AutoregressiveModel {
+  Denoiser* denoiser = nullptr;
+  std::function<at::Tensor(const std::string&)> encode;  // prompt -> pooled condition [1, C]
+  at::Tensor mean, std;                                   // [D] normalisation
+  int64_t persons = 2;
+};
+
+// Before window `record.index` is generated the hook may change `events` (a stream adds events
+// and prompt changes between windows); after, `on_window` sees the record.
+struct INTERACT2AR_API AutoregressiveHooks {
+  std::function<void(int64_t window_index, int64_t start, std::vector<PromptSegment>& schedule, std::vector<DisturbanceEvent>& events)>
+      before_window;
+  std::function<void(const WindowRecord& record)> on_window;
+};
+
+// [samples, sum of segment frames, P, 315] world units. Throws ConfigError for an empty schedule,
+// a segment without frames or an event naming a person who is not there.
+INTERACT2AR_API at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryStrategy& memory,
+                                                 std::vector<PromptSegment> schedule, std::vector<DisturbanceEvent> events,
+                                                 const AutoregressiveOptions& options, const AutoregressiveHooks& hooks = {});
+
+// The same for a trained model (its text encoder and normalisation).
+INTERACT2AR_API AutoregressiveModel autoregressive_model(TrainedModel& model);
+
+// Displaces person `event.person` of `history` [K, H, P, 315] (world units) in place: every frame
+// translated by (dx, 0, dz) and turned by yaw_deg about the vertical through the last frame's pelvis.
+INTERACT2AR_API void apply_disturbance(at::Tensor& history, const DisturbanceEvent& event);
+
+// JSON forms (strict: unknown keys are errors naming `pointer`):
+//   schedule: [{"text": "...", "frames": N}, ...]
+//   events:   [{"person": 0, "frame": 60, "dx": 0.5, "dz": 0, "yaw_deg": 0}, ...]
+INTERACT2AR_API std::vector<PromptSegment> read_prompt_schedule(const nlohmann::json& j, const std::string& pointer);
+INTERACT2AR_API std::vector<DisturbanceEvent> read_disturbances(const nlohmann::json& j, const std::string& pointer);
+
+}  // namespace interact2ar

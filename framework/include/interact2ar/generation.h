@@ -1,0 +1,49 @@
+// Sampling interactions from a trained model, and writing them out as the toolkit does
+// everywhere (`interact2ar generate`, the quickstart job, later evaluation and streaming).
+//
+// sample_motions() runs guided DDIM on whole sequences; write_samples() writes, per sample, a
+// folder with motion.npz (the toolkit's own file), the Inter-X/AMASS npz, BVH and joints exports,
+// optionally an mp4 render and a png contact sheet, runs the postprocess chain first when one is
+// given, and returns the per-sample summary (files, closest right-wrist distance, postprocess
+// report).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <ATen/core/Tensor.h>
+#include <nlohmann/json.hpp>
+
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/export.h"
+
+namespace interact2ar {
+
+class PostprocessChain;
+
+struct INTERACT2AR_API SamplingOptions {
+  int64_t frames = 120;   // at the model's frame rate
+  int64_t samples = 1;
+  uint64_t seed = 0;
+  double guidance = 2.5;  // classifier-free guidance scale; 1 = none
+  int64_t steps = 50;     // DDIM steps
+};
+
+// [samples, frames, 2, 315] float32 motions in world units (de-normalised) for `prompt`.
+INTERACT2AR_API at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const SamplingOptions& options);
+
+struct INTERACT2AR_API SampleWriteOptions {
+  bool render = true;                         // render.mp4 and sheet.png per sample
+  const PostprocessChain* postprocess = nullptr;  // applied before anything is written
+};
+
+// Writes sample-<k>/ folders under `out` and returns a JSON array with one object per sample.
+INTERACT2AR_API nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::string& prompt,
+                                             const std::filesystem::path& out, const SampleWriteOptions& options);
+
+// The smallest distance between the two first people's right wrists over a [T, P, 315] motion,
+// metres (a handshake's check).
+INTERACT2AR_API double min_right_wrist_distance(const at::Tensor& motion);
+
+}  // namespace interact2ar

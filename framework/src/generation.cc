@@ -1,0 +1,79 @@
+#include "interact2ar/generation.h"
+
+#include <ATen/ATen.h>
+#include <c10/core/GradMode.h>
+
+#include "interact2ar/denoiser.h"
+#include "interact2ar/diffusion/diffusion.h"
+#include "interact2ar/files.h"
+#include "interact2ar/motion/exporters.h"
+#include "interact2ar/motion/kinematics.h"
+#include "interact2ar/motion/motion_file.h"
+#include "interact2ar/postprocess.h"
+#include "interact2ar/render/stick_figure.h"
+
+namespace interact2ar {
+
+namespace fs = std::filesystem;
+
+at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const SamplingOptions& options) {
+  c10::NoGradGuard no_grad;
+  // The text encoder draws nothing at eval time; the seed still fixes anything a plugin draws.
+  at::manual_seed(options.seed);
+  const at::Tensor condition = model.text->encode({prompt}).pooled;  // [1, C]
+  const diffusion::CosineSchedule schedule;
+  const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
+    return denoise_with_condition(*model.denoiser, x, t, keep, condition);
+  };
+  diffusion::DdimOptions o;
+  o.steps = options.steps;
+  o.guidance = options.guidance;
+  at::Generator gen = at::detail::createCPUGenerator(options.seed);
+  const at::Tensor x = diffusion::ddim_sample(schedule, call, {options.samples, options.frames, 2, 315}, o, gen);
+  return (x * model.std + model.mean).to(at::kFloat).contiguous();
+}
+
+double min_right_wrist_distance(const at::Tensor& motion) {
+  const at::Tensor joints = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
+  constexpr int64_t kRightWrist = 21;
+  return (joints.select(1, 0).select(1, kRightWrist) - joints.select(1, 1).select(1, kRightWrist)).norm(2, -1).min().item<double>();
+}
+
+nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::string& prompt, const fs::path& out,
+                             const SampleWriteOptions& options) {
+  nlohmann::json samples = nlohmann::json::array();
+  for (int64_t k = 0; k < motions.size(0); ++k) {
+    const fs::path dir = out / ("sample-" + std::to_string(k));
+    motion::MotionClip clip;
+    clip.motion = motions[k].to(at::kFloat).contiguous();
+    clip.fps = fps;
+    clip.texts = {prompt};
+    clip.world_offset = at::zeros({3});
+    nlohmann::json entry = {{"folder", dir.filename().string()}};
+    if (options.postprocess != nullptr && !options.postprocess->empty()) {
+      entry["min_right_wrist_distance_before_postprocess_m"] = min_right_wrist_distance(clip.motion);
+      PostprocessResult refined = options.postprocess->apply(clip.motion, fps);
+      clip.motion = refined.motion;
+      entry["postprocess"] = refined.report;
+    }
+    fs::create_directories(dir);
+    motion::write_motion(dir / "motion.npz", clip);
+    motion::ExportOptions e;
+    e.formats = {"npz", "bvh", "joints"};
+    std::vector<std::string> files = {"motion.npz"};
+    for (const fs::path& f : motion::export_clip(clip, e, dir)) files.push_back(f.filename().string());
+    if (options.render) {
+      render::RenderOptions r;
+      r.caption = prompt;
+      render::render_clip(clip, dir / "render.mp4", r);
+      render::render_clip(clip, dir / "sheet.png", r);
+      files.insert(files.end(), {"render.mp4", "sheet.png"});
+    }
+    entry["files"] = files;
+    entry["min_right_wrist_distance_m"] = min_right_wrist_distance(clip.motion);
+    samples.push_back(std::move(entry));
+  }
+  return samples;
+}
+
+}  // namespace interact2ar

@@ -1,0 +1,221 @@
+// Job "quickstart": the README's main job, end to end at small scale.
+//
+//   1. dataset     writes the synthetic Inter-X ("dataset": synth/dataset.h options) unless the
+//                  folder already holds one made with the same options;
+//   2. train       the "train" job's stage on it ("data", "model", "losses", "training");
+//   3. generation  loads the checkpoint's EMA weights and samples every prompt of
+//                  "generation" (DDIM with guidance, optional postprocess steps), writing per
+//                  sample the exports, an mp4 and a contact sheet under samples/<prompt>/;
+//   4. checks      per prompt, optionally, the closest right-wrist distance every sample must
+//                  reach (a handshake's hands meet): reported in quickstart.md / quickstart.json,
+//                  and a warning when one fails.
+// `--resume` continues an interrupted training (or skips a finished one) and regenerates.
+#include <ATen/ATen.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/files.h"
+#include "interact2ar/generation.h"
+#include "interact2ar/job.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/plugin_registry.h"
+#include "interact2ar/postprocess.h"
+#include "interact2ar/seed.h"
+#include "interact2ar/synth/dataset.h"
+#include "train_job.h"
+
+namespace interact2ar {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct PromptSpec {
+  std::string text;
+  double max_right_wrist_distance = 0;  // 0: no check
+};
+
+struct GenerationSpec {
+  std::vector<PromptSpec> prompts;
+  SamplingOptions sampling;
+  bool render = true;
+  nlohmann::json postprocess;  // array of steps
+};
+
+// A file-system-friendly name for a prompt: "two people shake hands" -> "two_people_shake_hands".
+std::string slug(const std::string& text) {
+  std::string s;
+  for (char c : text) {
+    if (std::isalnum(static_cast<unsigned char>(c))) s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    else if (!s.empty() && s.back() != '_') s += '_';
+  }
+  while (!s.empty() && s.back() == '_') s.pop_back();
+  return s.substr(0, 60).empty() ? "prompt" : s.substr(0, 60);
+}
+
+GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& registry) {
+  OptionReader g(experiment.raw("generation", nlohmann::json::object(), "prompts sampled after training"), "/generation", "generation");
+  GenerationSpec spec;
+  const nlohmann::json prompts = g.raw("prompts", nlohmann::json::array({"two people shake hands"}),
+                                       "prompts: strings, or {\"text\", \"max_right_wrist_distance_m\"} objects");
+  if (!prompts.is_array() || prompts.empty()) g.fail("prompts", "must be a non-empty array of prompts");
+  nlohmann::json resolved_prompts = nlohmann::json::array();
+  for (size_t i = 0; i < prompts.size(); ++i) {
+    const std::string pointer = "/generation/prompts/" + std::to_string(i);
+    PromptSpec p;
+    if (prompts[i].is_string()) {
+      p.text = prompts[i].get<std::string>();
+      resolved_prompts.push_back({{"text", p.text}, {"max_right_wrist_distance_m", 0.0}});
+    } else {
+      OptionReader r(prompts[i], pointer, "generation");
+      p.text = r.require<std::string>("text", "the prompt");
+      p.max_right_wrist_distance = r.get<double>("max_right_wrist_distance_m", 0.0,
+                                                 "every sample's two right wrists must come this close (m; 0: no check)", Bounds::at_least(0));
+      r.finish();
+      resolved_prompts.push_back(r.resolved());
+    }
+    if (p.text.empty()) {
+      ConfigError e("the prompt is empty");
+      e.set_pointer(pointer);
+      throw e;
+    }
+    spec.prompts.push_back(p);
+  }
+  g.set_resolved("prompts", resolved_prompts);
+  spec.sampling.frames = g.get<int64_t>("frames", 60, "frames per sample (at the model's frame rate)", Bounds::in_range(2, 10000));
+  spec.sampling.samples = g.get<int64_t>("samples", 2, "samples per prompt", Bounds::in_range(1, 1000));
+  spec.sampling.guidance = g.get<double>("guidance", 2.5, "classifier-free guidance scale (1: none)", Bounds::at_least(0));
+  spec.sampling.steps = g.get<int64_t>("steps", 50, "DDIM steps", Bounds::in_range(1, 1000));
+  spec.render = g.get<bool>("render", true, "write render.mp4 and sheet.png per sample");
+  spec.postprocess = g.raw("postprocess", nlohmann::json::array(), "postprocess steps run on every sample (postprocess.h)");
+  g.set_resolved("postprocess", PostprocessChain::build(registry, spec.postprocess, "/generation/postprocess").config());
+  g.finish();
+  experiment.set_resolved("generation", g.resolved());
+  return spec;
+}
+
+class QuickstartJob : public Job {
+ public:
+  QuickstartJob(synth::SynthDatasetOptions dataset, TrainSpec train, GenerationSpec generation)
+      : dataset_(std::move(dataset)), train_(std::move(train)), generation_(std::move(generation)) {}
+
+  nlohmann::json run(const RunContext& context) override {
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+
+    // 1. Dataset: deterministic from its options, so an existing one with the same options is it.
+    const fs::path synth_json = dataset_.out / "synth.json";
+    std::error_code ec;
+    bool up_to_date = false;
+    if (fs::exists(synth_json, ec)) {
+      const nlohmann::json existing = nlohmann::json::parse(std::ifstream(synth_json), nullptr, false);
+      up_to_date = existing.is_object() && existing.contains("options") && existing["options"] == dataset_.to_json();
+    }
+    if (up_to_date) {
+      log_info("quickstart: dataset ", dataset_.out.string(), " is up to date");
+    } else {
+      const synth::SynthDatasetReport r = synth::write_synthetic_interx(dataset_);
+      log_info("quickstart: wrote ", r.sequences, " sequences to ", dataset_.out.string(), " in ", r.seconds, " s");
+    }
+    const double dataset_seconds = elapsed();
+
+    // 2. Training.
+    const nlohmann::json train_row = make_train_job(train_)->run(context);
+    if (train_row.value("interrupted", false)) {
+      log_warn("quickstart: training was interrupted; continue with --resume");
+      return {{"stage", "train (interrupted)"}, {"steps", train_row.value("steps", 0)}};
+    }
+    const double train_seconds = elapsed() - dataset_seconds;
+
+    // 3. Generation.
+    TrainedModel model = load_trained_model(context.output_dir / "checkpoint.pt", *context.registry);
+    const PostprocessChain chain = PostprocessChain::build(*context.registry, generation_.postprocess, "/generation/postprocess");
+    SampleWriteOptions write;
+    write.render = generation_.render;
+    write.postprocess = &chain;
+    nlohmann::json prompts = nlohmann::json::array();
+    int checks = 0, passed = 0;
+    std::ostringstream md;
+    md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
+       << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps, guidance "
+       << generation_.sampling.guidance << ".\n\n| prompt | samples | closest right wrists (m), per sample | check |\n|---|---|---|---|\n";
+    for (size_t i = 0; i < generation_.prompts.size(); ++i) {
+      const PromptSpec& p = generation_.prompts[i];
+      SamplingOptions sampling = generation_.sampling;
+      sampling.seed = derive_seed(context.seed, "quickstart/generation/" + std::to_string(i));
+      const at::Tensor x = sample_motions(model, p.text, sampling);
+      const fs::path dir = context.output_dir / "samples" / slug(p.text);
+      const nlohmann::json samples = write_samples(x, model.fps, p.text, dir, write);
+      std::string distances, verdict = "-";
+      bool all_close = true;
+      for (const auto& s : samples) {
+        const double d = s.at("min_right_wrist_distance_m").get<double>();
+        char buffer[32];
+        std::snprintf(buffer, sizeof buffer, "%s%.3f", distances.empty() ? "" : ", ", d);
+        distances += buffer;
+        all_close = all_close && d <= p.max_right_wrist_distance;
+      }
+      if (p.max_right_wrist_distance > 0) {
+        ++checks;
+        passed += all_close ? 1 : 0;
+        char buffer[64];
+        std::snprintf(buffer, sizeof buffer, "%s (<= %.2f m)", all_close ? "pass" : "FAIL", p.max_right_wrist_distance);
+        verdict = buffer;
+        if (!all_close) log_warn("quickstart: check failed for \"", p.text, "\": right wrists not within ", p.max_right_wrist_distance, " m in every sample");
+      }
+      md << "| " << p.text << " | `samples/" << slug(p.text) << "/` | " << distances << " | " << verdict << " |\n";
+      prompts.push_back({{"text", p.text}, {"folder", "samples/" + slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
+                         {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}});
+    }
+    const double total = elapsed();
+    md << "\nTimes: dataset " << static_cast<int>(dataset_seconds) << " s, training " << static_cast<int>(train_seconds) << " s, generation "
+       << static_cast<int>(total - dataset_seconds - train_seconds) << " s, total " << static_cast<int>(total) << " s.\n";
+    write_file_atomic(context.output_dir / "quickstart.md", md.str());
+    write_json_atomic(context.output_dir / "quickstart.json",
+                      {{"step", model.step}, {"prompts", prompts}, {"checks", checks}, {"checks_passed", passed},
+                       {"seconds", {{"dataset", dataset_seconds}, {"train", train_seconds}, {"total", total}}}});
+    char checks_text[32];
+    std::snprintf(checks_text, sizeof checks_text, "%d/%d", passed, checks);
+    return {{"steps", train_row.value("steps", 0)}, {"final_loss", train_row.value("final_loss", 0.0)}, {"prompts", prompts.size()},
+            {"checks_passed", checks_text}, {"seconds", total}};
+  }
+
+ private:
+  synth::SynthDatasetOptions dataset_;
+  TrainSpec train_;
+  GenerationSpec generation_;
+};
+
+}  // namespace
+
+JobSpec quickstart_job_spec() {
+  JobSpec spec;
+  spec.name = "quickstart";
+  spec.description = "synthetic dataset, training, generation with renders and checks: the README's main job";
+  spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
+    OptionReader d(experiment.raw("dataset", nlohmann::json::object(), "the synthetic Inter-X to write (synth/dataset.h)"), "/dataset", "dataset");
+    synth::SynthDatasetOptions dataset;
+    dataset.out = d.get<std::string>("out", "runs/quickstart/synthetic_interx", "folder of the synthetic dataset");
+    dataset.preset = d.choice("preset", dataset.preset, {"quickstart", "interx", "custom"}, "size preset");
+    dataset.sequences = d.get<int64_t>("sequences", 0, "sequences (0: the preset's count; required for custom)", Bounds::at_least(0));
+    dataset.seed = static_cast<uint64_t>(d.get<int64_t>("seed", 0, "the dataset's seed (independent of the experiment's)", Bounds::at_least(0)));
+    d.finish();
+    if (dataset.preset == "custom" && dataset.sequences == 0) d.fail("sequences", "preset \"custom\" needs a sequence count");
+    experiment.set_resolved("dataset", d.resolved());
+    TrainSpec train = read_train_spec(experiment, registry, dataset.out.string());
+    if (fs::path(train.data.root).lexically_normal() != dataset.out.lexically_normal()) {
+      ConfigError e("data.root (" + train.data.root + ") must be the dataset's folder (" + dataset.out.string() + ")");
+      e.set_pointer("/data/root");
+      throw e;
+    }
+    GenerationSpec generation = read_generation(experiment, registry);
+    return std::make_unique<QuickstartJob>(std::move(dataset), std::move(train), std::move(generation));
+  };
+  return spec;
+}
+
+}  // namespace interact2ar

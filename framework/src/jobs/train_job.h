@@ -1,0 +1,62 @@
+// The "train" job's parts, shared with the jobs that train as one of their stages (quickstart).
+// Internal to the framework library.
+#pragma once
+
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "interact2ar/data/interx.h"
+#include "interact2ar/diffusion/losses.h"
+#include "interact2ar/job.h"
+#include "interact2ar/options.h"
+
+namespace interact2ar {
+
+struct TrainSettings {
+  int64_t batch_size = 16;
+  int64_t steps = 2000;
+  double learning_rate = 1e-4;
+  double weight_decay = 2e-5;
+  int64_t warmup_steps = 100;
+  double grad_clip = 1.0;
+  double ema_decay = 0.999;
+  int64_t crop_frames = 60;
+  double condition_dropout = 0.1;
+  int64_t log_every = 10;
+  int64_t checkpoint_every = 500;
+  // Normalise the 6D rotation parts with the dataset's statistics too (else only the root
+  // translation is; 6D values already lie in [-1, 1]). See the README for the measurement.
+  bool normalise_rotations = true;
+  // Slices of the batch computed at once, each on one torch thread. On this 2-core machine two
+  // slices train about 1.4x faster than one batch on two intra-op threads (the small model's
+  // kernels are too small to split well). Dropout then draws from the shared generator in
+  // whichever order the threads reach it: with dropout > 0 a run is not bit-reproducible.
+  int64_t parallel_shards = 1;
+  // Autoregressive training (0: off, whole crops of crop_frames). Each sample is a window of
+  // window_frames at a random position of its sequence, with the memory the strategy picks from
+  // the ground-truth frames before it (short histories masked); with probability
+  // memory_dropout the whole memory is masked, so the same model also generates without memory.
+  int64_t window_frames = 0;
+  nlohmann::json memory;  // memory plugin (resolved); used when window_frames > 0
+  double memory_dropout = 0.1;
+
+  static TrainSettings read(OptionReader& r);
+};
+
+// Everything the train job reads from an experiment: the "data", "model", "losses" and
+// "training" sections, each strict, with resolved values recorded in the experiment reader.
+struct TrainSpec {
+  data::InterXOptions data;
+  nlohmann::json text_encoder, denoiser;
+  diffusion::LossOptions losses;
+  TrainSettings settings;
+};
+
+// `default_data_root`: used when "data" has no "root" (a job that writes its own dataset).
+TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root = "");
+
+// The job that trains `spec` in its run folder (checkpoint.pt, train_log.jsonl, loss_curve.png).
+std::unique_ptr<Job> make_train_job(const TrainSpec& spec);
+
+}  // namespace interact2ar

@@ -1,0 +1,181 @@
+// Autoregressive sampling (autoregressive.h) with a denoiser that records what it is given: the
+// memory frames it sees are exactly the frames the strategy defines, taken from what was
+// generated before (displaced where a disturbance says), and the text follows the schedule.
+#include <torch/torch.h>
+
+#include <gtest/gtest.h>
+
+#include "interact2ar/autoregressive.h"
+#include "interact2ar/denoiser.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/memory_strategy.h"
+#include "interact2ar/plugin_registry.h"
+
+namespace interact2ar {
+namespace {
+
+constexpr int64_t kD = 315;
+
+// Predicts x0 = 0.5 * x_t + 0.1 * (position in the window): arbitrary but deterministic, so the
+// generated frames differ from each other and from one window to the next.
+class RecordingDenoiser : public Denoiser {
+ public:
+  struct Call {
+    at::Tensor memory, offsets, valid;
+    int64_t batch = 0, frames = 0;
+  };
+  std::vector<Call> calls;
+
+  at::Tensor forward(const DenoiserInput& in) override {
+    calls.push_back({in.memory.defined() ? in.memory.clone() : at::Tensor(), in.memory_offsets.defined() ? in.memory_offsets.clone() : at::Tensor(),
+                     in.memory_valid.defined() ? in.memory_valid.clone() : at::Tensor(), in.x_t.size(0), in.x_t.size(1)});
+    const at::Tensor ramp = at::arange(in.x_t.size(1), at::kFloat).view({1, -1, 1, 1}) * 0.1;
+    return in.x_t * 0.5 + ramp;
+  }
+  torch::nn::Module& module() override { return module_; }
+  int64_t features() const override { return kD; }
+  int64_t condition_dims() const override { return 4; }
+
+ private:
+  torch::nn::Module module_;
+};
+
+struct Fixture {
+  PluginRegistry registry;
+  RecordingDenoiser denoiser;
+  std::vector<std::string> encoded;
+  AutoregressiveModel model;
+  Fixture() {
+    registry.load_directory(PLUGIN_DIR);
+    model.denoiser = &denoiser;
+    model.encode = [this](const std::string& text) {
+      encoded.push_back(text);
+      return at::full({1, 4}, static_cast<float>(text.size()));
+    };
+    model.mean = at::linspace(-1, 1, kD);
+    model.std = at::full({kD}, 2.0);
+  }
+  at::Tensor normalised(const at::Tensor& world) const { return (world - model.mean) / model.std; }
+};
+
+TEST(Autoregressive, MemoryIsExactlyTheStrategysFramesOfTheHistory) {
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(
+      nlohmann::json{{"type", "memory.mixed"}, {"short_frames", 3}, {"long_frames", 6}, {"stride", 2}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 5;
+  o.steps = 2;
+  o.guidance = 2.0;  // two halves per call: both must carry the same memory
+  o.samples = 2;
+  std::vector<WindowRecord> records;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { records.push_back(r); };
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"two people hug", 23}}, {}, o, hooks);
+  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{2, 23, 2, kD}));
+  ASSERT_EQ(records.size(), 5u);  // 5 + 5 + 5 + 5 + 3
+  EXPECT_EQ(records.back().frames, 3);
+  ASSERT_EQ(f.denoiser.calls.size(), 10u);  // 2 DDIM steps per window
+  const at::Tensor history = f.normalised(out);
+  for (size_t k = 0; k < records.size(); ++k) {
+    const int64_t start = static_cast<int64_t>(k) * 5;
+    const std::vector<int64_t> expected = memory->frame_indices(start);
+    EXPECT_EQ(records[k].memory_indices, expected);
+    const RecordingDenoiser::Call& call = f.denoiser.calls[2 * k];
+    ASSERT_EQ(call.batch, 4);
+    ASSERT_TRUE(call.memory.defined());
+    ASSERT_EQ(call.memory.size(1), static_cast<int64_t>(expected.size()));
+    for (size_t m = 0; m < expected.size(); ++m) {
+      const int64_t frame = expected[m];
+      EXPECT_EQ(call.offsets[0][static_cast<int64_t>(m)].item<int64_t>(), frame - start);
+      const bool valid = frame >= 0;
+      for (int64_t b = 0; b < 4; ++b) {
+        EXPECT_EQ(call.valid[b][static_cast<int64_t>(m)].item<bool>(), valid) << "window " << k << " frame " << frame;
+        const at::Tensor seen = call.memory[b][static_cast<int64_t>(m)];
+        const at::Tensor truth = valid ? history[b % 2][frame] : at::zeros_like(seen);
+        EXPECT_TRUE(at::allclose(seen, truth, 1e-5, 1e-5)) << "window " << k << " frame " << frame << " sample " << b;
+      }
+    }
+  }
+  // Windows are not independent: with memory the second window's first call saw real frames.
+  EXPECT_TRUE(f.denoiser.calls[2].valid.any().item<bool>());
+}
+
+TEST(Autoregressive, NoMemoryMeansNoPrefixAndTheSameWindowsEverywhere) {
+  Fixture f;
+  const auto none = f.registry.create_as<MemoryStrategy>(nlohmann::json("memory.none"), "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 1;
+  o.guidance = 1.0;
+  const at::Tensor out = sample_autoregressive(f.model, *none, {{"two people hug", 12}}, {}, o);
+  ASSERT_EQ(out.size(1), 12);
+  for (const auto& call : f.denoiser.calls) EXPECT_FALSE(call.memory.defined());
+}
+
+TEST(Autoregressive, TheScheduleSwitchesTheTextAtWindowBoundaries) {
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 4}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 1;
+  std::vector<std::string> texts;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { texts.push_back(r.text); };
+  // 6 frames of A then 6 of B: windows start at 0, 4, 8 -> A, A, B (the switch waits for a boundary).
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"A", 6}, {"B", 6}}, {}, o, hooks);
+  EXPECT_EQ(out.size(1), 12);
+  EXPECT_EQ(texts, (std::vector<std::string>{"A", "A", "B"}));
+  EXPECT_EQ(f.encoded, (std::vector<std::string>{"A", "B"}));  // each text encoded once
+}
+
+TEST(Autoregressive, ADisturbanceDisplacesTheHistoryTheModelSees) {
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 4}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 1;
+  std::vector<at::Tensor> seen;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { seen.push_back(r.memory.defined() ? r.memory.clone() : at::Tensor()); };
+  // Person 1 moves 0.5 m along x and 0.25 m along z before the window at frame 8 (event at 6).
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"two people hug", 12}}, {{1, 6, 0.5, 0.25, 0.0}}, o, hooks);
+  ASSERT_EQ(seen.size(), 3u);
+  at::Tensor displaced = out.narrow(1, 4, 4).clone();  // frames 4..7, what window 2's memory holds
+  displaced.select(2, 1).select(-1, 0).add_(0.5);
+  displaced.select(2, 1).select(-1, 2).add_(0.25);
+  EXPECT_TRUE(at::allclose(seen[2][0], f.normalised(displaced)[0], 1e-5, 1e-5));
+  // Window 1 (start 4) saw the undisplaced frames 0..3; the output keeps what was generated.
+  EXPECT_TRUE(at::allclose(seen[1][0], f.normalised(out.narrow(1, 0, 4))[0], 1e-5, 1e-5));
+}
+
+TEST(Autoregressive, ATurnRotatesAboutThePelvisAndKeepsItInPlace) {
+  at::Tensor history = at::zeros({1, 3, 2, kD});
+  // Identity root orientation in 6D: the first two columns of I.
+  history.narrow(-1, 3, 6).copy_(at::tensor({1.f, 0.f, 0.f, 1.f, 0.f, 0.f}));
+  history.select(2, 0).select(1, 2).narrow(-1, 0, 3).copy_(at::tensor({1.f, 0.f, 2.f}));  // last frame of person 0
+  history.select(2, 0).select(1, 0).narrow(-1, 0, 3).copy_(at::tensor({2.f, 0.f, 2.f}));  // 1 m along +x of it
+  const at::Tensor before = history.clone();
+  apply_disturbance(history, {0, 0, 0.0, 0.0, 90.0});
+  // The last frame (the pivot) stays; the earlier one turns 90 degrees about y: +x -> -z.
+  EXPECT_TRUE(at::allclose(history[0][2][0].narrow(0, 0, 3), before[0][2][0].narrow(0, 0, 3), 1e-5, 1e-5));
+  EXPECT_TRUE(at::allclose(history[0][0][0].narrow(0, 0, 3), at::tensor({1.f, 0.f, 1.f}), 1e-5, 1e-5)) << history[0][0][0].narrow(0, 0, 3);
+  EXPECT_TRUE(at::equal(history.select(2, 1), before.select(2, 1)));  // the other person is untouched
+}
+
+TEST(Autoregressive, BadSchedulesAndEventsAreConfigErrors) {
+  Fixture f;
+  const auto none = f.registry.create_as<MemoryStrategy>(nlohmann::json("memory.none"), "test");
+  AutoregressiveOptions o;
+  o.steps = 1;
+  EXPECT_THROW(sample_autoregressive(f.model, *none, {}, {}, o), ConfigError);
+  EXPECT_THROW(sample_autoregressive(f.model, *none, {{"a", 0}}, {}, o), ConfigError);
+  EXPECT_THROW(sample_autoregressive(f.model, *none, {{"a", 40}}, {{2, 0, 1, 0, 0}}, o), ConfigError);
+  EXPECT_THROW(read_prompt_schedule(nlohmann::json::parse(R"([{"text": "a", "frame": 3}])"), "--schedule"), ConfigError);
+  EXPECT_THROW(read_disturbances(nlohmann::json::parse(R"([{"person": 0, "frame": 3, "dy": 1}])"), "--disturbances"), ConfigError);
+  const auto schedule = read_prompt_schedule(nlohmann::json::parse(R"([{"text": "a", "frames": 3}, {"text": "b", "frames": 5}])"), "s");
+  ASSERT_EQ(schedule.size(), 2u);
+  EXPECT_EQ(schedule[1].frames, 5);
+}
+
+}  // namespace
+}  // namespace interact2ar
