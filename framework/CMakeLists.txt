@@ -76,6 +76,7 @@ add_executable(interact2ar
   cli/data_command.cc
   cli/export_command.cc
   cli/refine_command.cc
+  cli/stream_command.cc
   cli/generate_command.cc
   cli/render_command.cc
   cli/main.cc

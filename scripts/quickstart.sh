@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# The README's main job: set-up, then the most complete pipeline the toolkit has today:
-#   1. the synthetic Inter-X dataset, quickstart preset (1,500 sequences, seed 0), its figures
-#      (data stats) and a picture of all 40 actions (data sheet), under runs/quickstart/;
-#   2. the plugins, and the memory-strategy ablation experiment (Table 3's strategies), writing
-#      tables and pictures under runs/memory_ablation/.
-# Training, generation and evaluation join here as they land (issues 5-7).
+# The README's main job: set-up, then
+#   1. experiments/quickstart.json (job "quickstart"): the synthetic Inter-X dataset (quickstart
+#      preset, seed 0), a small Interact2Ar model trained on it, samples of a few prompts with
+#      renders, and the handshake check, under runs/quickstart/;
+#   2. the dataset's figures (data stats) and a picture of all 40 actions (data sheet);
+#   3. the memory-strategy ablation (Table 3's strategies): tables and pictures under
+#      runs/memory_ablation/.
+# Autoregressive generation and evaluation join here as they land (issues 6 and 7).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${BUILD_DIR:-$here/build}"
@@ -12,7 +14,9 @@ bash "$here/scripts/setup.sh"
 cd "$here"
 exe="$build_dir/bin/interact2ar"
 data=runs/quickstart/synthetic_interx
-"$exe" data synth --out "$data" --preset quickstart --seed 0
+# Arguments go to `interact2ar run`: `--resume` continues an interrupted training or, after a
+# finished one, only samples again (the dataset is rewritten only when its options changed).
+"$exe" run experiments/quickstart.json "$@"
 "$exe" data stats "$data" --json runs/quickstart/synthetic_interx_stats.json > runs/quickstart/synthetic_interx_stats.txt
 tail -n 1 runs/quickstart/synthetic_interx_stats.txt
 "$exe" data sheet "$data" --out runs/quickstart/synthetic_actions.png --columns 4 --frames 5 \
@@ -20,7 +24,11 @@ tail -n 1 runs/quickstart/synthetic_interx_stats.txt
 "$exe" plugins
 "$exe" run experiments/memory_ablation.json
 echo
+cat runs/quickstart/quickstart.md
+echo
 cat runs/memory_ablation/summary.md
 echo
+echo "model:    runs/quickstart/checkpoint.pt (loss curve: runs/quickstart/loss_curve.png)"
+echo "samples:  runs/quickstart/samples/<prompt>/sample-<k>/render.mp4, sheet.png, P1.bvh, ... (summary: runs/quickstart/quickstart.md)"
 echo "dataset:  $data (figures: runs/quickstart/synthetic_interx_stats.txt, picture: runs/quickstart/synthetic_actions.png)"
 echo "pictures: runs/memory_ablation/memory_comparison.png and runs/memory_ablation/run-*/memory_timeline.png"

@@ -28,6 +28,7 @@ int data_command(const GlobalOptions& global, const Args& args);
 int text_command(const GlobalOptions& global, const Args& args);
 int export_command(const GlobalOptions& global, const Args& args);
 int refine_command(const GlobalOptions& global, const Args& args);
+int stream_command(const GlobalOptions& global, const Args& args);
 int render_command(const GlobalOptions& global, const Args& args);
 int new_plugin_command(const GlobalOptions& global, const Args& args);
 

@@ -18,6 +18,7 @@
 
 #include <chrono>
 #include <iostream>
+#include <optional>
 
 #include "cli_util.h"
 #include "interact2ar/autoregressive.h"
@@ -47,7 +48,7 @@ nlohmann::json json_argument(const std::string& option, const std::string& value
 }  // namespace
 
 int generate_command(const GlobalOptions& global, const Args& args) {
-  std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg;
+  std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg, scene_arg;
   int64_t frames = 120, samples = 1, seed = 0, steps = 0, window = 0;
   double guidance = 2.5;
   bool no_render = false;
@@ -65,6 +66,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       ("window", po::value<int64_t>(&window), "autoregressive: frames per window (default: the checkpoint's window_frames, else 30)")
       ("schedule", po::value<std::string>(&schedule_arg), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
       ("disturbances", po::value<std::string>(&disturbances_arg), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
+      ("scene", po::value<std::string>(&scene_arg), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
       ("out", po::value<std::string>(&out)->required(), "output folder")
       ("no-render", po::bool_switch(&no_render), "skip the mp4 and png renders")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
@@ -78,8 +80,9 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   if (vm.count("steps") && (steps < 1 || steps > 1000)) throw UsageError("generate: --steps must be 1..1000, got " + std::to_string(steps));
   if (vm.count("window") && window < 1) throw UsageError("generate: --window must be >= 1, got " + std::to_string(window));
   if (seed < 0) throw UsageError("generate: --seed must be >= 0");
-  if (schedule_arg.empty() && prompt.empty()) throw UsageError("generate: give --prompt (or --schedule)");
-  if (!schedule_arg.empty() && !prompt.empty()) throw UsageError("generate: --prompt and --schedule exclude each other");
+  if (static_cast<int>(!prompt.empty()) + static_cast<int>(!schedule_arg.empty()) + static_cast<int>(!scene_arg.empty()) != 1) {
+    throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
+  }
 
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
@@ -89,6 +92,9 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   if (!schedule_arg.empty()) schedule = read_prompt_schedule(json_argument("schedule", schedule_arg), "--schedule");
   std::vector<DisturbanceEvent> events;
   if (!disturbances_arg.empty()) events = read_disturbances(json_argument("disturbances", disturbances_arg), "--disturbances");
+  std::optional<FourPersonScene> scene;
+  if (!scene_arg.empty()) scene = read_four_person_scene(json_argument("scene", scene_arg), "--scene");
+  if (scene && !events.empty()) throw UsageError("generate: --disturbances do not apply to a --scene");
   TrainedModel model = load_trained_model(checkpoint, registry);
 
   // Autoregressive when asked for, or when the model was trained in windows.
@@ -98,12 +104,16 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   if (!memory_arg.empty()) {
     const bool looks_json = memory_arg.front() == '{' || memory_arg.front() == '"';
     memory_config = looks_json ? json_argument("memory", memory_arg) : nlohmann::json(memory_arg);
-  } else if (trained_window > 0 || !schedule.empty() || !events.empty() || vm.count("window")) {
+  } else if (trained_window > 0 || !schedule.empty() || !events.empty() || scene || vm.count("window")) {
     memory_config = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
   }
   const bool autoregressive = !memory_config.is_null();
   if (!autoregressive && !events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");
-  if (schedule.empty()) schedule = {{prompt, frames}};
+  if (scene) {
+    schedule = {{"A, B: " + scene->first_text, scene->frames}, {"C, D: " + scene->second_text, 0}, {"then B, C: " + scene->then_text, scene->then_frames}};
+  } else if (schedule.empty()) {
+    schedule = {{prompt, frames}};
+  }
   int64_t total = 0;
   for (const auto& segment : schedule) total += segment.frames;
   if (!vm.count("steps")) steps = autoregressive ? 10 : 50;
@@ -131,10 +141,15 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       windows.push_back({{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}});
       log_info("generate: window ", r.index, " (frames ", r.start, "..", r.start + r.frames - 1, ") in ", r.seconds, " s");
     };
-    x = sample_autoregressive(autoregressive_model(model), *memory, schedule, events, o, hooks);
+    x = scene ? sample_four_person_scene(autoregressive_model(model), *memory, *scene, o, hooks)
+              : sample_autoregressive(autoregressive_model(model), *memory, schedule, events, o, hooks);
     summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", window}, {"windows", windows}};
     nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
     for (const auto& segment : schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});
+    if (scene) {
+      summary["scene"] = {{"couples", {scene->first_text, scene->second_text}}, {"frames", scene->frames},
+                          {"then", {{"text", scene->then_text}, {"frames", scene->then_frames}}}, {"spacing_m", scene->spacing_m}, {"people", 4}};
+    }
     for (const auto& e : events) events_json.push_back({{"person", e.person}, {"frame", e.frame}, {"dx", e.dx}, {"dz", e.dz}, {"yaw_deg", e.yaw_deg}});
     summary["schedule"] = schedule_json;
     summary["disturbances"] = events_json;
@@ -154,8 +169,12 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   write.render = !no_render;
   write.postprocess = &chain;
   std::string caption;
-  for (const auto& segment : schedule) caption += (caption.empty() ? "" : " | ") + segment.text;
+  for (const auto& segment : schedule) caption += (caption.empty() ? "" : " | ") + segment.text;  // a scene: all three prompts
   summary["samples"] = write_samples(x, model.fps, caption, out, write);
+  if (autoregressive && !scene) {
+    // Seams between windows against the rest (1: as smooth), per sample, before any postprocess.
+    for (int64_t k = 0; k < samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window);
+  }
   write_json_atomic(fs::path(out) / "generate.json", summary);
   std::cout << "wrote " << samples << " sample(s) to " << out << " (generate.json)\n";
   return 0;

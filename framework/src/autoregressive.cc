@@ -10,6 +10,7 @@
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
 #include "interact2ar/motion/skeleton.h"
@@ -89,6 +90,13 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
 
   at::Tensor output = at::zeros({K, 0, P, D});   // what is returned: frames stay where they were made
   at::Tensor history = at::zeros({K, 0, P, D});  // what memory sees: disturbances displace it
+  if (options.prefix.defined()) {
+    if (options.prefix.dim() != 4 || options.prefix.size(0) != K || options.prefix.size(2) != P || options.prefix.size(3) != D) {
+      throw DataError("autoregressive: the prefix must be [" + std::to_string(K) + ", H, " + std::to_string(P) + ", " + std::to_string(D) + "]");
+    }
+    history = options.prefix.to(at::kFloat).clone();
+  }
+  const int64_t offset = history.size(1);  // window starts and the schedule count from here
   std::vector<bool> applied;
   std::string cached_text;
   at::Tensor condition;
@@ -96,11 +104,12 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     const auto t0 = std::chrono::steady_clock::now();
     if (hooks.before_window) {
       hooks.before_window(k, start, schedule, events);
+      if (total_frames(schedule) <= start) break;  // the hook ended the motion here (a stream's "stop")
       check_schedule(schedule);
     }
     applied.resize(events.size(), false);
     for (size_t e = 0; e < events.size(); ++e) {
-      if (applied[e] || events[e].frame > start) continue;
+      if (applied[e] || events[e].frame > offset + start) continue;
       if (events[e].person < 0 || events[e].person >= P) {
         config_error("disturbance person " + std::to_string(events[e].person) + " is not one of the " + std::to_string(P) + " people",
                      "/events/" + std::to_string(e) + "/person");
@@ -109,7 +118,6 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
       applied[e] = true;
     }
     const int64_t total = total_frames(schedule);
-    if (start >= total) break;  // a hook shortened the schedule
     const int64_t frames = std::min(n, total - start);
     const PromptSegment& segment = schedule[segment_at(schedule, start)];
     if (segment.text != cached_text || !condition.defined()) {
@@ -118,7 +126,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     }
 
     const at::Tensor normalised = (history - mean) / std;
-    const MemorySelection selected = memory.select(normalised, at::full({K}, start, at::kLong));
+    const MemorySelection selected = memory.select(normalised, at::full({K}, offset + start, at::kLong));
     const int64_t M = selected.frames.defined() ? selected.frames.size(1) : 0;
     const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
       DenoiserInput in;
@@ -143,7 +151,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     record.start = start;
     record.frames = frames;
     record.text = segment.text;
-    record.memory_indices = memory.frame_indices(start);
+    record.memory_indices = memory.frame_indices(offset + start);
     if (M > 0) {
       record.memory = selected.frames;
       record.memory_valid = selected.valid;
@@ -153,6 +161,75 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     if (hooks.on_window) hooks.on_window(record);
   }
   return output.contiguous();
+}
+
+at::Tensor sample_four_person_scene(const AutoregressiveModel& model, const MemoryStrategy& memory, const FourPersonScene& scene,
+                                    const AutoregressiveOptions& options, const AutoregressiveHooks& hooks) {
+  if (scene.frames < 1 || scene.then_frames < 1) config_error("a scene needs frames >= 1 in both parts", "/scene");
+  AutoregressiveModel pair = model;
+  pair.persons = 2;
+  AutoregressiveOptions o = options;
+  o.prefix = at::Tensor();
+  // Each couple with its own seed, so the two are not the same draw.
+  o.seed = options.seed * 3 + 1;
+  const at::Tensor ab = sample_autoregressive(pair, memory, {{scene.first_text, scene.frames}}, {}, o, hooks);
+  o.seed = options.seed * 3 + 2;
+  at::Tensor cd = sample_autoregressive(pair, memory, {{scene.second_text, scene.frames}}, {}, o, hooks);
+  cd.narrow(-1, motion::kTranslationOffset, 1).add_(scene.spacing_m);  // side by side along x
+  // (B, C): their histories side by side are the new couple's memory.
+  o.seed = options.seed * 3 + 3;
+  o.prefix = at::cat({ab.narrow(2, 1, 1), cd.narrow(2, 0, 1)}, 2);
+  const at::Tensor bc = sample_autoregressive(pair, memory, {{scene.then_text, scene.then_frames}}, {}, o, hooks);
+  // A and D hold their last pose while B and C interact.
+  const at::Tensor a_hold = ab.narrow(2, 0, 1).narrow(1, scene.frames - 1, 1).expand({-1, scene.then_frames, -1, -1});
+  const at::Tensor d_hold = cd.narrow(2, 1, 1).narrow(1, scene.frames - 1, 1).expand({-1, scene.then_frames, -1, -1});
+  const at::Tensor first = at::cat({ab, cd}, 2);                                                           // A, B, C, D
+  const at::Tensor second = at::cat({a_hold, bc.narrow(2, 0, 1), bc.narrow(2, 1, 1), d_hold}, 2);        // A, B, C, D
+  return at::cat({first, second}, 1).contiguous();
+}
+
+FourPersonScene read_four_person_scene(const nlohmann::json& j, const std::string& pointer) {
+  OptionReader r(j, pointer, "scene");
+  FourPersonScene scene;
+  const auto couples = r.require<std::vector<std::string>>("couples", "the prompts of couples (A, B) and (C, D)");
+  if (couples.size() != 2 || couples[0].empty() || couples[1].empty()) r.fail("couples", "needs exactly two non-empty prompts");
+  scene.first_text = couples[0];
+  scene.second_text = couples[1];
+  scene.frames = r.get<int64_t>("frames", scene.frames, "frames of the couples' part", Bounds::at_least(1));
+  OptionReader then(r.raw("then", nlohmann::json::object(), "what (B, C) then do together"), r.pointer_of("then"), "scene");
+  scene.then_text = then.require<std::string>("text", "the prompt of (B, C)");
+  scene.then_frames = then.get<int64_t>("frames", scene.then_frames, "frames of the (B, C) part", Bounds::at_least(1));
+  then.finish();
+  if (scene.then_text.empty()) then.fail("text", "the prompt is empty");
+  scene.spacing_m = r.get<double>("spacing_m", scene.spacing_m, "distance between the two couples along x (m)", Bounds::at_least(0));
+  r.finish();
+  return scene;
+}
+
+nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames) {
+  const int64_t T = motion.size(0);
+  if (T < 3 || window_frames < 1) return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"boundaries", 0}};
+  const at::Tensor p = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
+  const at::Tensor jump = (p.narrow(0, 2, T - 2) - 2 * p.narrow(0, 1, T - 2) + p.narrow(0, 0, T - 2)).norm(2, -1).mean({1, 2});  // [T-2], frame t = i + 2
+  std::vector<bool> is_boundary(static_cast<size_t>(T - 2), false);
+  int64_t boundaries = 0;
+  for (int64_t b = window_frames; b < T; b += window_frames) {
+    if (b >= 2) {
+      is_boundary[static_cast<size_t>(b - 2)] = true;
+      ++boundaries;
+    }
+  }
+  const auto J = jump.accessor<double, 1>();
+  double on = 0, off = 0;
+  int64_t n_off = 0;
+  for (int64_t i = 0; i < T - 2; ++i) {
+    if (is_boundary[static_cast<size_t>(i)]) on += J[i];
+    else { off += J[i]; ++n_off; }
+  }
+  const double boundary_mean = boundaries > 0 ? on / static_cast<double>(boundaries) : 0.0;
+  const double inside_mean = n_off > 0 ? off / static_cast<double>(n_off) : 0.0;
+  return {{"boundary_mean_m", boundary_mean}, {"inside_mean_m", inside_mean},
+          {"ratio", inside_mean > 0 ? boundary_mean / inside_mean : 0.0}, {"boundaries", boundaries}};
 }
 
 AutoregressiveModel autoregressive_model(TrainedModel& model) {

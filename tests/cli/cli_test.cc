@@ -29,14 +29,14 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-CliResult run_cli(const std::vector<std::string>& args, const std::string& env = "") {
+CliResult run_cli(const std::vector<std::string>& args, const std::string& env = "", const std::string& stdin_file = "/dev/null") {
   static int counter = 0;
   TempDir scratch;
   const std::string out = (scratch.path() / "out").string(), err = (scratch.path() / "err").string();
   std::string cmd = "cd " + quote(SOURCE_DIR) + " && env -u INTERACT2AR_PLUGIN_PATH " + env + " " +
                     quote(INTERACT2AR_EXE);
   for (const std::string& a : args) cmd += " " + quote(a);
-  cmd += " >" + quote(out) + " 2>" + quote(err) + " </dev/null";
+  cmd += " >" + quote(out) + " 2>" + quote(err) + " <" + quote(stdin_file);
   ++counter;
   const int status = std::system(cmd.c_str());
   CliResult r;
@@ -508,6 +508,17 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
                                   "--steps", "2", "--out", t.out("ar_none"), "--no-render"});
   ASSERT_EQ(none.code, 0) << none.err;
   EXPECT_EQ(read_json_file(t.out("ar_none") + "/generate.json").at("autoregressive").at("memory").at("type"), "memory.none");
+  // A four-person scene: one output with everyone, seams measured for ordinary runs only.
+  const CliResult sc = run_cli({"generate", "--checkpoint", ckpt, "--scene",
+                                R"({"couples": ["two people hug", "two people wave"], "frames": 6, "then": {"text": "two people hug", "frames": 6}})",
+                                "--steps", "1", "--out", t.out("ar_scene")});
+  ASSERT_EQ(sc.code, 0) << sc.err;
+  for (const char* f : {"P4.npz", "P4.bvh", "render.mp4"}) EXPECT_TRUE(std::filesystem::exists(t.out("ar_scene") + "/sample-0/" + f)) << f;
+  EXPECT_EQ(io::read_npy(t.out("ar_scene") + "/sample-0/joints.npy").shape, (std::vector<int64_t>{12, 4, 55, 3}));
+  EXPECT_EQ(read_json_file(t.out("ar_scene") + "/generate.json").at("scene").at("people"), 4);
+  EXPECT_TRUE(summary.at("samples")[0].at("seams").contains("ratio"));
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--scene", R"({"couples": ["a"], "then": {"text": "b"}})", "--out", t.out("bad")}),
+                        3, "couples");
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--schedule", R"([{"text": "a", "frame": 3}])", "--out", t.out("bad")}), 3,
                         "frames");
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--disturbances", R"([{"person": 5, "frame": 0}])",
@@ -516,6 +527,35 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--schedule", schedule, "--out", t.out("bad")}), 2,
                         "exclude each other");
   expect_one_line_error(run_cli({"train", t.experiment, "--set", "training.window_frames=1", "--dry-run"}), 3, "window_frames");
+
+  // stream: one JSON line per window, then a summary; commands from stdin (here all waiting
+  // before the first window) switch the prompt, displace a person and change the length; a bad
+  // line is reported and skipped.
+  const std::string commands = t.dir.write("commands.jsonl", "{\"prompt\": \"two people wave\"}\nnot json\n"
+                                                             "{\"disturbance\": {\"person\": 0, \"dx\": 1.0}}\n{\"frames\": 10}\n").string();
+  const CliResult st = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--frames", "20", "--steps", "2",
+                                "--out-dir", t.out("stream")}, "", commands);
+  ASSERT_EQ(st.code, 0) << st.err;
+  std::vector<json> lines;
+  std::istringstream in(st.out);
+  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+  ASSERT_EQ(lines.size(), 4u) << st.out;  // the error, 2 windows (6 + 4), done
+  EXPECT_TRUE(lines[0].contains("error"));
+  EXPECT_EQ(lines[1].at("text"), "two people wave");
+  EXPECT_EQ(lines[1].at("shape"), json({6, 2, 55, 3}));
+  EXPECT_EQ(lines[1].at("joints").size(), 6u * 2 * 55 * 3);
+  EXPECT_EQ(lines[2].at("start"), 6);
+  EXPECT_EQ(lines[2].at("frames"), 4);
+  EXPECT_GT(lines[2].at("seconds").get<double>(), 0.0);
+  EXPECT_EQ(lines[3].at("done"), true);
+  EXPECT_EQ(lines[3].at("frames"), 10);
+  EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/window-1.npz"));
+  EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/motion.npz"));
+  const std::string stop = t.dir.write("stop.jsonl", "{\"stop\": true}\n").string();
+  const CliResult stopped = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--emit", "none"}, "", stop);
+  ASSERT_EQ(stopped.code, 0) << stopped.err;
+  EXPECT_EQ(json::parse(stopped.out).at("frames"), 0);
+  expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--emit", "xml"}), 2, "--emit");
 }
 
 TEST(Cli, TrainSavesACheckpointOnCtrlC) {

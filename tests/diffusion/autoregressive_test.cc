@@ -151,7 +151,7 @@ TEST(Autoregressive, ADisturbanceDisplacesTheHistoryTheModelSees) {
 TEST(Autoregressive, ATurnRotatesAboutThePelvisAndKeepsItInPlace) {
   at::Tensor history = at::zeros({1, 3, 2, kD});
   // Identity root orientation in 6D: the first two columns of I.
-  history.narrow(-1, 3, 6).copy_(at::tensor({1.f, 0.f, 0.f, 1.f, 0.f, 0.f}));
+  history.narrow(-1, 3, 6).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
   history.select(2, 0).select(1, 2).narrow(-1, 0, 3).copy_(at::tensor({1.f, 0.f, 2.f}));  // last frame of person 0
   history.select(2, 0).select(1, 0).narrow(-1, 0, 3).copy_(at::tensor({2.f, 0.f, 2.f}));  // 1 m along +x of it
   const at::Tensor before = history.clone();
@@ -160,6 +160,84 @@ TEST(Autoregressive, ATurnRotatesAboutThePelvisAndKeepsItInPlace) {
   EXPECT_TRUE(at::allclose(history[0][2][0].narrow(0, 0, 3), before[0][2][0].narrow(0, 0, 3), 1e-5, 1e-5));
   EXPECT_TRUE(at::allclose(history[0][0][0].narrow(0, 0, 3), at::tensor({1.f, 0.f, 1.f}), 1e-5, 1e-5)) << history[0][0][0].narrow(0, 0, 3);
   EXPECT_TRUE(at::equal(history.select(2, 1), before.select(2, 1)));  // the other person is untouched
+  // The root turns with it: R_y(90) has columns (0, 0, -1) and (0, 1, 0).
+  EXPECT_TRUE(at::allclose(history[0][1][0].narrow(0, 3, 6), at::tensor({0.f, 0.f, -1.f, 0.f, 1.f, 0.f}), 1e-5, 1e-5))
+      << history[0][1][0].narrow(0, 3, 6);
+}
+
+TEST(Autoregressive, APrefixIsContinuedFromAndNotReturned) {
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 1;
+  o.prefix = at::randn({1, 7, 2, kD});
+  std::vector<WindowRecord> records;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { records.push_back(r); };
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"a", 8}}, {}, o, hooks);
+  ASSERT_EQ(out.size(1), 8);
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].memory_indices, (std::vector<int64_t>{4, 5, 6}));  // the prefix's last frames
+  EXPECT_TRUE(at::allclose(records[0].memory[0], f.normalised(o.prefix.narrow(1, 4, 3))[0], 1e-5, 1e-5));
+  EXPECT_TRUE(records[0].memory_valid.all().item<bool>());
+}
+
+TEST(Autoregressive, AFourPersonSceneJoinsTheMiddleCoupleOnBothHistories) {
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 2}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 3;
+  o.steps = 1;
+  std::vector<WindowRecord> records;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { records.push_back(r); };
+  FourPersonScene scene;
+  scene.first_text = "two people shake hands";
+  scene.second_text = "two people hug";
+  scene.frames = 6;
+  scene.then_text = "one person pushes the other";
+  scene.then_frames = 3;
+  scene.spacing_m = 2.0;
+  const at::Tensor out = sample_four_person_scene(f.model, *memory, scene, o, hooks);
+  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{1, 9, 4, kD}));
+  ASSERT_EQ(records.size(), 5u);  // 2 + 2 windows for the couples, 1 for (B, C)
+  EXPECT_EQ(records[4].text, "one person pushes the other");
+  // (B, C)'s memory: B's and C's last two frames of the first part, side by side.
+  const at::Tensor bc_history = at::cat({out.narrow(2, 1, 1), out.narrow(2, 2, 1)}, 2).narrow(1, 4, 2);
+  EXPECT_TRUE(at::allclose(records[4].memory[0], f.normalised(bc_history)[0], 1e-5, 1e-5));
+  // The couples stand spacing_m apart: C, D's part is (C, D)'s own motion moved by 2 m along x.
+  const at::Tensor cd_generated = records[2].window[0];  // (C, D) before the move
+  EXPECT_TRUE(at::allclose(out[0].narrow(0, 0, 3).narrow(1, 2, 2).select(-1, 0), cd_generated.select(-1, 0) + 2.0, 1e-5, 1e-5));
+  // A and D hold their last pose while B and C interact.
+  for (int64_t t = 6; t < 9; ++t) {
+    EXPECT_TRUE(at::equal(out[0][t][0], out[0][5][0]));
+    EXPECT_TRUE(at::equal(out[0][t][3], out[0][5][3]));
+  }
+  EXPECT_THROW(read_four_person_scene(nlohmann::json::parse(R"({"couples": ["a"], "then": {"text": "b"}})"), "--scene"), ConfigError);
+  EXPECT_THROW(read_four_person_scene(nlohmann::json::parse(R"({"couples": ["a", "b"], "then": {"txt": "c"}})"), "--scene"), ConfigError);
+  const FourPersonScene read = read_four_person_scene(
+      nlohmann::json::parse(R"({"couples": ["a", "b"], "frames": 30, "then": {"text": "c", "frames": 45}, "spacing_m": 3})"), "--scene");
+  EXPECT_EQ(read.then_frames, 45);
+  EXPECT_EQ(read.spacing_m, 3.0);
+}
+
+TEST(Autoregressive, SeamsAreMeasuredAtWindowStartsAgainstTheInside) {
+  // A person walking at constant speed along x: every velocity jump is 0 except where a 5 cm
+  // step is added from frame 10 on (a seam of a 10-frame window).
+  at::Tensor x = at::zeros({30, 2, kD});
+  x.narrow(-1, 3, 6).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
+  x.narrow(-1, 9, 21 * 6).view({30, 2, 21, 6}).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
+  x.narrow(-1, 135, 30 * 6).view({30, 2, 30, 6}).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
+  for (int64_t t = 0; t < 30; ++t) x[t].select(-1, 0).fill_(0.02 * static_cast<double>(t) + (t >= 10 ? 0.05 : 0.0) + 0.001 * (t % 2));
+  const nlohmann::json seams = measure_seams(x, 10);
+  EXPECT_EQ(seams.at("boundaries"), 2);
+  // Frame 10: the 5 cm step less the wobble's 2 mm (opposite signs); frame 20: the wobble alone.
+  EXPECT_NEAR(seams.at("boundary_mean_m").get<double>(), (0.048 + 0.002) / 2, 1e-4);
+  EXPECT_GT(seams.at("ratio").get<double>(), 5.0);
+  // Without the step the seams are like the rest.
+  for (int64_t t = 10; t < 30; ++t) x[t].select(-1, 0).sub_(0.05);
+  EXPECT_NEAR(measure_seams(x, 10).at("ratio").get<double>(), 1.0, 0.05);
 }
 
 TEST(Autoregressive, BadSchedulesAndEventsAreConfigErrors) {

@@ -49,6 +49,10 @@ struct INTERACT2AR_API AutoregressiveOptions {
   double guidance = 2.5;
   int64_t samples = 1;
   uint64_t seed = 0;
+  // Frames to continue from, [samples, H0, P, 315] world units (undefined: start from nothing).
+  // They are memory, not output: windows start at H0, H0 + n, ...; event frames count from 0
+  // at the prefix's first frame.
+  at::Tensor prefix;
 };
 
 // What one window saw and made, for callers that stream or inspect (tests check the memory).
@@ -91,10 +95,35 @@ INTERACT2AR_API AutoregressiveModel autoregressive_model(TrainedModel& model);
 // translated by (dx, 0, dz) and turned by yaw_deg about the vertical through the last frame's pelvis.
 INTERACT2AR_API void apply_disturbance(at::Tensor& history, const DisturbanceEvent& event);
 
+// A sequential four-person scene: couples (A, B) and (C, D) act on their prompts side by side,
+// `spacing_m` apart along x, each with its own memory; then (B, C) interact on `then`, their
+// memory built from B's and C's histories, while A and D hold their last pose.
+struct INTERACT2AR_API FourPersonScene {
+  std::string first_text, second_text;  // (A, B) and (C, D)
+  int64_t frames = 60;                   // of the first part
+  std::string then_text;                 // (B, C)
+  int64_t then_frames = 60;
+  double spacing_m = 2.5;
+};
+
+// [samples, frames + then_frames, 4, 315] world units, people A, B, C, D.
+INTERACT2AR_API at::Tensor sample_four_person_scene(const AutoregressiveModel& model, const MemoryStrategy& memory,
+                                                    const FourPersonScene& scene, const AutoregressiveOptions& options,
+                                                    const AutoregressiveHooks& hooks = {});
+
+// How smooth the seams between windows are: the velocity jump |p(t) - 2 p(t-1) + p(t-2)| of every
+// joint (metres per frame, mean over joints and people) at the first frame of each window after
+// the first, against the same inside windows. {"boundary_mean_m", "inside_mean_m", "ratio",
+// "boundaries"}; ratio 1 means the seams are as smooth as the rest. motion: [T, P, 315].
+INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames);
+
 // JSON forms (strict: unknown keys are errors naming `pointer`):
 //   schedule: [{"text": "...", "frames": N}, ...]
 //   events:   [{"person": 0, "frame": 60, "dx": 0.5, "dz": 0, "yaw_deg": 0}, ...]
 INTERACT2AR_API std::vector<PromptSegment> read_prompt_schedule(const nlohmann::json& j, const std::string& pointer);
 INTERACT2AR_API std::vector<DisturbanceEvent> read_disturbances(const nlohmann::json& j, const std::string& pointer);
+//   scene:    {"couples": ["text A-B", "text C-D"], "frames": 60,
+//              "then": {"text": "text B-C", "frames": 60}, "spacing_m": 2.5}
+INTERACT2AR_API FourPersonScene read_four_person_scene(const nlohmann::json& j, const std::string& pointer);
 
 }  // namespace interact2ar

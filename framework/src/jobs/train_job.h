@@ -29,8 +29,8 @@ struct TrainSettings {
   // translation is; 6D values already lie in [-1, 1]). See the README for the measurement.
   bool normalise_rotations = true;
   // Slices of the batch computed at once, each on one torch thread. On this 2-core machine two
-  // slices train about 1.4x faster than one batch on two intra-op threads (the small model's
-  // kernels are too small to split well). Dropout then draws from the shared generator in
+  // slices train the small model a little faster than one batch on two intra-op threads (2.9
+  // against 2.7 steps/s: its kernels are too small to split well). Dropout then draws from the shared generator in
   // whichever order the threads reach it: with dropout > 0 a run is not bit-reproducible.
   int64_t parallel_shards = 1;
   // Autoregressive training (0: off, whole crops of crop_frames). Each sample is a window of

@@ -1,0 +1,246 @@
+// `interact2ar stream`: autoregressive generation that another program drives in real time.
+//
+//   stream --checkpoint C --prompt "..." [--frames N] [--window n] [--memory M] [--steps D]
+//          [--guidance G] [--seed S] [--emit joints|motion|none] [--out-dir DIR]
+//
+// Generates window by window (autoregressive.h) and, as each window is ready, writes one JSON
+// line to stdout: {"window", "start", "frames", "text", "seconds" (its latency), "fps", and the
+// window's frames: "joints" [n][P][55][3] global positions (metres) or "motion" [n][P][315]}.
+// With --out-dir each window also goes to DIR/window-<k>.npz (a toolkit motion file) and the
+// whole motion to DIR/motion.npz at the end. Log lines go to stderr, so stdout stays JSON lines.
+//
+// Between windows, stdin is read without waiting: each line is a JSON command that takes effect
+// from the next window on:
+//   {"prompt": "two people hug"}                          switch the text
+//   {"disturbance": {"person": 1, "dx": 0.5, "dz": 0, "yaw_deg": 0}}   displace a person now
+//   {"frames": 300}                                       change the total length (>= what exists)
+//   {"stop": true}                                        end after the window that is ready
+// A bad line is reported on stderr ({"error": ...} also on stdout) and ignored; the stream goes on.
+// A closed stdin is fine: the stream runs to --frames. The last line is {"done": true, ...} with
+// the latency summary.
+#include <poll.h>
+#include <unistd.h>
+
+#include <ATen/ATen.h>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+
+#include "cli_util.h"
+#include "interact2ar/autoregressive.h"
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/files.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/kinematics.h"
+#include "interact2ar/motion/motion_file.h"
+#include "interact2ar/plugin_registry.h"
+
+namespace interact2ar::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Complete lines available on stdin now (no waiting); `open` turns false at end of input.
+class StdinLines {
+ public:
+  std::vector<std::string> poll_lines() {
+    std::vector<std::string> lines;
+    while (open_) {
+      pollfd p{STDIN_FILENO, POLLIN, 0};
+      if (::poll(&p, 1, 0) <= 0 || !(p.revents & (POLLIN | POLLHUP))) break;
+      char buffer[4096];
+      const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
+      if (n <= 0) {
+        open_ = false;
+        break;
+      }
+      pending_.append(buffer, static_cast<size_t>(n));
+    }
+    size_t at;
+    while ((at = pending_.find('\n')) != std::string::npos) {
+      lines.push_back(pending_.substr(0, at));
+      pending_.erase(0, at + 1);
+    }
+    if (!open_ && !pending_.empty()) {
+      lines.push_back(pending_);
+      pending_.clear();
+    }
+    return lines;
+  }
+
+ private:
+  bool open_ = true;
+  std::string pending_;
+};
+
+// The schedule cut to its first `frames` frames.
+void truncate_schedule(std::vector<PromptSegment>& schedule, int64_t frames) {
+  std::vector<PromptSegment> out;
+  int64_t used = 0;
+  for (const auto& s : schedule) {
+    if (used >= frames) break;
+    out.push_back({s.text, std::min(s.frames, frames - used)});
+    used += out.back().frames;
+  }
+  schedule = std::move(out);
+}
+
+int64_t schedule_frames(const std::vector<PromptSegment>& schedule) {
+  int64_t n = 0;
+  for (const auto& s : schedule) n += s.frames;
+  return n;
+}
+
+void emit(const nlohmann::json& line) {
+  std::cout << line.dump() << '\n';
+  std::cout.flush();
+}
+
+}  // namespace
+
+int stream_command(const GlobalOptions& global, const Args& args) {
+  std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir;
+  int64_t frames = 300, window = 0, steps = 10, seed = 0;
+  double guidance = 2.5;
+  po::options_description options("stream options");
+  options.add_options()
+      ("checkpoint", po::value<std::string>(&checkpoint)->required(), "checkpoint.pt written by interact2ar train")
+      ("prompt", po::value<std::string>(&prompt)->required(), "the first prompt (stdin {\"prompt\": ...} switches it)")
+      ("frames", po::value<int64_t>(&frames)->default_value(frames), "total length unless stdin changes it")
+      ("window", po::value<int64_t>(&window), "frames per window (default: the checkpoint's window_frames, else 30)")
+      ("memory", po::value<std::string>(&memory_arg), "memory plugin id or JSON (default: the checkpoint's, else memory.none)")
+      ("steps", po::value<int64_t>(&steps)->default_value(steps), "DDIM steps per window")
+      ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale")
+      ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
+      ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
+      ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end");
+  po::variables_map vm;
+  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --emit joints|motion|none --out-dir DIR]",
+                     args, options, {}, vm)) {
+    return 0;
+  }
+  if (frames < 1) throw UsageError("stream: --frames must be >= 1, got " + std::to_string(frames));
+  if (vm.count("window") && window < 1) throw UsageError("stream: --window must be >= 1, got " + std::to_string(window));
+  if (steps < 1 || steps > 1000) throw UsageError("stream: --steps must be 1..1000, got " + std::to_string(steps));
+  if (emit_kind != "joints" && emit_kind != "motion" && emit_kind != "none") {
+    throw UsageError("stream: --emit must be joints, motion or none, got " + emit_kind);
+  }
+  if (prompt.empty()) throw UsageError("stream: --prompt is empty");
+
+  PluginRegistry registry;
+  load_plugins(registry, global.plugin_dirs);
+  TrainedModel model = load_trained_model(checkpoint, registry);
+  const nlohmann::json training = model.config.value("training", nlohmann::json::object());
+  const int64_t trained_window = training.value("window_frames", int64_t{0});
+  nlohmann::json memory_config = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
+  if (!memory_arg.empty()) {
+    memory_config = memory_arg.front() == '{' ? nlohmann::json::parse(memory_arg, nullptr, false) : nlohmann::json(memory_arg);
+    if (memory_config.is_discarded()) throw UsageError("stream: --memory is neither a plugin id nor JSON: " + memory_arg);
+  }
+  const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
+  if (!vm.count("window")) window = trained_window > 0 ? trained_window : 30;
+  if (!out_dir.empty()) fs::create_directories(out_dir);
+
+  AutoregressiveOptions o;
+  o.window_frames = window;
+  o.steps = steps;
+  o.guidance = guidance;
+  o.samples = 1;
+  o.seed = static_cast<uint64_t>(seed);
+  StdinLines input;
+  bool stop = false;
+  std::vector<double> latencies;
+  AutoregressiveHooks hooks;
+  hooks.before_window = [&](int64_t, int64_t start, std::vector<PromptSegment>& schedule, std::vector<DisturbanceEvent>& events) {
+    for (const std::string& line : input.poll_lines()) {
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      try {
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (!j.is_object()) throw ConfigError("a command is a JSON object, got: " + line);
+        for (const auto& [key, value] : j.items()) {
+          if (key != "prompt" && key != "disturbance" && key != "frames" && key != "stop") {
+            throw ConfigError("unknown command key '" + key + "' (prompt, disturbance, frames, stop)");
+          }
+        }
+        if (j.contains("frames")) {
+          if (!j["frames"].is_number_integer() || j["frames"].get<int64_t>() < start) {
+            throw ConfigError("frames must be an integer >= the frames already generated (" + std::to_string(start) + ")");
+          }
+          const int64_t wanted = j["frames"].get<int64_t>();
+          if (wanted < schedule_frames(schedule)) truncate_schedule(schedule, wanted);
+          else if (!schedule.empty()) schedule.back().frames += wanted - schedule_frames(schedule);
+        }
+        if (j.contains("prompt")) {
+          if (!j["prompt"].is_string() || j["prompt"].get<std::string>().empty()) throw ConfigError("prompt must be a non-empty string");
+          const int64_t total = schedule_frames(schedule);
+          truncate_schedule(schedule, start);
+          if (total > start) schedule.push_back({j["prompt"].get<std::string>(), total - start});
+        }
+        if (j.contains("disturbance")) {
+          nlohmann::json d = j["disturbance"];
+          if (d.is_object()) d["frame"] = start;
+          std::vector<DisturbanceEvent> parsed = read_disturbances(nlohmann::json::array({d}), "stdin/disturbance");
+          if (parsed[0].person >= 2) throw ConfigError("disturbance person " + std::to_string(parsed[0].person) + " is not one of the 2 people");
+          events.push_back(parsed[0]);
+        }
+        if (j.contains("stop") && j["stop"] == true) stop = true;
+      } catch (const Error& e) {
+        log_warn("stream: ignored stdin line: ", e.what());
+        emit({{"error", e.what()}, {"line", line}});
+      }
+    }
+    if (stop) truncate_schedule(schedule, start);
+  };
+  hooks.on_window = [&](const WindowRecord& r) {
+    latencies.push_back(r.seconds);
+    const at::Tensor window_motion = r.window[0].to(at::kFloat).contiguous();  // [n, P, 315]
+    nlohmann::json line = {{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds},
+                           {"fps", model.fps}};
+    if (emit_kind != "none") {
+      const at::Tensor data = emit_kind == "joints" ? motion::forward_kinematics(window_motion.to(at::kDouble)).positions.to(at::kFloat).contiguous()
+                                                    : window_motion;
+      const std::vector<float> flat(data.data_ptr<float>(), data.data_ptr<float>() + data.numel());
+      line[emit_kind] = nlohmann::json(flat);
+      line["shape"] = data.sizes().vec();
+    }
+    if (!out_dir.empty()) {
+      motion::MotionClip clip;
+      clip.motion = window_motion;
+      clip.fps = model.fps;
+      clip.texts = {r.text};
+      clip.world_offset = at::zeros({3});
+      const fs::path file = fs::path(out_dir) / ("window-" + std::to_string(r.index) + ".npz");
+      motion::write_motion(file, clip);
+      line["file"] = file.string();
+    }
+    emit(line);
+  };
+  const auto start = std::chrono::steady_clock::now();
+  const at::Tensor x = sample_autoregressive(autoregressive_model(model), *memory, {{prompt, frames}}, {}, o, hooks);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  double mean = 0, worst = 0;
+  for (double l : latencies) {
+    mean += l / static_cast<double>(latencies.size());
+    worst = std::max(worst, l);
+  }
+  if (!out_dir.empty() && x.size(1) > 0) {
+    motion::MotionClip clip;
+    clip.motion = x[0].to(at::kFloat).contiguous();
+    clip.fps = model.fps;
+    clip.texts = {prompt};
+    clip.world_offset = at::zeros({3});
+    motion::write_motion(fs::path(out_dir) / "motion.npz", clip);
+  }
+  const double frames_per_second = seconds > 0 ? static_cast<double>(x.size(1)) / seconds : 0.0;
+  log_info("stream: ", latencies.size(), " windows, ", x.size(1), " frames in ", seconds, " s; latency per window mean ", mean, " s, max ",
+           worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, ")");
+  emit({{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
+        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", window}});
+  return 0;
+}
+
+}  // namespace interact2ar::cli
