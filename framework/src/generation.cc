@@ -39,6 +39,12 @@ double min_right_wrist_distance(const at::Tensor& motion) {
   return (joints.select(1, 0).select(1, kRightWrist) - joints.select(1, 1).select(1, kRightWrist)).norm(2, -1).min().item<double>();
 }
 
+double min_pelvis_distance(const at::Tensor& motion) {
+  const at::Tensor joints = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
+  const at::Tensor d = joints.select(1, 0).select(1, 0) - joints.select(1, 1).select(1, 0);  // pelvis, [T, 3]
+  return at::stack({d.select(-1, 0), d.select(-1, 2)}, -1).norm(2, -1).min().item<double>();
+}
+
 nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::string& prompt, const fs::path& out,
                              const SampleWriteOptions& options) {
   nlohmann::json samples = nlohmann::json::array();
@@ -71,6 +77,7 @@ nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::s
     }
     entry["files"] = files;
     entry["min_right_wrist_distance_m"] = min_right_wrist_distance(clip.motion);
+    entry["min_pelvis_distance_m"] = min_pelvis_distance(clip.motion);
     samples.push_back(std::move(entry));
   }
   return samples;

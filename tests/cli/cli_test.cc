@@ -405,12 +405,16 @@ TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
   EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_hug/sample-0/P1.bvh"));
   const json q = read_json_file(t.out("qs") + "/quickstart.json");
   EXPECT_EQ(q.at("checks"), 2);
-  // A check passes when every sample's closest right-wrist distance is within its limit (an
-  // untrained model puts both people on the mean pose, so the values themselves say nothing).
+  // A check passes when every sample's closest right-wrist distance is within its limit and its
+  // pelvises stay 0.2 m apart (an untrained model puts both people on the mean pose, so the
+  // values themselves say nothing).
   int passed = 0;
   for (const json& p : q.at("prompts")) {
     bool all = true;
-    for (const json& s : p.at("samples")) all = all && s.at("min_right_wrist_distance_m").get<double>() <= p.at("check_max_right_wrist_distance_m").get<double>();
+    for (const json& s : p.at("samples")) {
+      all = all && s.at("min_right_wrist_distance_m").get<double>() <= p.at("check_max_right_wrist_distance_m").get<double>() &&
+            s.at("min_pelvis_distance_m").get<double>() >= 0.2;  // people merged into one spot touch trivially
+    }
     EXPECT_EQ(p.at("check_passed").get<bool>(), all) << p.dump();
     if (p.at("check_max_right_wrist_distance_m").get<double>() > 0) passed += all ? 1 : 0;
   }

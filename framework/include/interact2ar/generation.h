@@ -46,4 +46,9 @@ INTERACT2AR_API nlohmann::json write_samples(const at::Tensor& motions, double f
 // metres (a handshake's check).
 INTERACT2AR_API double min_right_wrist_distance(const at::Tensor& motion);
 
+// The smallest ground-plane (x, z) distance between the two first people's pelvises over a
+// [T, P, 315] motion, metres: a model that merges the two people into one spot "touches hands"
+// trivially, so contact checks are read together with this.
+INTERACT2AR_API double min_pelvis_distance(const at::Tensor& motion);
+
 }  // namespace interact2ar

@@ -44,6 +44,7 @@ struct GenerationSpec {
   SamplingOptions sampling;
   bool render = true;
   nlohmann::json postprocess;  // array of steps
+  double min_pelvis_distance = 0.2;  // a contact check also needs the people apart
 };
 
 // A file-system-friendly name for a prompt: "two people shake hands" -> "two_people_shake_hands".
@@ -91,6 +92,9 @@ GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& r
   spec.sampling.guidance = g.get<double>("guidance", 2.5, "classifier-free guidance scale (1: none)", Bounds::at_least(0));
   spec.sampling.steps = g.get<int64_t>("steps", 50, "DDIM steps", Bounds::in_range(1, 1000));
   spec.render = g.get<bool>("render", true, "write render.mp4 and sheet.png per sample");
+  spec.min_pelvis_distance = g.get<double>("min_pelvis_distance_m", spec.min_pelvis_distance,
+                                           "a wrist check passes only where the two pelvises also stay this far apart (m, ground plane): merged people touch trivially",
+                                           Bounds::at_least(0));
   spec.postprocess = g.raw("postprocess", nlohmann::json::array(), "postprocess steps run on every sample (postprocess.h)");
   g.set_resolved("postprocess", PostprocessChain::build(registry, spec.postprocess, "/generation/postprocess").config());
   g.finish();
@@ -142,7 +146,8 @@ class QuickstartJob : public Job {
     std::ostringstream md;
     md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
        << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps, guidance "
-       << generation_.sampling.guidance << ".\n\n| prompt | samples | closest right wrists (m), per sample | check |\n|---|---|---|---|\n";
+       << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
+       << generation_.min_pelvis_distance << " m.\n\n| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
     for (size_t i = 0; i < generation_.prompts.size(); ++i) {
       const PromptSpec& p = generation_.prompts[i];
       SamplingOptions sampling = generation_.sampling;
@@ -150,14 +155,17 @@ class QuickstartJob : public Job {
       const at::Tensor x = sample_motions(model, p.text, sampling);
       const fs::path dir = context.output_dir / "samples" / slug(p.text);
       const nlohmann::json samples = write_samples(x, model.fps, p.text, dir, write);
-      std::string distances, verdict = "-";
+      std::string distances, pelvises, verdict = "-";
       bool all_close = true;
       for (const auto& s : samples) {
         const double d = s.at("min_right_wrist_distance_m").get<double>();
+        const double apart = s.at("min_pelvis_distance_m").get<double>();
         char buffer[32];
         std::snprintf(buffer, sizeof buffer, "%s%.3f", distances.empty() ? "" : ", ", d);
         distances += buffer;
-        all_close = all_close && d <= p.max_right_wrist_distance;
+        std::snprintf(buffer, sizeof buffer, "%s%.2f", pelvises.empty() ? "" : ", ", apart);
+        pelvises += buffer;
+        all_close = all_close && d <= p.max_right_wrist_distance && apart >= generation_.min_pelvis_distance;
       }
       if (p.max_right_wrist_distance > 0) {
         ++checks;
@@ -165,9 +173,12 @@ class QuickstartJob : public Job {
         char buffer[64];
         std::snprintf(buffer, sizeof buffer, "%s (<= %.2f m)", all_close ? "pass" : "FAIL", p.max_right_wrist_distance);
         verdict = buffer;
-        if (!all_close) log_warn("quickstart: check failed for \"", p.text, "\": right wrists not within ", p.max_right_wrist_distance, " m in every sample");
+        if (!all_close) {
+          log_warn("quickstart: check failed for \"", p.text, "\": right wrists not within ", p.max_right_wrist_distance,
+                   " m (with the pelvises at least ", generation_.min_pelvis_distance, " m apart) in every sample");
+        }
       }
-      md << "| " << p.text << " | `samples/" << slug(p.text) << "/` | " << distances << " | " << verdict << " |\n";
+      md << "| " << p.text << " | `samples/" << slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " |\n";
       prompts.push_back({{"text", p.text}, {"folder", "samples/" + slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
                          {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}});
     }
