@@ -7,7 +7,9 @@
 // line to stdout: {"window", "start", "frames", "text", "seconds" (its latency), "fps", and the
 // window's frames: "joints" [n][P][55][3] global positions (metres) or "motion" [n][P][315]}.
 // With --out-dir each window also goes to DIR/window-<k>.npz (a toolkit motion file) and the
-// whole motion to DIR/motion.npz at the end. Log lines go to stderr, so stdout stays JSON lines.
+// whole motion to DIR/motion.npz at the end; --postprocess P refines that whole motion (the
+// windows themselves go out raw, as soon as they are ready) and its report goes into the last
+// line. Log lines go to stderr, so stdout stays JSON lines.
 //
 // Between windows, stdin is read without waiting: each line is a JSON command that takes effect
 // from the next window on:
@@ -37,6 +39,7 @@
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/motion_file.h"
 #include "interact2ar/plugin_registry.h"
+#include "interact2ar/postprocess.h"
 
 namespace interact2ar::cli {
 
@@ -103,7 +106,7 @@ void emit(const nlohmann::json& line) {
 }  // namespace
 
 int stream_command(const GlobalOptions& global, const Args& args) {
-  std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir;
+  std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
   int64_t frames = 300, window = 0, steps = 10, seed = 0;
   double guidance = 2.5;
   po::options_description options("stream options");
@@ -117,7 +120,8 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale")
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
-      ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end");
+      ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end")
+      ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
   po::variables_map vm;
   if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --emit joints|motion|none --out-dir DIR]",
                      args, options, {}, vm)) {
@@ -131,8 +135,11 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   }
   if (prompt.empty()) throw UsageError("stream: --prompt is empty");
 
+  if (!postprocess.empty() && out_dir.empty()) throw UsageError("stream: --postprocess refines the final motion.npz: give --out-dir");
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
+  const PostprocessChain chain =
+      PostprocessChain::build(registry, postprocess.empty() ? nlohmann::json() : read_postprocess_argument(postprocess), "--postprocess");
   TrainedModel model = load_trained_model(checkpoint, registry);
   const nlohmann::json training = model.config.value("training", nlohmann::json::object());
   const int64_t trained_window = training.value("window_frames", int64_t{0});
@@ -227,19 +234,26 @@ int stream_command(const GlobalOptions& global, const Args& args) {
     mean += l / static_cast<double>(latencies.size());
     worst = std::max(worst, l);
   }
+  nlohmann::json postprocess_report;
   if (!out_dir.empty() && x.size(1) > 0) {
     motion::MotionClip clip;
     clip.motion = x[0].to(at::kFloat).contiguous();
     clip.fps = model.fps;
     clip.texts = {prompt};
     clip.world_offset = at::zeros({3});
+    if (!chain.empty()) {
+      PostprocessResult refined = chain.apply(clip.motion, clip.fps);
+      clip.motion = refined.motion;
+      postprocess_report = refined.report;
+    }
     motion::write_motion(fs::path(out_dir) / "motion.npz", clip);
   }
   const double frames_per_second = seconds > 0 ? static_cast<double>(x.size(1)) / seconds : 0.0;
   log_info("stream: ", latencies.size(), " windows, ", x.size(1), " frames in ", seconds, " s; latency per window mean ", mean, " s, max ",
            worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, ")");
   emit({{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
-        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", window}});
+        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", window},
+        {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}});
   return 0;
 }
 

@@ -538,7 +538,8 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   const std::string commands = t.dir.write("commands.jsonl", "{\"prompt\": \"two people wave\"}\nnot json\n"
                                                              "{\"disturbance\": {\"person\": 0, \"dx\": 1.0}}\n{\"frames\": 10}\n").string();
   const CliResult st = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--frames", "20", "--steps", "2",
-                                "--out-dir", t.out("stream")}, "", commands);
+                                "--out-dir", t.out("stream"), "--postprocess", R"([{"type": "postprocess.foot_contact_ceres", "max_iterations": 2}])"},
+                               "", commands);
   ASSERT_EQ(st.code, 0) << st.err;
   std::vector<json> lines;
   std::istringstream in(st.out);
@@ -553,6 +554,7 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   EXPECT_GT(lines[2].at("seconds").get<double>(), 0.0);
   EXPECT_EQ(lines[3].at("done"), true);
   EXPECT_EQ(lines[3].at("frames"), 10);
+  EXPECT_TRUE(lines[3].at("postprocess_report")[0].contains("after")) << lines[3].dump();  // the final motion.npz was refined
   EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/window-1.npz"));
   EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/motion.npz"));
   const std::string stop = t.dir.write("stop.jsonl", "{\"stop\": true}\n").string();
@@ -560,6 +562,7 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   ASSERT_EQ(stopped.code, 0) << stopped.err;
   EXPECT_EQ(json::parse(stopped.out).at("frames"), 0);
   expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--emit", "xml"}), 2, "--emit");
+  expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--postprocess", "[]"}), 2, "--out-dir");
 }
 
 TEST(Cli, TrainSavesACheckpointOnCtrlC) {
