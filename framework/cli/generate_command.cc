@@ -20,6 +20,7 @@
 #include <iostream>
 #include <optional>
 
+#include "autoregressive_args.h"
 #include "cli_util.h"
 #include "interact2ar/autoregressive.h"
 #include "interact2ar/files.h"
@@ -32,20 +33,6 @@
 namespace interact2ar::cli {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// A JSON file, or JSON text: the value of --schedule, --disturbances or --memory.
-nlohmann::json json_argument(const std::string& option, const std::string& value) {
-  std::error_code ec;
-  const bool looks_inline = !value.empty() && (value.front() == '[' || value.front() == '{' || value.front() == '"');
-  if (!looks_inline && fs::is_regular_file(value, ec)) return read_json_file(value);
-  const nlohmann::json j = nlohmann::json::parse(value, nullptr, false);
-  if (j.is_discarded()) throw UsageError("--" + option + ": \"" + value + "\" is neither a JSON file nor JSON text");
-  return j;
-}
-
-}  // namespace
 
 int generate_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg, scene_arg;
@@ -98,14 +85,13 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   TrainedModel model = load_trained_model(checkpoint, registry);
 
   // Autoregressive when asked for, or when the model was trained in windows.
-  const nlohmann::json training = model.config.value("training", nlohmann::json::object());
-  const int64_t trained_window = training.value("window_frames", int64_t{0});
+  const TrainedWindows trained = trained_windows(model);
+  const int64_t trained_window = trained.window_frames;
   nlohmann::json memory_config;
   if (!memory_arg.empty()) {
-    const bool looks_json = memory_arg.front() == '{' || memory_arg.front() == '"';
-    memory_config = looks_json ? json_argument("memory", memory_arg) : nlohmann::json(memory_arg);
+    memory_config = memory_argument(memory_arg);
   } else if (trained_window > 0 || !schedule.empty() || !events.empty() || scene || vm.count("window")) {
-    memory_config = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
+    memory_config = trained.memory;
   }
   const bool autoregressive = !memory_config.is_null();
   if (!autoregressive && !events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");

@@ -29,6 +29,7 @@
 #include <chrono>
 #include <iostream>
 
+#include "autoregressive_args.h"
 #include "cli_util.h"
 #include "interact2ar/autoregressive.h"
 #include "interact2ar/checkpoint.h"
@@ -141,15 +142,10 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const PostprocessChain chain =
       PostprocessChain::build(registry, postprocess.empty() ? nlohmann::json() : read_postprocess_argument(postprocess), "--postprocess");
   TrainedModel model = load_trained_model(checkpoint, registry);
-  const nlohmann::json training = model.config.value("training", nlohmann::json::object());
-  const int64_t trained_window = training.value("window_frames", int64_t{0});
-  nlohmann::json memory_config = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
-  if (!memory_arg.empty()) {
-    memory_config = memory_arg.front() == '{' ? nlohmann::json::parse(memory_arg, nullptr, false) : nlohmann::json(memory_arg);
-    if (memory_config.is_discarded()) throw UsageError("stream: --memory is neither a plugin id nor JSON: " + memory_arg);
-  }
+  const TrainedWindows trained = trained_windows(model);
+  const nlohmann::json memory_config = memory_arg.empty() ? trained.memory : memory_argument(memory_arg);
   const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
-  if (!vm.count("window")) window = trained_window > 0 ? trained_window : 30;
+  if (!vm.count("window")) window = trained.window_frames > 0 ? trained.window_frames : 30;
   if (!out_dir.empty()) fs::create_directories(out_dir);
 
   AutoregressiveOptions o;
