@@ -11,6 +11,7 @@
 #include "interact2ar/motion/motion_file.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/render/stick_figure.h"
+#include "interact2ar/synth/plausibility.h"
 
 namespace interact2ar {
 
@@ -37,12 +38,6 @@ double min_right_wrist_distance(const at::Tensor& motion) {
   const at::Tensor joints = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
   constexpr int64_t kRightWrist = 21;
   return (joints.select(1, 0).select(1, kRightWrist) - joints.select(1, 1).select(1, kRightWrist)).norm(2, -1).min().item<double>();
-}
-
-double min_pelvis_distance(const at::Tensor& motion) {
-  const at::Tensor joints = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
-  const at::Tensor d = joints.select(1, 0).select(1, 0) - joints.select(1, 1).select(1, 0);  // pelvis, [T, 3]
-  return at::stack({d.select(-1, 0), d.select(-1, 2)}, -1).norm(2, -1).min().item<double>();
 }
 
 nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::string& prompt, const fs::path& out,
@@ -77,7 +72,7 @@ nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::s
     }
     entry["files"] = files;
     entry["min_right_wrist_distance_m"] = min_right_wrist_distance(clip.motion);
-    entry["min_pelvis_distance_m"] = min_pelvis_distance(clip.motion);
+    entry["min_pelvis_distance_m"] = synth::measure_plausibility(clip.motion, fps).min_pelvis_distance;  // every pair, ground plane
     samples.push_back(std::move(entry));
   }
   return samples;

@@ -5,7 +5,8 @@
 // folder with motion.npz (the toolkit's own file), the Inter-X/AMASS npz, BVH and joints exports,
 // optionally an mp4 render and a png contact sheet, runs the postprocess chain first when one is
 // given, and returns the per-sample summary (files, closest right-wrist distance, postprocess
-// report).
+// report, and the closest pelvis-to-pelvis distance of synth/plausibility.h: a model that merges
+// two people into one spot "touches hands" trivially, so contact checks read both).
 #pragma once
 
 #include <cstdint>
@@ -46,9 +47,5 @@ INTERACT2AR_API nlohmann::json write_samples(const at::Tensor& motions, double f
 // metres (a handshake's check).
 INTERACT2AR_API double min_right_wrist_distance(const at::Tensor& motion);
 
-// The smallest ground-plane (x, z) distance between the two first people's pelvises over a
-// [T, P, 315] motion, metres: a model that merges the two people into one spot "touches hands"
-// trivially, so contact checks are read together with this.
-INTERACT2AR_API double min_pelvis_distance(const at::Tensor& motion);
 
 }  // namespace interact2ar
