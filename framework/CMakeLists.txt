@@ -5,6 +5,7 @@ add_library(interact2ar_framework SHARED
   src/diffusion/diffusion.cc
   src/diffusion/losses.cc
   src/errors.cc
+  src/evaluation/metrics.cc
   src/autoregressive.cc
   src/experiment.cc
   src/experiment_runner.cc
@@ -34,6 +35,8 @@ add_library(interact2ar_framework SHARED
   src/threads.cc
   src/jobs/memory_report.cc
   src/jobs/train.cc
+  src/jobs/train_evaluator.cc
+  src/jobs/evaluate.cc
   src/jobs/quickstart.cc
   src/data/interx.cc
   src/io/npy.cc
@@ -76,6 +79,7 @@ add_executable(interact2ar
   cli/data_command.cc
   cli/export_command.cc
   cli/refine_command.cc
+  cli/metrics_command.cc
   cli/stream_command.cc
   cli/generate_command.cc
   cli/render_command.cc

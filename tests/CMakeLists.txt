@@ -117,3 +117,14 @@ interact2ar_add_test(postprocess_plugin_tests
   SOURCES plugins/postprocess/foot_contact_ceres_test.cc
   DEFINITIONS POSTPROCESS_FOOT_CONTACT_CERES_PLUGIN="$<TARGET_FILE:interact2ar_postprocess_foot_contact_ceres>")
 add_dependencies(postprocess_plugin_tests interact2ar_plugins)
+
+interact2ar_add_test(evaluation_tests SOURCES evaluation/metrics_test.cc)
+
+interact2ar_add_test(evaluator_plugin_tests
+  SOURCES plugins/evaluators/evaluator_test.cc
+  DEFINITIONS
+    EVALUATOR_POSITIONS_FULL_PLUGIN="$<TARGET_FILE:interact2ar_evaluator_positions_full>"
+    EVALUATOR_POSITIONS_BODY_PLUGIN="$<TARGET_FILE:interact2ar_evaluator_positions_body>"
+    EVALUATOR_POSITIONS_HANDS_PLUGIN="$<TARGET_FILE:interact2ar_evaluator_positions_hands>"
+    EVALUATOR_ROTATIONS_PLUGIN="$<TARGET_FILE:interact2ar_evaluator_rotations>")
+add_dependencies(evaluator_plugin_tests interact2ar_plugins)

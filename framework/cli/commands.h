@@ -19,6 +19,9 @@ int plugins_command(const GlobalOptions& global, const Args& args);
 int memory_command(const GlobalOptions& global, const Args& args);
 int run_command(const GlobalOptions& global, const Args& args);
 int train_command(const GlobalOptions& global, const Args& args);  // run_command.cc
+int train_evaluator_command(const GlobalOptions& global, const Args& args);  // run_command.cc
+int evaluate_command(const GlobalOptions& global, const Args& args);  // run_command.cc
+int metrics_command(const GlobalOptions& global, const Args& args);
 int generate_command(const GlobalOptions& global, const Args& args);
 int bench_command(const GlobalOptions& global, const Args& args);
 int bench_denoiser(const GlobalOptions& global, const Args& args);  // bench_denoiser.cc

@@ -29,6 +29,9 @@ const CommandInfo kCommands[] = {
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
     {"train", "train a diffusion model (train <experiment.json> [--resume]): run for job \"train\"", cli::train_command},
+    {"train-evaluator", "train an evaluator contrastively (train-evaluator <experiment.json> [--resume]): run for job \"train_evaluator\"", cli::train_evaluator_command},
+    {"evaluate", "evaluate methods with trained evaluators, tables like the paper's (evaluate <experiment.json>): run for job \"evaluate\"", cli::evaluate_command},
+    {"metrics", "distribution metrics from feature arrays (metrics --real A.npy --generated B.npy [--text T.npy])", cli::metrics_command},
     {"generate", "sample interactions from a checkpoint (generate --checkpoint C --prompt \"...\" --out DIR)", cli::generate_command},
     {"data", "datasets: data inspect | synth | stats | sheet", cli::data_command},
     {"text", "word vectors and tokens: text build-cache | tokenize", cli::text_command},
@@ -43,7 +46,8 @@ const CommandInfo kCommands[] = {
 void print_usage(const po::options_description& global) {
   std::cout << "usage: interact2ar [global options] <command> [arguments]\n\ncommands:\n";
   for (const CommandInfo& c : kCommands) {
-    std::cout << "  " << c.name << std::string(12 - std::string(c.name).size(), ' ') << c.summary << "\n";
+    const std::string name = c.name;
+    std::cout << "  " << name << std::string(name.size() < 17 ? 17 - name.size() : 1, ' ') << c.summary << "\n";
   }
   std::cout << "\n" << global << "\nRun 'interact2ar <command> --help' for a command's arguments.\n";
 }

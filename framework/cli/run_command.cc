@@ -9,8 +9,9 @@ namespace interact2ar::cli {
 
 namespace {
 
-// `run` and `train` share everything; `train` insists that the experiment's job is "train".
-int run_or_train(const GlobalOptions& global, const Args& args, const std::string& command) {
+// `run`, `train`, `train-evaluator` and `evaluate` share everything; all but `run` insist on
+// their job ("train", "train_evaluator", "evaluate").
+int run_or_train(const GlobalOptions& global, const Args& args, const std::string& command, const std::string& required_job = "") {
   std::string file, output_dir;
   std::vector<std::string> sets;
   bool dry_run = false, resume = false;
@@ -28,7 +29,7 @@ int run_or_train(const GlobalOptions& global, const Args& args, const std::strin
   }
   if (file.empty()) {
     throw UsageError(command + ": which experiment? e.g. interact2ar " + command + " experiments/" +
-                     (command == "train" ? "quickstart_train.json" : "memory_ablation.json"));
+                     (command == "train" ? "train_small.json" : command == "train-evaluator" ? "evaluator_full.json" : command == "evaluate" ? "table1_evaluators.json" : "memory_ablation.json"));
   }
 
   ExperimentRunOptions run_options;
@@ -36,11 +37,11 @@ int run_or_train(const GlobalOptions& global, const Args& args, const std::strin
   if (!output_dir.empty()) run_options.output_dir = output_dir;
   run_options.dry_run = dry_run;
   run_options.resume = resume;
-  if (command == "train") {
+  if (!required_job.empty()) {
     const nlohmann::json composed = compose_experiment(file, run_options.overrides);
     const std::string job = composed.value("job", std::string());
-    if (job != "train") {
-      ConfigError e("interact2ar train runs experiments whose job is \"train\", this one's is \"" + job + "\" (use interact2ar run)");
+    if (job != required_job) {
+      ConfigError e("interact2ar " + command + " runs experiments whose job is \"" + required_job + "\", this one's is \"" + job + "\" (use interact2ar run)");
       e.set_file(file);
       e.set_pointer("/job");
       throw e;
@@ -66,6 +67,10 @@ int run_or_train(const GlobalOptions& global, const Args& args, const std::strin
 }  // namespace
 
 int run_command(const GlobalOptions& global, const Args& args) { return run_or_train(global, args, "run"); }
-int train_command(const GlobalOptions& global, const Args& args) { return run_or_train(global, args, "train"); }
+int train_command(const GlobalOptions& global, const Args& args) { return run_or_train(global, args, "train", "train"); }
+int train_evaluator_command(const GlobalOptions& global, const Args& args) {
+  return run_or_train(global, args, "train-evaluator", "train_evaluator");
+}
+int evaluate_command(const GlobalOptions& global, const Args& args) { return run_or_train(global, args, "evaluate", "evaluate"); }
 
 }  // namespace interact2ar::cli

@@ -17,9 +17,12 @@ Job::~Job() = default;
 JobSpec memory_report_job_spec();
 JobSpec train_job_spec();
 JobSpec quickstart_job_spec();
+JobSpec train_evaluator_job_spec();
+JobSpec evaluate_job_spec();
 
 const std::vector<JobSpec>& job_specs() {
-  static const std::vector<JobSpec> specs = {memory_report_job_spec(), train_job_spec(), quickstart_job_spec()};
+  static const std::vector<JobSpec> specs = {memory_report_job_spec(), train_job_spec(), quickstart_job_spec(), train_evaluator_job_spec(),
+                                             evaluate_job_spec()};
   return specs;
 }
 

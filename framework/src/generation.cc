@@ -5,6 +5,7 @@
 
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
+#include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/motion/exporters.h"
 #include "interact2ar/motion/kinematics.h"
@@ -31,6 +32,40 @@ at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const 
   o.guidance = options.guidance;
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
   const at::Tensor x = diffusion::ddim_sample(schedule, call, {options.samples, options.frames, 2, 315}, o, gen);
+  return (x * model.std + model.mean).to(at::kFloat).contiguous();
+}
+
+at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std::string>& prompts, const SamplingOptions& options,
+                                      const at::Tensor& known) {
+  if (prompts.empty()) throw DataError("sample_motions_for_prompts: no prompts");
+  c10::NoGradGuard no_grad;
+  at::manual_seed(options.seed);
+  const auto B = static_cast<int64_t>(prompts.size());
+  at::Tensor known_normalised;
+  if (known.defined()) {
+    if (known.dim() != 4 || known.size(0) != B || known.size(1) >= options.frames || known.size(2) != 2 || known.size(3) != 315) {
+      throw DataError("sample_motions_for_prompts: known frames must be [" + std::to_string(B) + ", K < " + std::to_string(options.frames) + ", 2, 315]");
+    }
+    known_normalised = (known.to(at::kFloat) - model.mean) / model.std;
+  }
+  const at::Tensor condition = model.text->encode(prompts).pooled.to(at::kFloat);  // [B, C]
+  const diffusion::CosineSchedule schedule;
+  const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
+    DenoiserInput in;
+    in.x_t = x;
+    in.timesteps = t;
+    in.condition = condition.repeat({x.size(0) / B, 1});  // both guidance halves: rows b and B + b share prompt b
+    in.keep_condition = keep;
+    return model.denoiser->forward(in).to(at::kFloat);
+  };
+  diffusion::DdimOptions o;
+  o.steps = options.steps;
+  o.guidance = options.guidance;
+  if (known_normalised.defined()) {
+    o.constrain = [&](at::Tensor& x0, int64_t) { x0.narrow(1, 0, known_normalised.size(1)).copy_(known_normalised); };
+  }
+  at::Generator gen = at::detail::createCPUGenerator(options.seed);
+  const at::Tensor x = diffusion::ddim_sample(schedule, call, {B, options.frames, 2, 315}, o, gen);
   return (x * model.std + model.mean).to(at::kFloat).contiguous();
 }
 

@@ -648,3 +648,83 @@ TEST(Cli, NewPluginScaffoldBuildsIntoAWorkingMemoryPlugin) {
 
 }  // namespace
 }  // namespace interact2ar
+
+namespace interact2ar {
+namespace {
+
+// The evaluation commands end to end at toy size: train-evaluator, evaluate with ground truth and
+// a checkpoint sampled whole and window by window (with transitions for PJ / AUJ), and metrics on
+// feature arrays.
+TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
+  TinyTraining t;
+  ASSERT_EQ(run_cli({"train", t.experiment, "--output-dir", t.out("model")}).code, 0);
+  const std::string ckpt = t.out("model") + "/checkpoint.pt";
+  const json tiny = read_json_file(t.experiment);
+  const json ev = {{"name", "ev"}, {"seed", 1}, {"job", "train_evaluator"}, {"output_dir", t.out("ev")}, {"data", tiny.at("data")},
+                   {"evaluator", {{"type", "evaluator.positions_body"}, {"cache", tiny["model"]["text_encoder"]["cache"]}, {"movement_channels", 8},
+                                  {"motion_hidden", 8}, {"text_hidden", 8}, {"embedding", 8}}},
+                   {"training", {{"steps", 4}, {"batch_size", 4}, {"crop_frames", 16}, {"log_every", 1}}}};
+  const std::string ev_file = t.dir.write("ev.json", ev.dump(2)).string();
+  const CliResult trained = run_cli({"train-evaluator", ev_file});
+  ASSERT_EQ(trained.code, 0) << trained.err;
+  EXPECT_TRUE(std::filesystem::exists(t.out("ev") + "/evaluator.pt"));
+  expect_one_line_error(run_cli({"train-evaluator", t.experiment, "--dry-run"}), 3, "job is \"train_evaluator\"");
+  expect_one_line_error(run_cli({"train", ev_file, "--dry-run"}), 3, "job is \"train\"");
+
+  const json e = {
+      {"name", "eval"}, {"seed", 3}, {"job", "evaluate"}, {"output_dir", t.out("eval")}, {"data", tiny.at("data")}, {"title", "Toy table"},
+      {"evaluators", {{{"name", "body"}, {"checkpoint", t.out("ev") + "/evaluator.pt"}}}},
+      {"methods", {{{"name", "GT"}, {"type", "ground_truth"}},
+                   {{"name", "model"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"steps", 2}},
+                   {{"name", "model AR"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"sampler", "autoregressive"},
+                    {"memory", {{"type", "memory.regular"}, {"short_frames", 4}}}, {"window", 8}, {"steps", 2}}}},
+      {"protocol", {{"batch_size", 2}, {"top_k", 2}, {"repeats", 3}, {"diversity_pairs", 5}, {"multimodality_texts", 2}, {"multimodality_samples", 2}}},
+      {"transitions", {{"sequences", 2}, {"segments", 2}, {"segment_frames", 16}, {"window", 8}, {"inpaint_frames", 4}}}};
+  const std::string e_file = t.dir.write("eval.json", e.dump(2)).string();
+  const CliResult r = run_cli({"evaluate", e_file});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json results = read_json_file(t.out("eval") + "/results.json");
+  EXPECT_EQ(results.at("frames"), 16);  // the evaluator's crop
+  EXPECT_EQ(results.at("samplers").at("model").at("sampler"), "whole");
+  EXPECT_EQ(results.at("samplers").at("model AR").at("sampler"), "autoregressive");
+  EXPECT_EQ(results.at("samplers").at("model AR").at("memory").at("short_frames"), 4);
+  for (const char* m : {"model", "model AR"}) {
+    const json& row = results.at("results").at(m);
+    EXPECT_TRUE(row.at("body").contains("multimodality")) << m;
+    EXPECT_TRUE(row.at("jerk").contains("pj") && row.at("jerk").contains("auj")) << m;
+    EXPECT_EQ(row.at("body").at("fid").at("repeats"), 3);
+  }
+  EXPECT_FALSE(results.at("results").at("GT").contains("jerk"));
+  EXPECT_FALSE(results.at("results").at("GT").at("body").contains("multimodality"));
+  EXPECT_GT(results.at("reference_jerk").get<double>(), 0.0);
+  const std::string md = read_text_file(t.out("eval") + "/table.md");
+  for (const char* s : {"# Toy table", "| model AR |", "PJ ↓", "FID ↓", "Timings"}) EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
+  EXPECT_TRUE(std::filesystem::exists(t.out("eval") + "/table.csv"));
+  EXPECT_EQ(read_json_file(t.out("eval") + "/config.resolved.json").at("methods")[2].at("memory").at("type"), "memory.regular");
+  json bad = e;
+  bad["methods"][1]["sampler"] = "sideways";
+  expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/methods/1/sampler");
+
+  // metrics: features as .npy; identical real and generated sets have FID 0.
+  const at::Tensor features = at::randn({40, 6}, at::kDouble);
+  const std::string gen = t.out("gen.npy"), text = t.out("text.npy"), samples = t.out("samples.npy");
+  io::write_npy(gen, io::NpyArray::from_tensor(features));
+  io::write_npy(text, io::NpyArray::from_tensor(features + 0.01));
+  io::write_npy(samples, io::NpyArray::from_tensor(at::stack({features, features + 1}, 1)));
+  const CliResult m = run_cli({"metrics", "--generated", gen, "--real", gen, "--text", text, "--repeats", "4", "--json"});
+  ASSERT_EQ(m.code, 0) << m.err;
+  const json mj = json::parse(m.out);
+  EXPECT_NEAR(mj.at("metrics").at("fid").at("mean").get<double>(), 0.0, 1e-9);
+  EXPECT_DOUBLE_EQ(mj.at("metrics").at("r_precision_top1").at("mean").get<double>(), 1.0);  // each text sits on its motion
+  EXPECT_EQ(mj.at("metrics").at("fid").at("repeats"), 4);
+  const CliResult table = run_cli({"metrics", "--generated", samples});
+  ASSERT_EQ(table.code, 0) << table.err;
+  EXPECT_NE(table.out.find("MultiModality"), std::string::npos) << table.out;
+  EXPECT_EQ(table.out.find("FID"), std::string::npos) << table.out;  // no --real: no FID
+  expect_one_line_error(run_cli({"metrics", "--generated", gen, "--text", samples}), 5, "--text must be [N, D]");
+  expect_one_line_error(run_cli({"metrics", "--generated", gen, "--text", t.out("nope.npy")}), 6, "nope.npy");
+  expect_one_line_error(run_cli({"metrics", "--real", gen}), 2, "generated");
+}
+
+}  // namespace
+}  // namespace interact2ar

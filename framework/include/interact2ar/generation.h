@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <ATen/core/Tensor.h>
 #include <nlohmann/json.hpp>
@@ -33,6 +34,13 @@ struct INTERACT2AR_API SamplingOptions {
 
 // [samples, frames, 2, 315] float32 motions in world units (de-normalised) for `prompt`.
 INTERACT2AR_API at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const SamplingOptions& options);
+
+// One motion per prompt, [B, frames, 2, 315] world units, every prompt in one batched DDIM run
+// (options.samples is ignored). `known`, when defined, is [B, K, 2, 315] world-unit frames
+// (K < frames) imposed as the first K frames of every x0 prediction: inpainting, the way a model
+// without memory continues a motion (evaluation's multi-action sequences).
+INTERACT2AR_API at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std::string>& prompts,
+                                                      const SamplingOptions& options, const at::Tensor& known = at::Tensor());
 
 struct INTERACT2AR_API SampleWriteOptions {
   bool render = true;                         // render.mp4 and sheet.png per sample

@@ -151,58 +151,6 @@ int64_t load_checkpoint(const fs::path& file, Model& m, std::vector<torch::Tenso
   }
 }
 
-void plot_losses(const fs::path& file, const std::vector<std::pair<int64_t, double>>& points) {
-  if (points.size() < 2) return;
-  const int W = 640, H = 360, L = 60, R = 20, T = 30, B = 40;
-  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-  cairo_t* cr = cairo_create(surface);
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  double lo = 1e300, hi = -1e300;
-  for (const auto& [s, v] : points) {
-    lo = std::min(lo, std::log10(std::max(v, 1e-12)));
-    hi = std::max(hi, std::log10(std::max(v, 1e-12)));
-  }
-  if (hi - lo < 1e-6) hi = lo + 1;
-  const double s0 = static_cast<double>(points.front().first), s1 = std::max(static_cast<double>(points.back().first), s0 + 1);
-  auto x = [&](double s) { return L + (W - L - R) * (s - s0) / (s1 - s0); };
-  auto y = [&](double v) { return H - B - (H - T - B) * (std::log10(std::max(v, 1e-12)) - lo) / (hi - lo); };
-  cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
-  cairo_rectangle(cr, L, T, W - L - R, H - T - B);
-  cairo_stroke(cr);
-  cairo_set_source_rgb(cr, 0.12, 0.35, 0.75);
-  cairo_set_line_width(cr, 1.5);
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (i == 0) cairo_move_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
-    else cairo_line_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
-  }
-  cairo_stroke(cr);
-  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, 13);
-  char text[160];
-  std::snprintf(text, sizeof text, "training loss (log scale): %.4g at step %lld", points.back().second, static_cast<long long>(points.back().first));
-  cairo_move_to(cr, L, 20);
-  cairo_show_text(cr, text);
-  std::snprintf(text, sizeof text, "step %lld .. %lld", static_cast<long long>(points.front().first), static_cast<long long>(points.back().first));
-  cairo_move_to(cr, L, H - 12);
-  cairo_show_text(cr, text);
-  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, hi));
-  cairo_move_to(cr, 4, T + 10);
-  cairo_show_text(cr, text);
-  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, lo));
-  cairo_move_to(cr, 4, H - B);
-  cairo_show_text(cr, text);
-  cairo_destroy(cr);
-  cairo_surface_flush(surface);
-  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid()) + ".png";
-  const cairo_status_t status = cairo_surface_write_to_png(surface, tmp.c_str());
-  cairo_surface_destroy(surface);
-  if (status != CAIRO_STATUS_SUCCESS) throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-}
-
 class TrainJob : public Job {
  public:
   TrainJob(data::InterXOptions data, nlohmann::json text, nlohmann::json denoiser, diffusion::LossOptions losses, TrainSettings s)
@@ -433,6 +381,58 @@ class TrainJob : public Job {
 };
 
 }  // namespace
+
+void plot_losses(const fs::path& file, const std::vector<std::pair<int64_t, double>>& points) {
+  if (points.size() < 2) return;
+  const int W = 640, H = 360, L = 60, R = 20, T = 30, B = 40;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  double lo = 1e300, hi = -1e300;
+  for (const auto& [s, v] : points) {
+    lo = std::min(lo, std::log10(std::max(v, 1e-12)));
+    hi = std::max(hi, std::log10(std::max(v, 1e-12)));
+  }
+  if (hi - lo < 1e-6) hi = lo + 1;
+  const double s0 = static_cast<double>(points.front().first), s1 = std::max(static_cast<double>(points.back().first), s0 + 1);
+  auto x = [&](double s) { return L + (W - L - R) * (s - s0) / (s1 - s0); };
+  auto y = [&](double v) { return H - B - (H - T - B) * (std::log10(std::max(v, 1e-12)) - lo) / (hi - lo); };
+  cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+  cairo_rectangle(cr, L, T, W - L - R, H - T - B);
+  cairo_stroke(cr);
+  cairo_set_source_rgb(cr, 0.12, 0.35, 0.75);
+  cairo_set_line_width(cr, 1.5);
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (i == 0) cairo_move_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
+    else cairo_line_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
+  }
+  cairo_stroke(cr);
+  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 13);
+  char text[160];
+  std::snprintf(text, sizeof text, "training loss (log scale): %.4g at step %lld", points.back().second, static_cast<long long>(points.back().first));
+  cairo_move_to(cr, L, 20);
+  cairo_show_text(cr, text);
+  std::snprintf(text, sizeof text, "step %lld .. %lld", static_cast<long long>(points.front().first), static_cast<long long>(points.back().first));
+  cairo_move_to(cr, L, H - 12);
+  cairo_show_text(cr, text);
+  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, hi));
+  cairo_move_to(cr, 4, T + 10);
+  cairo_show_text(cr, text);
+  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, lo));
+  cairo_move_to(cr, 4, H - B);
+  cairo_show_text(cr, text);
+  cairo_destroy(cr);
+  cairo_surface_flush(surface);
+  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid()) + ".png";
+  const cairo_status_t status = cairo_surface_write_to_png(surface, tmp.c_str());
+  cairo_surface_destroy(surface);
+  if (status != CAIRO_STATUS_SUCCESS) throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+}
 
 TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
   std::error_code ec;

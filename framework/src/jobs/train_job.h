@@ -2,7 +2,10 @@
 // Internal to the framework library.
 #pragma once
 
+#include <filesystem>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -55,6 +58,10 @@ struct TrainSpec {
 
 // `default_data_root`: used when "data" has no "root" (a job that writes its own dataset).
 TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root = "");
+
+// A log-scale loss curve (step, loss) as a PNG, written to a temporary file and renamed; nothing
+// for fewer than two points. Shared by the training jobs.
+void plot_losses(const std::filesystem::path& file, const std::vector<std::pair<int64_t, double>>& points);
 
 // The job that trains `spec` in its run folder (checkpoint.pt, train_log.jsonl, loss_curve.png).
 std::unique_ptr<Job> make_train_job(const TrainSpec& spec);

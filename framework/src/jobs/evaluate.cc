@@ -1,0 +1,694 @@
+// Job "evaluate": the evaluation protocol. For every listed method it makes motions for the test
+// split's descriptions (ground truth rows, perturbed ground truth for the evaluator robustness
+// study, or samples of trained checkpoints through their plugins), embeds them with every listed
+// trained evaluator and writes the paper's tables.
+//
+// Protocol (all under "protocol"):
+//   - the first `sequences` test sequences (0: all), each with one of its descriptions (drawn
+//     with the seed), `frames` frames (0: the first evaluator's training crop);
+//   - the real reference set: a random crop of every sequence (FID's "real" side); the ground
+//     truth row: other random crops of the same sequences, so its FID is small, not 0 by
+//     construction;
+//   - `generated_sets` sets of motions per method (repeat r uses set r mod sets) and
+//     MultiModality on `multimodality_texts` texts x `multimodality_samples` samples;
+//   - every metric repeated `repeats` times, mean +/- 1.96 std / sqrt(R) (evaluation/metrics.h).
+// "transitions" (optional) adds Peak Jerk and Area Under Jerk on sequences of several
+// concatenated actions: autoregressive methods follow a prompt schedule; methods without memory
+// continue by inpainting (each new segment's first `inpaint_frames` fixed to the previous
+// segment's last frames during sampling). The jerk reference is the mean jerk of the test
+// split's ground truth; intervals come from `repeats` bootstrap resamples of the sequences.
+//
+// Outputs: results.json (every number, per-method timings), table.md (one table per evaluator,
+// rows methods, columns metrics, +/- intervals, the best non-reference value in bold; the jerk
+// table), table.csv (long form: method, evaluator, metric, mean, ci95), and the resolved
+// configuration next to them (config.resolved.json, by the experiment runner).
+#include <ATen/ATen.h>
+#include <c10/core/GradMode.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "interact2ar/autoregressive.h"
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/data/interx.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/evaluation/metrics.h"
+#include "interact2ar/evaluator.h"
+#include "interact2ar/files.h"
+#include "interact2ar/generation.h"
+#include "interact2ar/job.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/kinematics.h"
+#include "interact2ar/motion/representation.h"
+#include "interact2ar/plugin_registry.h"
+#include "interact2ar/postprocess.h"
+#include "interact2ar/progress.h"
+#include "interact2ar/seed.h"
+
+namespace interact2ar {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct EvaluatorRef {
+  std::string name, checkpoint;
+};
+
+struct MethodSpec {
+  std::string name;
+  std::string type;                 // ground_truth | checkpoint
+  std::string perturbation = "none";  // none | noise | trajectory_noise | swap_trajectories
+  double scale = 0.1;
+  std::string checkpoint;
+  std::string sampler = "auto";     // auto | whole | autoregressive
+  nlohmann::json memory;            // null: the trained one
+  int64_t window = 0, steps = 0;
+  double guidance = 2.5;
+  bool postprocess = true;
+  bool reference() const { return type == "ground_truth" && perturbation == "none"; }
+};
+
+struct Protocol {
+  int64_t frames = 0, sequences = 0, repeats = 20, generated_sets = 1, batch_size = 32, top_k = 3, diversity_pairs = 300;
+  int64_t multimodality_texts = 10, multimodality_samples = 5, multimodality_pairs = 10, sampling_batch = 16;
+};
+
+struct Transitions {
+  bool enabled = false;
+  int64_t sequences = 8, segments = 3, segment_frames = 60, window = 30, inpaint_frames = 10;
+};
+
+struct Motions {
+  at::Tensor motion;  // [N, T, 2, 315] world units
+  at::Tensor valid;   // [N, T] bool
+};
+
+// A crop of `frames` of each sequence (random start from `gen`), padded, with its mask.
+Motions crops(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator& gen) {
+  const auto N = static_cast<int64_t>(seqs.size());
+  Motions m{at::zeros({N, frames, 2, motion::kFeatures}), at::zeros({N, frames}, at::kBool)};
+  for (int64_t i = 0; i < N; ++i) {
+    const at::Tensor c = data::random_crop(*seqs[static_cast<size_t>(i)], frames, gen);
+    m.motion[i].narrow(0, 0, c.size(0)).copy_(c.narrow(1, 0, 2));
+    m.valid[i].narrow(0, 0, c.size(0)).fill_(true);
+  }
+  return m;
+}
+
+void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std, at::Generator& gen) {
+  if (method.perturbation == "noise" || method.perturbation == "trajectory_noise") {
+    at::Tensor noise = at::randn(m.motion.sizes(), gen, at::kFloat) * dataset_std.to(at::kFloat) * method.scale;
+    if (method.perturbation == "trajectory_noise") {
+      noise.narrow(3, motion::kTrajectorySize, motion::kFeatures - motion::kTrajectorySize).zero_();
+    }
+    m.motion = m.motion + noise * m.valid.unsqueeze(-1).unsqueeze(-1).to(at::kFloat);
+  } else if (method.perturbation == "swap_trajectories") {
+    const at::Tensor t0 = m.motion.select(2, 0).narrow(-1, 0, motion::kTrajectorySize).clone();
+    m.motion.select(2, 0).narrow(-1, 0, motion::kTrajectorySize).copy_(m.motion.select(2, 1).narrow(-1, 0, motion::kTrajectorySize));
+    m.motion.select(2, 1).narrow(-1, 0, motion::kTrajectorySize).copy_(t0);
+  }
+}
+
+// A loaded checkpoint and how it samples.
+struct Sampler {
+  TrainedModel model;
+  bool autoregressive = false;
+  std::unique_ptr<MemoryStrategy> memory;
+  int64_t window = 0, steps = 50;
+  double guidance = 2.5;
+  nlohmann::json resolved;
+
+  // One motion per prompt (autoregressive: one schedule per prompt; whole: batched).
+  at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) {
+    std::vector<at::Tensor> out;
+    if (autoregressive) {
+      const AutoregressiveModel m = autoregressive_model(model);
+      for (size_t i = 0; i < prompts.size(); ++i) {
+        AutoregressiveOptions o;
+        o.window_frames = window;
+        o.steps = steps;
+        o.guidance = guidance;
+        o.seed = derive_seed(seed, "prompt-" + std::to_string(i));
+        out.push_back(sample_autoregressive(m, *memory, {{prompts[i], frames}}, {}, o)[0]);
+        if (bar) bar->advance();
+      }
+      return at::stack(out);
+    }
+    for (size_t b0 = 0; b0 < prompts.size(); b0 += static_cast<size_t>(batch)) {
+      const size_t b1 = std::min(prompts.size(), b0 + static_cast<size_t>(batch));
+      SamplingOptions o;
+      o.frames = frames;
+      o.steps = steps;
+      o.guidance = guidance;
+      o.seed = derive_seed(seed, "batch-" + std::to_string(b0));
+      const at::Tensor x = sample_motions_for_prompts(model, std::vector<std::string>(prompts.begin() + static_cast<long>(b0), prompts.begin() + static_cast<long>(b1)), o);
+      for (int64_t k = 0; k < x.size(0); ++k) out.push_back(x[k]);
+      if (bar) bar->advance(static_cast<int64_t>(b1 - b0));
+    }
+    return at::stack(out);
+  }
+
+  // Multi-action sequences: schedules[i] is the texts of sequence i, `segment` frames each.
+  at::Tensor sample_schedule(const std::vector<std::vector<std::string>>& schedules, int64_t segment, int64_t inpaint, uint64_t seed, int64_t batch) {
+    std::vector<at::Tensor> out;
+    if (autoregressive) {
+      const AutoregressiveModel m = autoregressive_model(model);
+      for (size_t i = 0; i < schedules.size(); ++i) {
+        std::vector<PromptSegment> s;
+        for (const std::string& t : schedules[i]) s.push_back({t, segment});
+        AutoregressiveOptions o;
+        o.window_frames = window;
+        o.steps = steps;
+        o.guidance = guidance;
+        o.seed = derive_seed(seed, "schedule-" + std::to_string(i));
+        out.push_back(sample_autoregressive(m, *memory, s, {}, o)[0]);
+      }
+      return at::stack(out);
+    }
+    // Inpainting: segment k is sampled `inpaint` frames longer, its first frames fixed to the end
+    // of what came before; those frames are then dropped.
+    for (size_t b0 = 0; b0 < schedules.size(); b0 += static_cast<size_t>(batch)) {
+      const size_t b1 = std::min(schedules.size(), b0 + static_cast<size_t>(batch));
+      at::Tensor so_far;
+      for (size_t k = 0; k < schedules[b0].size(); ++k) {
+        std::vector<std::string> prompts;
+        for (size_t i = b0; i < b1; ++i) prompts.push_back(schedules[i][k]);
+        SamplingOptions o;
+        o.steps = steps;
+        o.guidance = guidance;
+        o.seed = derive_seed(seed, "segment-" + std::to_string(b0) + "-" + std::to_string(k));
+        if (k == 0) {
+          o.frames = segment;
+          so_far = sample_motions_for_prompts(model, prompts, o);
+        } else {
+          o.frames = segment + inpaint;
+          const at::Tensor known = so_far.narrow(1, so_far.size(1) - inpaint, inpaint);
+          const at::Tensor next = sample_motions_for_prompts(model, prompts, o, known);
+          so_far = at::cat({so_far, next.narrow(1, inpaint, segment)}, 1);
+        }
+      }
+      for (int64_t i = 0; i < so_far.size(0); ++i) out.push_back(so_far[i]);
+    }
+    return at::stack(out);
+  }
+};
+
+std::unique_ptr<Sampler> make_sampler(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer) {
+  auto s = std::make_unique<Sampler>();
+  s->model = load_trained_model(m.checkpoint, registry);
+  const nlohmann::json training = s->model.config.value("training", nlohmann::json::object());
+  const int64_t trained_window = training.value("window_frames", int64_t{0});
+  s->autoregressive = m.sampler == "autoregressive" || (m.sampler == "auto" && trained_window > 0);
+  s->window = m.window > 0 ? m.window : (trained_window > 0 ? trained_window : 30);
+  s->steps = m.steps > 0 ? m.steps : (s->autoregressive ? 10 : 50);
+  s->guidance = m.guidance;
+  nlohmann::json memory = m.memory;
+  if (memory.is_null()) memory = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
+  if (s->autoregressive) {
+    s->memory = registry.create_as<MemoryStrategy>(memory, pointer + "/memory");
+  }
+  s->resolved = {{"sampler", s->autoregressive ? "autoregressive" : "whole"}, {"window", s->window}, {"steps", s->steps},
+                 {"guidance", s->guidance}, {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
+                 {"checkpoint_step", s->model.step}};
+  return s;
+}
+
+at::Tensor positions_of(const at::Tensor& motion) { return motion::forward_kinematics(motion.to(at::kDouble)).positions; }
+
+// Window of the jerk curve [T-3] centred on frame `boundary`, `w` values (clamped into range).
+at::Tensor jerk_window(const at::Tensor& curve, int64_t boundary, int64_t w) {
+  const int64_t n = curve.size(0);
+  const int64_t start = std::max<int64_t>(0, std::min(boundary - w / 2, n - w));
+  return curve.narrow(0, start, std::min(w, n));
+}
+
+std::string fmt(const evaluation::Interval& i, int precision) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(precision);
+  s << i.mean << " ± " << i.half_width;
+  return s.str();
+}
+
+struct Column {
+  std::string key, title;
+  std::string better;  // "high", "low", "reference" (closest to the reference row)
+};
+
+const std::vector<Column>& distribution_columns() {
+  static const std::vector<Column> c = {
+      {"r_precision_top1", "R-Prec. Top-1 ↑", "high"}, {"r_precision_top2", "Top-2 ↑", "high"}, {"r_precision_top3", "Top-3 ↑", "high"},
+      {"fid", "FID ↓", "low"}, {"mm_dist", "MM Dist ↓", "low"}, {"diversity", "Diversity →", "reference"},
+      {"multimodality", "MModality ↑", "high"}};
+  return c;
+}
+
+// Markdown table: rows methods, columns `columns` of results[method][group][key] = Interval JSON.
+std::string markdown_table(const std::vector<MethodSpec>& methods, const nlohmann::json& results, const std::string& group,
+                           const std::vector<Column>& columns) {
+  std::vector<Column> shown;
+  for (const Column& c : columns) {
+    for (const MethodSpec& m : methods) {
+      if (results[m.name].contains(group) && results[m.name][group].contains(c.key)) {
+        shown.push_back(c);
+        break;
+      }
+    }
+  }
+  const MethodSpec* reference = nullptr;
+  for (const MethodSpec& m : methods)
+    if (m.reference()) reference = &m;
+  std::ostringstream out;
+  out << "| Method |";
+  for (const Column& c : shown) out << " " << c.title << " |";
+  out << "\n|---|";
+  for (size_t i = 0; i < shown.size(); ++i) out << "---|";
+  out << "\n";
+  std::map<std::string, std::string> best;  // column -> method
+  for (const Column& c : shown) {
+    double best_score = 1e300;
+    for (const MethodSpec& m : methods) {
+      if (m.reference() || !results[m.name].contains(group) || !results[m.name][group].contains(c.key)) continue;
+      const double v = results[m.name][group][c.key]["mean"].get<double>();
+      double score = c.better == "high" ? -v : v;
+      if (c.better == "reference") {
+        if (reference == nullptr || !results[reference->name][group].contains(c.key)) continue;
+        score = std::abs(v - results[reference->name][group][c.key]["mean"].get<double>());
+      }
+      if (score < best_score) {
+        best_score = score;
+        best[c.key] = m.name;
+      }
+    }
+  }
+  for (const MethodSpec& m : methods) {
+    out << "| " << m.name << " |";
+    for (const Column& c : shown) {
+      if (!results[m.name].contains(group) || !results[m.name][group].contains(c.key)) {
+        out << " – |";
+        continue;
+      }
+      const nlohmann::json& j = results[m.name][group][c.key];
+      evaluation::Interval i;
+      i.mean = j["mean"].get<double>();
+      i.half_width = j["ci95"].get<double>();
+      const std::string text = fmt(i, c.key.rfind("r_precision", 0) == 0 ? 3 : (c.key == "pj" || c.key == "auj" ? 2 : 3));
+      out << " " << (best.count(c.key) && best[c.key] == m.name ? "**" + text + "**" : text) << " |";
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+class EvaluateJob : public Job {
+ public:
+  EvaluateJob(data::InterXOptions data, std::vector<EvaluatorRef> evaluators, std::vector<MethodSpec> methods, Protocol protocol,
+              Transitions transitions, nlohmann::json postprocess, std::string title)
+      : data_(std::move(data)), evaluators_(std::move(evaluators)), methods_(std::move(methods)), p_(protocol), tr_(transitions),
+        postprocess_(std::move(postprocess)), title_(std::move(title)) {}
+
+  nlohmann::json run(const RunContext& context) override {
+    const auto t_start = Clock::now();
+    c10::NoGradGuard no_grad;
+    const PluginRegistry& registry = *context.registry;
+    const data::InterXDataset ds = data::load_interx(data_);
+    const auto split = ds.splits.find("test");
+    if (split == ds.splits.end() || split->second.sequences.empty()) {
+      DataError e("the dataset has no test sequences to evaluate on");
+      e.set_file(data_.root);
+      throw e;
+    }
+    std::vector<const data::MotionSequence*> seqs;
+    for (const auto& s : split->second.sequences) {
+      if (p_.sequences > 0 && static_cast<int64_t>(seqs.size()) >= p_.sequences) break;
+      seqs.push_back(&s);
+    }
+    const auto N = static_cast<int64_t>(seqs.size());
+    if (N < p_.batch_size) {
+      DataError e("the test split has " + std::to_string(N) + " sequences, R-Precision needs at least protocol.batch_size = " +
+                  std::to_string(p_.batch_size));
+      e.set_file(data_.root);
+      throw e;
+    }
+    // Evaluators.
+    std::vector<TrainedEvaluator> evaluators;
+    for (const EvaluatorRef& r : evaluators_) evaluators.push_back(load_trained_evaluator(r.checkpoint, registry));
+    const int64_t frames = p_.frames > 0 ? p_.frames : evaluators.front().frames;
+    for (size_t e = 0; e < evaluators.size(); ++e) {
+      if (evaluators[e].frames != frames) {
+        log_warn("evaluate: evaluator ", evaluators_[e].name, " was trained on ", evaluators[e].frames, "-frame crops, motions here have ", frames);
+      }
+      if (std::abs(evaluators[e].fps - static_cast<double>(data_.target_fps)) > 1e-9) {
+        ConfigError err("evaluator " + evaluators_[e].name + " was trained at " + std::to_string(evaluators[e].fps) + " fps, the data is at " +
+                        std::to_string(data_.target_fps));
+        err.set_pointer("/evaluators");
+        throw err;
+      }
+    }
+    at::Generator text_gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/texts"));
+    std::vector<std::string> texts;
+    for (const auto* s : seqs) texts.push_back(s->texts[static_cast<size_t>(at::randint(0, static_cast<int64_t>(s->texts.size()), {1}, text_gen).item<int64_t>())]);
+    const std::vector<std::string> mm_texts(texts.begin(), texts.begin() + std::min<int64_t>(N, p_.multimodality_texts));
+    at::Generator ref_gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/reference"));
+    const Motions reference = crops(seqs, frames, ref_gen);
+
+    // Embeddings of the texts and the real reference, per evaluator.
+    std::vector<at::Tensor> text_emb, real_emb;
+    for (auto& e : evaluators) {
+      text_emb.push_back(embed_texts(*e.evaluator, texts));
+      real_emb.push_back(embed_motions(*e.evaluator, reference));
+    }
+    const double fps = static_cast<double>(data_.target_fps);
+    const PostprocessChain chain = PostprocessChain::build(registry, postprocess_, "/postprocess");
+
+    // Transition schedules and the jerk reference.
+    std::vector<std::vector<std::string>> schedules;
+    double reference_jerk = 0;
+    if (tr_.enabled) {
+      at::Generator g = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/transitions"));
+      for (int64_t i = 0; i < tr_.sequences; ++i) {
+        std::vector<std::string> s;
+        int64_t previous_action = -1;
+        for (int64_t k = 0; k < tr_.segments; ++k) {
+          int64_t pick = 0;
+          for (int tries = 0; tries < 64; ++tries) {  // a different action from the one before, when there is one
+            pick = at::randint(0, N, {1}, g).item<int64_t>();
+            if (data::parse_action(seqs[static_cast<size_t>(pick)]->id) != previous_action) break;
+          }
+          previous_action = data::parse_action(seqs[static_cast<size_t>(pick)]->id);
+          s.push_back(texts[static_cast<size_t>(pick)]);
+        }
+        schedules.push_back(s);
+      }
+      double sum = 0;
+      int64_t count = 0;
+      for (const auto& s : split->second.sequences) {
+        const at::Tensor c = evaluation::jerk_curve(positions_of(s.motion.narrow(1, 0, 2)), fps);
+        if (c.numel() == 0) continue;
+        sum += c.mean().item<double>();
+        ++count;
+      }
+      reference_jerk = count > 0 ? sum / static_cast<double>(count) : 0.0;
+    }
+
+    nlohmann::json results = nlohmann::json::object(), timings = nlohmann::json::object(), samplers = nlohmann::json::object();
+    for (size_t mi = 0; mi < methods_.size(); ++mi) {
+      const MethodSpec& method = methods_[mi];
+      const std::string pointer = "/methods/" + std::to_string(mi);
+      const auto t_method = Clock::now();
+      std::vector<Motions> sets;
+      at::Tensor mm_motion;  // [K * S, T, 2, 315]
+      at::Tensor transition_motion;
+      std::unique_ptr<Sampler> sampler;
+      if (method.type == "ground_truth") {
+        for (int64_t g = 0; g < p_.generated_sets; ++g) {
+          at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/ground_truth/set-" + std::to_string(g)));
+          Motions m = crops(seqs, frames, gen);
+          perturb(m, method, ds.std, gen);
+          sets.push_back(std::move(m));
+        }
+      } else {
+        sampler = make_sampler(method, registry, pointer);
+        samplers[method.name] = sampler->resolved;
+        const int64_t items = p_.generated_sets * N + (p_.multimodality_samples >= 2 ? static_cast<int64_t>(mm_texts.size()) * p_.multimodality_samples : 0);
+        ProgressOptions po;
+        po.unit = "motion";
+        ProgressBar bar("evaluate " + method.name, items, po);
+        for (int64_t g = 0; g < p_.generated_sets; ++g) {
+          const uint64_t seed = derive_seed(context.seed, "evaluate/" + method.name + "/set-" + std::to_string(g));
+          Motions m{sampler->sample(texts, frames, seed, p_.sampling_batch, &bar), at::ones({N, frames}, at::kBool)};
+          if (method.postprocess) m.motion = refine(chain, m.motion, fps);
+          sets.push_back(std::move(m));
+        }
+        if (p_.multimodality_samples >= 2 && !mm_texts.empty()) {
+          std::vector<std::string> repeated;
+          for (const std::string& t : mm_texts)
+            for (int64_t s = 0; s < p_.multimodality_samples; ++s) repeated.push_back(t);
+          mm_motion = sampler->sample(repeated, frames, derive_seed(context.seed, "evaluate/" + method.name + "/multimodality"), p_.sampling_batch, &bar);
+          if (method.postprocess) mm_motion = refine(chain, mm_motion, fps);
+        }
+        bar.finish();
+        if (tr_.enabled) {
+          transition_motion = sampler->sample_schedule(schedules, tr_.segment_frames, tr_.inpaint_frames,
+                                                       derive_seed(context.seed, "evaluate/" + method.name + "/transitions"), p_.sampling_batch);
+          if (method.postprocess) transition_motion = refine(chain, transition_motion, fps);
+        }
+      }
+      const double generation_seconds = seconds_since(t_method);
+      const auto t_eval = Clock::now();
+      nlohmann::json row = nlohmann::json::object();
+      for (size_t e = 0; e < evaluators.size(); ++e) {
+        std::vector<at::Tensor> gen_emb, txt;
+        for (const Motions& m : sets) {
+          gen_emb.push_back(embed_motions(*evaluators[e].evaluator, m));
+          txt.push_back(text_emb[e]);
+        }
+        at::Tensor mm;
+        if (mm_motion.defined()) {
+          const Motions m{mm_motion, at::ones({mm_motion.size(0), frames}, at::kBool)};
+          mm = embed_motions(*evaluators[e].evaluator, m).view({static_cast<int64_t>(mm_texts.size()), p_.multimodality_samples, -1});
+        }
+        evaluation::MetricOptions mo;
+        mo.repeats = p_.repeats;
+        mo.batch_size = p_.batch_size;
+        mo.top_k = p_.top_k;
+        mo.diversity_pairs = p_.diversity_pairs;
+        mo.multimodality_pairs = p_.multimodality_pairs;
+        mo.seed = derive_seed(context.seed, "evaluate/metrics/" + evaluators_[e].name);
+        row[evaluators_[e].name] = evaluation::distribution_metrics(gen_emb, txt, real_emb[e], mm, mo).to_json();
+      }
+      if (transition_motion.defined()) row["jerk"] = jerk_results(transition_motion, fps, reference_jerk, context.seed);
+      results[method.name] = row;
+      timings[method.name] = {{"generation_s", generation_seconds}, {"evaluation_s", seconds_since(t_eval)}};
+      log_info("evaluate: ", method.name, " done (generation ", generation_seconds, " s)");
+    }
+
+    // Tables.
+    std::ostringstream md;
+    md << "# " << title_ << "\n\n";
+    md << N << " test sequences of " << data_.root << ", " << frames << " frames at " << data_.target_fps << " fps; " << p_.repeats
+       << " repeats, mean ± 1.96 std/√R; best non-reference value in bold (Diversity: closest to the ground truth).\n\n";
+    for (size_t e = 0; e < evaluators.size(); ++e) {
+      md << "## Evaluator " << evaluators_[e].name << " (" << evaluators[e].evaluator->input_name() << ", " << evaluators_[e].checkpoint << ")\n\n";
+      md << markdown_table(methods_, results, evaluators_[e].name, distribution_columns()) << "\n";
+    }
+    if (tr_.enabled) {
+      md << "## Transitions: Peak Jerk and Area Under Jerk\n\n" << tr_.sequences << " sequences of " << tr_.segments << " actions × "
+         << tr_.segment_frames << " frames; windows of " << tr_.window << " frames centred on each action change; ground-truth mean jerk "
+         << reference_jerk << " m/s³ (the AUJ reference).\n\n";
+      md << markdown_table(methods_, results, "jerk", {{"pj", "PJ ↓", "low"}, {"auj", "AUJ ↓", "low"}}) << "\n";
+    }
+    md << "Timings (s):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
+    for (const MethodSpec& m : methods_) {
+      md << "| " << m.name << " | " << timings[m.name]["generation_s"].get<double>() << " | " << timings[m.name]["evaluation_s"].get<double>() << " |\n";
+    }
+    std::ostringstream csv;
+    csv << "method,evaluator,metric,mean,ci95,repeats\n";
+    for (const MethodSpec& m : methods_) {
+      for (const auto& [group, metrics] : results[m.name].items()) {
+        for (const auto& [key, value] : metrics.items()) {
+          csv << '"' << m.name << "\"," << group << "," << key << "," << value["mean"].get<double>() << "," << value["ci95"].get<double>() << ","
+              << value["repeats"].get<int64_t>() << "\n";
+        }
+      }
+    }
+    const double total = seconds_since(t_start);
+    write_json_atomic(context.output_dir / "results.json",
+                      {{"title", title_}, {"sequences", N}, {"frames", frames}, {"fps", fps}, {"results", results}, {"timings_s", timings},
+                       {"samplers", samplers}, {"reference_jerk", reference_jerk}, {"total_s", total}});
+    write_file_atomic(context.output_dir / "table.md", md.str());
+    write_file_atomic(context.output_dir / "table.csv", csv.str());
+
+    nlohmann::json summary = {{"methods", static_cast<int64_t>(methods_.size())}, {"evaluators", static_cast<int64_t>(evaluators.size())},
+                              {"sequences", N}, {"seconds", total}, {"table", (context.output_dir / "table.md").string()}};
+    // The headline numbers flat, so a sweep's summary.md is itself a table (Table 3).
+    for (const MethodSpec& m : methods_) {
+      for (const auto& [group, metrics] : results[m.name].items()) {
+        for (const char* key : {"r_precision_top3", "fid", "mm_dist", "pj", "auj"}) {
+          if (metrics.contains(key)) summary[m.name + " " + group + " " + key] = metrics[key]["mean"].get<double>();
+        }
+      }
+    }
+    return summary;
+  }
+
+ private:
+  static at::Tensor embed_texts(Evaluator& e, const std::vector<std::string>& texts) {
+    std::vector<at::Tensor> out;
+    for (size_t b = 0; b < texts.size(); b += 64) {
+      out.push_back(e.embed_text(std::vector<std::string>(texts.begin() + static_cast<long>(b), texts.begin() + static_cast<long>(std::min(texts.size(), b + 64)))));
+    }
+    return at::cat(out).to(at::kDouble);
+  }
+  static at::Tensor embed_motions(Evaluator& e, const Motions& m) {
+    std::vector<at::Tensor> out;
+    for (int64_t b = 0; b < m.motion.size(0); b += 64) {
+      const int64_t n = std::min<int64_t>(64, m.motion.size(0) - b);
+      out.push_back(e.embed_motion(m.motion.narrow(0, b, n), m.valid.narrow(0, b, n)));
+    }
+    return at::cat(out).to(at::kDouble);
+  }
+  static at::Tensor refine(const PostprocessChain& chain, const at::Tensor& motions, double fps) {
+    if (chain.empty()) return motions;
+    std::vector<at::Tensor> out;
+    for (int64_t i = 0; i < motions.size(0); ++i) out.push_back(chain.apply(motions[i], fps).motion);
+    return at::stack(out);
+  }
+  nlohmann::json jerk_results(const at::Tensor& motions, double fps, double reference, uint64_t seed) const {
+    std::vector<at::Tensor> windows;
+    for (int64_t i = 0; i < motions.size(0); ++i) {
+      const at::Tensor curve = evaluation::jerk_curve(positions_of(motions[i]), fps);
+      for (int64_t k = 1; k < tr_.segments; ++k) windows.push_back(jerk_window(curve, k * tr_.segment_frames, tr_.window));
+    }
+    const at::Tensor curves = at::stack(windows);  // [sequences * (segments - 1), window]
+    std::vector<double> pj, auj;
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(seed, "evaluate/jerk-bootstrap"));
+    for (int64_t r = 0; r < p_.repeats; ++r) {
+      const at::Tensor pick = r == 0 ? at::arange(curves.size(0)) : at::randint(0, curves.size(0), {curves.size(0)}, gen);
+      const evaluation::JerkMetrics j = evaluation::jerk_metrics(curves.index_select(0, pick), reference);
+      pj.push_back(j.peak);
+      auj.push_back(j.area);
+    }
+    return {{"pj", evaluation::confidence_interval(pj).to_json()}, {"auj", evaluation::confidence_interval(auj).to_json()}};
+  }
+
+  data::InterXOptions data_;
+  std::vector<EvaluatorRef> evaluators_;
+  std::vector<MethodSpec> methods_;
+  Protocol p_;
+  Transitions tr_;
+  nlohmann::json postprocess_;
+  std::string title_;
+};
+
+MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, const PluginRegistry& registry, nlohmann::json& resolved) {
+  OptionReader r(j, pointer, "method");
+  MethodSpec m;
+  m.name = r.require<std::string>("name", "the row's name in the tables");
+  m.type = r.choice("type", "checkpoint", {"ground_truth", "checkpoint"}, "where the motions come from");
+  if (m.type == "ground_truth") {
+    m.perturbation = r.choice("perturbation", m.perturbation, {"none", "noise", "trajectory_noise", "swap_trajectories"},
+                              "ground truth as it is, with Gaussian noise (scale x the dataset's std) on the whole representation or on the trajectory (root translation and orientation) only, or with the two people's trajectories swapped");
+    m.scale = r.get<double>("scale", m.scale, "noise scale relative to the dataset's per-feature std", Bounds::at_least(0));
+  } else {
+    m.checkpoint = r.require<std::string>("checkpoint", "checkpoint.pt of a trained model (interact2ar train)");
+    m.sampler = r.choice("sampler", m.sampler, {"auto", "whole", "autoregressive"},
+                         "whole sequences, window by window with memory, or auto (autoregressive for models trained in windows)");
+    m.memory = r.raw("memory", nullptr, "memory plugin for autoregressive sampling (null: the one it was trained with)");
+    if (!m.memory.is_null()) {
+      m.memory = registry.resolve(m.memory, pointer + "/memory", PluginKind::kMemory);
+      r.set_resolved("memory", m.memory);
+    }
+    m.window = r.get<int64_t>("window", m.window, "frames per window (0: as trained, else 30)", Bounds::at_least(0));
+    m.steps = r.get<int64_t>("steps", m.steps, "DDIM steps (0: 10 per window, 50 for whole sequences)", Bounds::at_least(0));
+    m.guidance = r.get<double>("guidance", m.guidance, "classifier-free guidance scale", Bounds::at_least(0));
+    m.postprocess = r.get<bool>("postprocess", m.postprocess, "apply the experiment's postprocess chain to this method's samples");
+    std::error_code ec;
+    if (!fs::exists(m.checkpoint, ec)) r.fail("checkpoint", "no checkpoint at " + m.checkpoint + " (train it first; see the experiment's description)");
+  }
+  r.finish();
+  resolved = r.resolved();
+  return m;
+}
+
+}  // namespace
+
+JobSpec evaluate_job_spec() {
+  JobSpec spec;
+  spec.name = "evaluate";
+  spec.description = "evaluate methods (ground truth, perturbed ground truth, trained checkpoints) with trained evaluators; tables like the paper's";
+  spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
+    const std::string title = experiment.get<std::string>("title", "Evaluation", "heading of table.md");
+    OptionReader d(experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options); its test split is evaluated"), "/data", "data");
+    data::InterXOptions data = data::InterXOptions::read(d);
+    d.finish();
+    experiment.set_resolved("data", d.resolved());
+
+    const nlohmann::json ev = experiment.raw("evaluators", nlohmann::json::array(), "[{\"name\", \"checkpoint\"}]: trained evaluators (interact2ar train-evaluator)");
+    if (!ev.is_array() || ev.empty()) experiment.fail("evaluators", "evaluators must be a non-empty array of {\"name\", \"checkpoint\"}");
+    std::vector<EvaluatorRef> evaluators;
+    nlohmann::json ev_resolved = nlohmann::json::array();
+    std::set<std::string> names;
+    for (size_t i = 0; i < ev.size(); ++i) {
+      OptionReader r(ev[i], "/evaluators/" + std::to_string(i), "evaluator");
+      EvaluatorRef ref{r.require<std::string>("name", "the evaluator's name in the tables"),
+                       r.require<std::string>("checkpoint", "evaluator.pt of interact2ar train-evaluator")};
+      r.finish();
+      std::error_code ec;
+      if (!fs::exists(ref.checkpoint, ec)) r.fail("checkpoint", "no evaluator checkpoint at " + ref.checkpoint + " (train it first with interact2ar train-evaluator)");
+      if (!names.insert(ref.name).second || ref.name == "jerk") r.fail("name", "evaluator name \"" + ref.name + "\" is used twice (or is the reserved \"jerk\")");
+      evaluators.push_back(ref);
+      ev_resolved.push_back(r.resolved());
+    }
+    experiment.set_resolved("evaluators", ev_resolved);
+
+    const nlohmann::json ms = experiment.raw("methods", nlohmann::json::array(), "the rows: [{\"name\", \"type\": \"ground_truth\" | \"checkpoint\", ...}]");
+    if (!ms.is_array() || ms.empty()) experiment.fail("methods", "methods must be a non-empty array");
+    std::vector<MethodSpec> methods;
+    nlohmann::json ms_resolved = nlohmann::json::array();
+    std::set<std::string> method_names;
+    for (size_t i = 0; i < ms.size(); ++i) {
+      nlohmann::json resolved;
+      methods.push_back(read_method(ms[i], "/methods/" + std::to_string(i), registry, resolved));
+      if (!method_names.insert(methods.back().name).second) {
+        ConfigError e("method name \"" + methods.back().name + "\" is used twice");
+        e.set_pointer("/methods/" + std::to_string(i) + "/name");
+        throw e;
+      }
+      ms_resolved.push_back(resolved);
+    }
+    experiment.set_resolved("methods", ms_resolved);
+
+    OptionReader p(experiment.raw("protocol", nlohmann::json::object(), "sizes of the protocol"), "/protocol", "protocol");
+    Protocol pr;
+    pr.frames = p.get<int64_t>("frames", pr.frames, "frames per motion (0: the first evaluator's training crop)", Bounds::at_least(0));
+    pr.sequences = p.get<int64_t>("sequences", pr.sequences, "test sequences used (0: all)", Bounds::at_least(0));
+    pr.repeats = p.get<int64_t>("repeats", pr.repeats, "repeats of every metric (R)", Bounds::at_least(1));
+    pr.generated_sets = p.get<int64_t>("generated_sets", pr.generated_sets, "sets of motions made per method (repeat r uses set r mod sets)", Bounds::at_least(1));
+    pr.batch_size = p.get<int64_t>("batch_size", pr.batch_size, "R-Precision batch (each motion against its text and batch_size - 1 others)", Bounds::at_least(2));
+    pr.top_k = p.get<int64_t>("top_k", pr.top_k, "R-Precision top-1 .. top-k", Bounds::at_least(1));
+    pr.diversity_pairs = p.get<int64_t>("diversity_pairs", pr.diversity_pairs, "random pairs for Diversity", Bounds::at_least(1));
+    pr.multimodality_texts = p.get<int64_t>("multimodality_texts", pr.multimodality_texts, "texts sampled several times for MultiModality", Bounds::at_least(0));
+    pr.multimodality_samples = p.get<int64_t>("multimodality_samples", pr.multimodality_samples, "samples per text for MultiModality (< 2: none)", Bounds::at_least(0));
+    pr.multimodality_pairs = p.get<int64_t>("multimodality_pairs", pr.multimodality_pairs, "random sample pairs per text for MultiModality", Bounds::at_least(1));
+    pr.sampling_batch = p.get<int64_t>("sampling_batch", pr.sampling_batch, "prompts sampled in one batched DDIM run (whole-sequence sampling)", Bounds::at_least(1));
+    if (pr.top_k > pr.batch_size) p.fail("top_k", "top_k must not exceed batch_size");
+    p.finish();
+    experiment.set_resolved("protocol", p.resolved());
+
+    Transitions tr;
+    const nlohmann::json tj = experiment.raw("transitions", nullptr, "Peak Jerk / Area Under Jerk on multi-action sequences (null: not measured)");
+    if (!tj.is_null()) {
+      OptionReader t(tj, "/transitions", "transitions");
+      tr.enabled = true;
+      tr.sequences = t.get<int64_t>("sequences", tr.sequences, "multi-action sequences per method", Bounds::at_least(1));
+      tr.segments = t.get<int64_t>("segments", tr.segments, "actions per sequence", Bounds::at_least(2));
+      tr.segment_frames = t.get<int64_t>("segment_frames", tr.segment_frames, "frames per action", Bounds::at_least(8));
+      tr.window = t.get<int64_t>("window", tr.window, "frames of the jerk window centred on each action change", Bounds::at_least(1));
+      tr.inpaint_frames = t.get<int64_t>("inpaint_frames", tr.inpaint_frames, "frames fixed to the previous segment's end (methods without memory)", Bounds::at_least(1));
+      if (tr.inpaint_frames >= tr.segment_frames) t.fail("inpaint_frames", "inpaint_frames must be smaller than segment_frames");
+      if (tr.window > tr.segment_frames) t.fail("window", "window must not exceed segment_frames");
+      t.finish();
+      experiment.set_resolved("transitions", t.resolved());
+    }
+    nlohmann::json postprocess = experiment.raw("postprocess", nlohmann::json::array(), "postprocess steps applied to every generated method's samples (postprocess.h)");
+    {
+      const PostprocessChain check = PostprocessChain::build(registry, postprocess, "/postprocess");  // validated before anything runs
+      experiment.set_resolved("postprocess", check.config());
+      postprocess = check.config();
+    }
+    return std::make_unique<EvaluateJob>(data, evaluators, methods, pr, tr, postprocess, title);
+  };
+  return spec;
+}
+
+}  // namespace interact2ar

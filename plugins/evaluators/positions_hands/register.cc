@@ -1,0 +1,8 @@
+#include "../contrastive/contrastive_evaluator.h"
+#include "interact2ar/plugin_abi.h"
+
+INTERACT2AR_PLUGIN_LIBRARY(registrar) {
+  registrar.add(interact2ar::plugins::contrastive_evaluator_spec(
+      "evaluator.positions_hands", interact2ar::plugins::EvaluatorInput::kPositionsHands,
+      "contrastive text-motion evaluator on global positions of the 30 finger joints of both people (world frame)"));
+}
