@@ -5,8 +5,11 @@
 #      renders, and the handshake check, under runs/quickstart/;
 #   2. the dataset's figures (data stats) and a picture of all 40 actions (data sheet);
 #   3. the memory-strategy ablation (Table 3's strategies): tables and pictures under
-#      runs/memory_ablation/.
-# Autoregressive generation and evaluation join here as they land (issues 6 and 7).
+#      runs/memory_ablation/;
+#   4. evaluation at small scale: a full-body position evaluator (trained unless it exists) and
+#      the quickstart model against the ground truth, runs/quickstart/evaluation/table.md.
+# The autoregressive scenarios and the paper's tables have scripts of their own (scenarios.sh,
+# evaluation.sh): they train further models.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${BUILD_DIR:-$here/build}"
@@ -23,12 +26,20 @@ tail -n 1 runs/quickstart/synthetic_interx_stats.txt
   --title "Synthetic Inter-X, quickstart preset (seed 0): the first sequence of each of the 40 actions"
 "$exe" plugins
 "$exe" run experiments/memory_ablation.json
+# Evaluation at small scale: the full-body position evaluator (trained once, on all 40 actions),
+# then the quickstart model against the ground truth (R-Precision, FID, MM Dist, Diversity,
+# MultiModality). The paper's tables: scripts/evaluation.sh.
+[[ -f runs/evaluators/positions_full/evaluator.pt ]] || "$exe" train-evaluator experiments/evaluation/evaluator_positions_full.json
+"$exe" evaluate experiments/evaluation/quickstart_evaluation.json
 echo
 cat runs/quickstart/quickstart.md
 echo
 cat runs/memory_ablation/summary.md
 echo
+cat runs/quickstart/evaluation/table.md
+echo
 echo "model:    runs/quickstart/checkpoint.pt (loss curve: runs/quickstart/loss_curve.png)"
 echo "samples:  runs/quickstart/samples/<prompt>/sample-<k>/render.mp4, sheet.png, P1.bvh, ... (summary: runs/quickstart/quickstart.md)"
 echo "dataset:  $data (figures: runs/quickstart/synthetic_interx_stats.txt, picture: runs/quickstart/synthetic_actions.png)"
 echo "pictures: runs/memory_ablation/memory_comparison.png and runs/memory_ablation/run-*/memory_timeline.png"
+echo "evaluation: runs/quickstart/evaluation/table.md (evaluator: runs/evaluators/positions_full/)"

@@ -35,8 +35,10 @@ TEST(PluginRegistry, LoadsEveryShippedPluginFromItsOwnLibrary) {
   EXPECT_EQ(registry.ids(PluginKind::kPostprocess), (std::vector<std::string>{"postprocess.foot_contact_ceres"}));
   std::set<std::string> libraries;
   for (const PluginEntry* e : registry.list()) libraries.insert(e->library);
-  EXPECT_EQ(libraries.size(), 7u);
-  EXPECT_TRUE(registry.ids(PluginKind::kEvaluator).empty());
+  EXPECT_EQ(registry.ids(PluginKind::kEvaluator),
+            (std::vector<std::string>{"evaluator.positions_body", "evaluator.positions_full", "evaluator.positions_hands", "evaluator.rotations"}));
+  EXPECT_EQ(libraries.size(), 11u);
+  EXPECT_TRUE(registry.ids(PluginKind::kBaseline).empty());
 }
 
 TEST(PluginRegistry, LoadingTheSameLibraryTwiceIsHarmless) {

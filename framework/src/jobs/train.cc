@@ -200,15 +200,7 @@ class TrainJob : public Job {
       std::ofstream(log_file, std::ios::trunc);
     }
     const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
-    std::vector<std::pair<int64_t, double>> curve;
-    {
-      std::ifstream in(log_file);
-      std::string line;
-      while (std::getline(in, line)) {
-        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-        if (j.is_object() && j.contains("step") && j["step"].get<int64_t>() <= step) curve.emplace_back(j["step"].get<int64_t>(), j["total"].get<double>());
-      }
-    }
+    std::vector<std::pair<int64_t, double>> curve = read_loss_curve(log_file, step, "total");
     std::ofstream log(log_file, std::ios::app);
     g_interrupted = false;
     const auto previous = std::signal(SIGINT, on_interrupt);
@@ -381,6 +373,19 @@ class TrainJob : public Job {
 };
 
 }  // namespace
+
+std::vector<std::pair<int64_t, double>> read_loss_curve(const fs::path& log_file, int64_t last_step, const std::string& key) {
+  std::vector<std::pair<int64_t, double>> curve;
+  std::ifstream in(log_file);
+  std::string line;
+  while (std::getline(in, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.contains("step") && j.contains(key) && j["step"].get<int64_t>() <= last_step) {
+      curve.emplace_back(j["step"].get<int64_t>(), j[key].get<double>());
+    }
+  }
+  return curve;
+}
 
 void plot_losses(const fs::path& file, const std::vector<std::pair<int64_t, double>>& points) {
   if (points.size() < 2) return;

@@ -159,15 +159,7 @@ class TrainEvaluatorJob : public Job {
       const auto [x, valid] = crop_batch(fit, s_.crop_frames, nullptr);
       ev->fit_normalisation(x, valid);
     }
-    std::vector<std::pair<int64_t, double>> curve;
-    {
-      std::ifstream in(log_file);
-      std::string line;
-      while (std::getline(in, line)) {
-        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-        if (j.is_object() && j.contains("step") && j["step"].get<int64_t>() <= step) curve.emplace_back(j["step"].get<int64_t>(), j["loss"].get<double>());
-      }
-    }
+    std::vector<std::pair<int64_t, double>> curve = read_loss_curve(log_file, step, "loss");
     std::ofstream log(log_file, std::ios::app);
     g_interrupted = false;
     const auto previous = std::signal(SIGINT, on_evaluator_interrupt);

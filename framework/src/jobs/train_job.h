@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -62,6 +63,10 @@ TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& regist
 // A log-scale loss curve (step, loss) as a PNG, written to a temporary file and renamed; nothing
 // for fewer than two points. Shared by the training jobs.
 void plot_losses(const std::filesystem::path& file, const std::vector<std::pair<int64_t, double>>& points);
+
+// The (step, value of `key`) points of a train_log.jsonl up to `last_step` (a resumed run's
+// curve continues the old one); none when the file does not exist.
+std::vector<std::pair<int64_t, double>> read_loss_curve(const std::filesystem::path& log_file, int64_t last_step, const std::string& key);
 
 // The job that trains `spec` in its run folder (checkpoint.pt, train_log.jsonl, loss_curve.png).
 std::unique_ptr<Job> make_train_job(const TrainSpec& spec);

@@ -1,5 +1,7 @@
 #include "interact2ar/text/tokenizer.h"
 
+#include <ATen/ATen.h>
+
 #include <cctype>
 
 namespace interact2ar::text {
@@ -110,6 +112,31 @@ EncodedText encode(const std::string& text, const GloveVectors& vocabulary, int6
     if (id < 0) ++e.unknown;
   }
   return e;
+}
+
+TokenBatch encode_batch(const std::vector<std::string>& texts, const GloveVectors& vocabulary, int64_t max_tokens) {
+  const auto B = static_cast<int64_t>(texts.size());
+  std::vector<EncodedText> encoded;
+  int64_t L = 1;
+  for (const std::string& t : texts) {
+    encoded.push_back(encode(t, vocabulary, max_tokens));
+    L = std::max<int64_t>(L, static_cast<int64_t>(encoded.back().ids.size()));
+  }
+  TokenBatch out{at::full({B, L}, unknown_id(vocabulary), at::kLong), at::ones({B}, at::kLong)};
+  auto ids = out.ids.accessor<int64_t, 2>();
+  auto lengths = out.lengths.accessor<int64_t, 1>();
+  for (int64_t b = 0; b < B; ++b) {
+    const auto& e = encoded[static_cast<size_t>(b)].ids;
+    for (size_t i = 0; i < e.size(); ++i) ids[b][static_cast<int64_t>(i)] = e[i];
+    lengths[b] = std::max<int64_t>(1, static_cast<int64_t>(e.size()));
+  }
+  return out;
+}
+
+at::Tensor lookup_word_vectors(const at::Tensor& table, const at::Tensor& unknown, const at::Tensor& ids, int64_t unknown_id) {
+  const at::Tensor known = ids != unknown_id;
+  const at::Tensor words = table.index_select(0, at::where(known, ids, at::zeros_like(ids)).flatten()).view({ids.size(0), ids.size(1), -1});
+  return at::where(known.unsqueeze(-1), words, unknown.view({1, 1, -1}).expand_as(words));
 }
 
 }  // namespace interact2ar::text

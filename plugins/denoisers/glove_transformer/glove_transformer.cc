@@ -49,27 +49,11 @@ GloveTransformerEncoder::~GloveTransformerEncoder() = default;
 TextFeatures GloveTransformerEncoder::encode(const std::vector<std::string>& texts) {
   if (texts.empty()) throw DataError("text encoder: no texts");
   Network& n = *network_;
-  const auto B = static_cast<int64_t>(texts.size());
-  std::vector<text::EncodedText> encoded;
-  int64_t L = 1;
-  for (const std::string& t : texts) {
-    encoded.push_back(text::encode(t, n.glove, options_.max_tokens));
-    L = std::max<int64_t>(L, static_cast<int64_t>(encoded.back().ids.size()));
-  }
-  const int64_t unk = text::unknown_id(n.glove);
-  torch::Tensor ids = torch::full({B, L}, unk, torch::kLong), mask = torch::zeros({B, L}, torch::kBool);
-  for (int64_t b = 0; b < B; ++b) {
-    const auto& e = encoded[static_cast<size_t>(b)];
-    for (size_t i = 0; i < e.ids.size(); ++i) {
-      ids[b][static_cast<int64_t>(i)] = e.ids[i];
-      mask[b][static_cast<int64_t>(i)] = true;
-    }
-  }
   // An empty text still has one (unknown) token so that every row attends to something.
-  mask.select(1, 0).fill_(true);
-  const torch::Tensor known = ids != unk;
-  const torch::Tensor words = n.vectors.index_select(0, torch::where(known, ids, torch::zeros_like(ids)).flatten()).view({B, L, -1});
-  const torch::Tensor emb = torch::where(known.unsqueeze(-1), words, n.unknown.view({1, 1, -1}).expand_as(words));
+  const text::TokenBatch tokens = text::encode_batch(texts, n.glove, options_.max_tokens);
+  const int64_t L = tokens.ids.size(1);
+  const torch::Tensor mask = torch::arange(L, torch::kLong).unsqueeze(0) < tokens.lengths.unsqueeze(1);
+  const torch::Tensor emb = text::lookup_word_vectors(n.vectors, n.unknown, tokens.ids, text::unknown_id(n.glove));
   torch::Tensor h = n.project(emb) + cooperative::sinusoid(torch::arange(L, torch::kFloat), options_.width);
   if (n.transformer) {
     // torch's encoder takes [L, B, width] and a padding mask that is true where to ignore.

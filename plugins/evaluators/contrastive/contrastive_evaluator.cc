@@ -152,24 +152,9 @@ at::Tensor ContrastiveEvaluator::embed_motion(const at::Tensor& motion, const at
 at::Tensor ContrastiveEvaluator::embed_text(const std::vector<std::string>& texts) {
   if (texts.empty()) throw DataError("evaluator: no texts");
   Network& n = *network_;
-  const auto B = static_cast<int64_t>(texts.size());
-  std::vector<text::EncodedText> encoded;
-  int64_t L = 1;
-  for (const std::string& t : texts) {
-    encoded.push_back(text::encode(t, n.glove, options_.max_tokens));
-    L = std::max<int64_t>(L, static_cast<int64_t>(encoded.back().ids.size()));
-  }
-  const int64_t unk = text::unknown_id(n.glove);
-  torch::Tensor ids = torch::full({B, L}, unk, torch::kLong), lengths = torch::ones({B}, torch::kLong);
-  for (int64_t b = 0; b < B; ++b) {
-    const auto& e = encoded[static_cast<size_t>(b)];
-    for (size_t i = 0; i < e.ids.size(); ++i) ids[b][static_cast<int64_t>(i)] = e.ids[i];
-    lengths[b] = std::max<int64_t>(1, static_cast<int64_t>(e.ids.size()));  // an empty text reads one unknown word
-  }
-  const torch::Tensor known = ids != unk;
-  const torch::Tensor words = n.vectors.index_select(0, torch::where(known, ids, torch::zeros_like(ids)).flatten()).view({B, L, -1});
-  const torch::Tensor emb = torch::where(known.unsqueeze(-1), words, n.unknown.view({1, 1, -1}).expand_as(words));
-  const torch::Tensor e = n.text_out(Network::final_states(n.text_gru, n.word_in(emb), lengths));
+  const text::TokenBatch tokens = text::encode_batch(texts, n.glove, options_.max_tokens);
+  const torch::Tensor emb = text::lookup_word_vectors(n.vectors, n.unknown, tokens.ids, text::unknown_id(n.glove));
+  const torch::Tensor e = n.text_out(Network::final_states(n.text_gru, n.word_in(emb), tokens.lengths));
   return torch::nn::functional::normalize(e, torch::nn::functional::NormalizeFuncOptions().dim(1));
 }
 

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "interact2ar/export.h"
+#include <ATen/core/Tensor.h>
+
 #include "interact2ar/text/glove.h"
 
 namespace interact2ar::text {
@@ -34,5 +36,19 @@ struct INTERACT2AR_API EncodedText {
 // vocabulary.size(): one extra row after the GloVe vectors.
 INTERACT2AR_API EncodedText encode(const std::string& text, const GloveVectors& vocabulary, int64_t max_tokens = 64);
 inline int64_t unknown_id(const GloveVectors& vocabulary) { return vocabulary.size(); }
+
+// A batch of texts as padded token ids: ids [B, L] int64 (unknown_id() for unknown words and for
+// padding), lengths [B] int64 >= 1 (an empty text reads as one unknown word, so every row has a
+// token to attend to), L = the longest text (at least 1).
+struct INTERACT2AR_API TokenBatch {
+  at::Tensor ids;
+  at::Tensor lengths;
+};
+INTERACT2AR_API TokenBatch encode_batch(const std::vector<std::string>& texts, const GloveVectors& vocabulary, int64_t max_tokens);
+
+// Word vectors [B, L, dims] of token ids [B, L] from `table` [count, dims] (the GloVe vectors),
+// with `unknown` [dims] (a learned vector) wherever the id is `unknown_id`. Differentiable in
+// `unknown`; the table is used as it is (frozen).
+INTERACT2AR_API at::Tensor lookup_word_vectors(const at::Tensor& table, const at::Tensor& unknown, const at::Tensor& ids, int64_t unknown_id);
 
 }  // namespace interact2ar::text
