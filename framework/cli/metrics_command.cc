@@ -2,7 +2,7 @@
 // feature arrays, so numbers can be compared with other codebases' evaluators.
 //
 //   metrics --generated B.npy [--real A.npy] [--text T.npy] [--repeats R] [--seed S]
-//           [--batch-size 32] [--diversity-pairs 300] [--multimodality-pairs 10] [--json]
+//           [--batch-size 32] [--top-k 3] [--diversity-pairs 300] [--multimodality-pairs 10] [--json]
 //
 // B is [N, D] (one motion feature per row) or [N, S, D] (S >= 2 samples per text: MultiModality
 // too; the other metrics use sample 0). T, when given, is [N, D]: row i is the text of motion i
@@ -48,6 +48,7 @@ int metrics_command(const GlobalOptions&, const Args& args) {
       ("repeats", po::value<int64_t>(&mo.repeats)->default_value(mo.repeats), "repeats of the randomised metrics")
       ("seed", po::value<uint64_t>(&seed)->default_value(0), "seed of the random draws")
       ("batch-size", po::value<int64_t>(&mo.batch_size)->default_value(mo.batch_size), "R-Precision batch size")
+      ("top-k", po::value<int64_t>(&mo.top_k)->default_value(mo.top_k), "R-Precision top-1 .. top-k")
       ("diversity-pairs", po::value<int64_t>(&mo.diversity_pairs)->default_value(mo.diversity_pairs), "pairs for Diversity")
       ("multimodality-pairs", po::value<int64_t>(&mo.multimodality_pairs)->default_value(mo.multimodality_pairs), "pairs per text for MultiModality")
       ("json", po::bool_switch(&json), "print JSON instead of a table");
@@ -55,6 +56,7 @@ int metrics_command(const GlobalOptions&, const Args& args) {
   if (!parse_command("metrics", "metrics --generated B.npy [--real A.npy] [--text T.npy] [--repeats R] [--json]", args, options, {}, vm)) return 0;
   if (mo.repeats < 1) throw UsageError("metrics: --repeats must be >= 1, got " + std::to_string(mo.repeats));
   if (mo.batch_size < 2) throw UsageError("metrics: --batch-size must be >= 2");
+  if (mo.top_k < 1 || mo.top_k > mo.batch_size) throw UsageError("metrics: --top-k must be in [1, --batch-size]");
   if (mo.diversity_pairs < 1 || mo.multimodality_pairs < 1) throw UsageError("metrics: pair counts must be >= 1");
   mo.seed = seed;
   const at::Tensor generated = read_features(generated_file, "--generated", 2, 3);

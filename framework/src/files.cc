@@ -1,5 +1,7 @@
 #include "interact2ar/files.h"
 
+#include <cctype>
+
 #include <unistd.h>
 
 #include <cerrno>
@@ -65,6 +67,17 @@ nlohmann::json read_json_file(const fs::path& path) {
 
 void write_json_atomic(const fs::path& path, const nlohmann::json& value) {
   write_file_atomic(path, value.dump(2) + "\n");
+}
+
+std::string file_name_slug(const std::string& text) {
+  std::string s;
+  for (char c : text) {
+    if (std::isalnum(static_cast<unsigned char>(c))) s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    else if (!s.empty() && s.back() != '_') s += '_';
+  }
+  while (!s.empty() && s.back() == '_') s.pop_back();
+  s = s.substr(0, 60);
+  return s.empty() ? "prompt" : s;
 }
 
 }  // namespace interact2ar

@@ -701,6 +701,16 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   for (const char* s : {"# Toy table", "| model AR |", "PJ ↓", "FID ↓", "Timings"}) EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
   EXPECT_TRUE(std::filesystem::exists(t.out("eval") + "/table.csv"));
   EXPECT_EQ(read_json_file(t.out("eval") + "/config.resolved.json").at("methods")[2].at("memory").at("type"), "memory.regular");
+  // The embeddings are written out; `metrics` on them gives the table's MM Dist (no randomness in it).
+  const std::string feature_dir = t.out("eval") + "/features/body/";
+  for (const char* f : {"real.npy", "text.npy", "methods/0_gt.npy", "methods/1_model.npy", "methods/2_model_ar.npy"}) {
+    EXPECT_TRUE(std::filesystem::exists(feature_dir + f)) << f;
+  }
+  const CliResult again = run_cli({"metrics", "--generated", feature_dir + "methods/1_model.npy", "--text", feature_dir + "text.npy", "--real",
+                                   feature_dir + "real.npy", "--batch-size", "2", "--top-k", "2", "--repeats", "3", "--json"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_NEAR(json::parse(again.out).at("metrics").at("mm_dist").at("mean").get<double>(),
+              results.at("results").at("model").at("body").at("mm_dist").at("mean").get<double>(), 1e-5);
   json bad = e;
   bad["methods"][1]["sampler"] = "sideways";
   expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/methods/1/sampler");
@@ -724,6 +734,7 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   expect_one_line_error(run_cli({"metrics", "--generated", gen, "--text", samples}), 5, "--text must be [N, D]");
   expect_one_line_error(run_cli({"metrics", "--generated", gen, "--text", t.out("nope.npy")}), 6, "nope.npy");
   expect_one_line_error(run_cli({"metrics", "--real", gen}), 2, "generated");
+  expect_one_line_error(run_cli({"metrics", "--generated", gen, "--batch-size", "4", "--top-k", "5"}), 2, "--top-k");
 }
 
 }  // namespace

@@ -21,4 +21,8 @@ INTERACT2AR_API void write_file_atomic(const std::filesystem::path& path, const 
 INTERACT2AR_API nlohmann::json read_json_file(const std::filesystem::path& path);
 INTERACT2AR_API void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
 
+// A file-system-friendly name for free text: lower-case letters and digits, other runs as one
+// "_", at most 60 characters ("two people shake hands" -> "two_people_shake_hands"; "" -> "prompt").
+INTERACT2AR_API std::string file_name_slug(const std::string& text);
+
 }  // namespace interact2ar

@@ -18,7 +18,9 @@
 // segment's last frames during sampling). The jerk reference is the mean jerk of the test
 // split's ground truth; intervals come from `repeats` bootstrap resamples of the sequences.
 //
-// Outputs: results.json (every number, per-method timings), table.md (one table per evaluator,
+// Outputs: results.json (every number, per-method timings), features/<evaluator>/real.npy,
+// text.npy and methods/<index>_<name>.npy (the embeddings of the reference, the texts and each
+// method's first set: `interact2ar metrics` recomputes the table from them), table.md (one table per evaluator,
 // rows methods, columns metrics, +/- intervals, the best non-reference value in bold; the jerk
 // table), table.csv (long form: method, evaluator, metric, mean, ci95), and the resolved
 // configuration next to them (config.resolved.json, by the experiment runner).
@@ -40,6 +42,7 @@
 #include "interact2ar/evaluator.h"
 #include "interact2ar/files.h"
 #include "interact2ar/generation.h"
+#include "interact2ar/io/npy.h"
 #include "interact2ar/job.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/memory_strategy.h"
@@ -363,9 +366,11 @@ class EvaluateJob : public Job {
 
     // Embeddings of the texts and the real reference, per evaluator.
     std::vector<at::Tensor> text_emb, real_emb;
-    for (auto& e : evaluators) {
-      text_emb.push_back(embed_texts(*e.evaluator, texts));
-      real_emb.push_back(embed_motions(*e.evaluator, reference));
+    for (size_t e = 0; e < evaluators.size(); ++e) {
+      text_emb.push_back(embed_texts(*evaluators[e].evaluator, texts));
+      real_emb.push_back(embed_motions(*evaluators[e].evaluator, reference));
+      write_features(context.output_dir, evaluators_[e].name, "real", real_emb.back());
+      write_features(context.output_dir, evaluators_[e].name, "text", text_emb.back());
     }
     const double fps = static_cast<double>(data_.target_fps);
     const PostprocessChain chain = PostprocessChain::build(registry, postprocess_, "/postprocess");
@@ -452,6 +457,7 @@ class EvaluateJob : public Job {
           gen_emb.push_back(embed_motions(*evaluators[e].evaluator, m));
           txt.push_back(text_emb[e]);
         }
+        write_features(context.output_dir, evaluators_[e].name, "methods/" + std::to_string(mi) + "_" + file_name_slug(method.name), gen_emb.front());
         at::Tensor mm;
         if (mm_motion.defined()) {
           const Motions m{mm_motion, at::ones({mm_motion.size(0), frames}, at::kBool)};
@@ -536,6 +542,15 @@ class EvaluateJob : public Job {
       out.push_back(e.embed_motion(m.motion.narrow(0, b, n), m.valid.narrow(0, b, n)));
     }
     return at::cat(out).to(at::kDouble);
+  }
+  // features/<evaluator>/<name>.npy (float32 [N, E]): the same numbers through `interact2ar
+  // metrics`, or into another codebase's metric scripts.
+  static void write_features(const fs::path& out, const std::string& evaluator, const std::string& name, const at::Tensor& features) {
+    const fs::path file = out / "features" / file_name_slug(evaluator) / (name + ".npy");
+    fs::create_directories(file.parent_path());
+    const fs::path tmp = file.string() + ".tmp";
+    io::write_npy(tmp, io::NpyArray::from_tensor(features.to(at::kFloat).contiguous()));
+    fs::rename(tmp, file);
   }
   static at::Tensor refine(const PostprocessChain& chain, const at::Tensor& motions, double fps) {
     if (chain.empty()) return motions;

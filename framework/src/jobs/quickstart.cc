@@ -47,17 +47,6 @@ struct GenerationSpec {
   double min_pelvis_distance = 0.2;  // a contact check also needs the people apart
 };
 
-// A file-system-friendly name for a prompt: "two people shake hands" -> "two_people_shake_hands".
-std::string slug(const std::string& text) {
-  std::string s;
-  for (char c : text) {
-    if (std::isalnum(static_cast<unsigned char>(c))) s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    else if (!s.empty() && s.back() != '_') s += '_';
-  }
-  while (!s.empty() && s.back() == '_') s.pop_back();
-  return s.substr(0, 60).empty() ? "prompt" : s.substr(0, 60);
-}
-
 GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& registry) {
   OptionReader g(experiment.raw("generation", nlohmann::json::object(), "prompts sampled after training"), "/generation", "generation");
   GenerationSpec spec;
@@ -153,7 +142,7 @@ class QuickstartJob : public Job {
       SamplingOptions sampling = generation_.sampling;
       sampling.seed = derive_seed(context.seed, "quickstart/generation/" + std::to_string(i));
       const at::Tensor x = sample_motions(model, p.text, sampling);
-      const fs::path dir = context.output_dir / "samples" / slug(p.text);
+      const fs::path dir = context.output_dir / "samples" / file_name_slug(p.text);
       const nlohmann::json samples = write_samples(x, model.fps, p.text, dir, write);
       std::string distances, pelvises, verdict = "-";
       bool all_close = true;
@@ -178,8 +167,8 @@ class QuickstartJob : public Job {
                    " m (with the pelvises at least ", generation_.min_pelvis_distance, " m apart) in every sample");
         }
       }
-      md << "| " << p.text << " | `samples/" << slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " |\n";
-      prompts.push_back({{"text", p.text}, {"folder", "samples/" + slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
+      md << "| " << p.text << " | `samples/" << file_name_slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " |\n";
+      prompts.push_back({{"text", p.text}, {"folder", "samples/" + file_name_slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
                          {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}});
     }
     const double total = elapsed();
