@@ -28,6 +28,7 @@
 #include <c10/core/GradMode.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -481,7 +482,13 @@ class EvaluateJob : public Job {
     // Tables.
     std::ostringstream md;
     md << "# " << title_ << "\n\n";
-    md << N << " test sequences of " << data_.root << ", " << frames << " frames at " << data_.target_fps << " fps; " << p_.repeats
+    std::string actions = "all actions";
+    if (!data_.actions.empty()) {
+      actions = std::to_string(data_.actions.size()) + " actions (";
+      for (size_t i = 0; i < data_.actions.size(); ++i) actions += (i ? ", " : "") + data_.actions[i];
+      actions += ")";
+    }
+    md << N << " test sequences of " << data_.root << ", " << actions << ", " << frames << " frames at " << data_.target_fps << " fps; " << p_.repeats
        << " repeats, mean ± 1.96 std/√R; best non-reference value in bold (Diversity: closest to the ground truth).\n\n";
     for (size_t e = 0; e < evaluators.size(); ++e) {
       md << "## Evaluator " << evaluators_[e].name << " (" << evaluators[e].evaluator->input_name() << ", " << evaluators_[e].checkpoint << ")\n\n";
@@ -495,7 +502,10 @@ class EvaluateJob : public Job {
     }
     md << "Timings (s):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
     for (const MethodSpec& m : methods_) {
-      md << "| " << m.name << " | " << timings[m.name]["generation_s"].get<double>() << " | " << timings[m.name]["evaluation_s"].get<double>() << " |\n";
+      char line[256];
+      std::snprintf(line, sizeof line, "| %s | %.1f | %.1f |\n", m.name.c_str(), timings[m.name]["generation_s"].get<double>(),
+                    timings[m.name]["evaluation_s"].get<double>());
+      md << line;
     }
     std::ostringstream csv;
     csv << "method,evaluator,metric,mean,ci95,repeats\n";
