@@ -679,7 +679,8 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
                    {{"name", "model AR"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"sampler", "autoregressive"},
                     {"memory", {{"type", "memory.regular"}, {"short_frames", 4}}}, {"window", 8}, {"steps", 2}}}},
       {"protocol", {{"batch_size", 2}, {"top_k", 2}, {"repeats", 3}, {"diversity_pairs", 5}, {"multimodality_texts", 2}, {"multimodality_samples", 2}}},
-      {"transitions", {{"sequences", 2}, {"segments", 2}, {"segment_frames", 16}, {"window", 8}, {"inpaint_frames", 4}}}};
+      {"transitions", {{"sequences", 2}, {"segments", 2}, {"segment_frames", 16}, {"window", 8}, {"inpaint_frames", 4}}},
+      {"postprocess", {{{"type", "postprocess.foot_contact_ceres"}, {"max_iterations", 2}}}}};
   const std::string e_file = t.dir.write("eval.json", e.dump(2)).string();
   const CliResult r = run_cli({"evaluate", e_file});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -700,7 +701,10 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   const std::string md = read_text_file(t.out("eval") + "/table.md");
   for (const char* s : {"# Toy table", "| model AR |", "PJ ↓", "FID ↓", "Timings"}) EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
   EXPECT_TRUE(std::filesystem::exists(t.out("eval") + "/table.csv"));
-  EXPECT_EQ(read_json_file(t.out("eval") + "/config.resolved.json").at("methods")[2].at("memory").at("type"), "memory.regular");
+  const json resolved = read_json_file(t.out("eval") + "/config.resolved.json");
+  EXPECT_EQ(resolved.at("methods")[2].at("memory").at("type"), "memory.regular");
+  EXPECT_EQ(resolved.at("postprocess")[0].at("max_iterations"), 2);  // the chain, resolved with its defaults
+  EXPECT_TRUE(resolved.at("methods")[1].at("postprocess").get<bool>());
   // The embeddings are written out; `metrics` on them gives the table's MM Dist (no randomness in it).
   const std::string feature_dir = t.out("eval") + "/features/body/";
   for (const char* f : {"real.npy", "text.npy", "methods/0_gt.npy", "methods/1_model.npy", "methods/2_model_ar.npy"}) {
