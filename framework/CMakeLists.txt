@@ -1,5 +1,6 @@
 # libinteract2ar_framework.so: the stable core every plugin and the CLI link against.
 add_library(interact2ar_framework SHARED
+  src/baseline.cc
   src/component.cc
   src/denoiser.cc
   src/diffusion/diffusion.cc

@@ -128,3 +128,8 @@ interact2ar_add_test(evaluator_plugin_tests
     EVALUATOR_POSITIONS_HANDS_PLUGIN="$<TARGET_FILE:interact2ar_evaluator_positions_hands>"
     EVALUATOR_ROTATIONS_PLUGIN="$<TARGET_FILE:interact2ar_evaluator_rotations>")
 add_dependencies(evaluator_plugin_tests interact2ar_plugins)
+
+interact2ar_add_test(baseline_plugin_tests
+  SOURCES plugins/baselines/retrieval_test.cc
+  DEFINITIONS BASELINE_RETRIEVAL_PLUGIN="$<TARGET_FILE:interact2ar_baseline_retrieval>")
+add_dependencies(baseline_plugin_tests interact2ar_plugins)

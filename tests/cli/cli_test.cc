@@ -677,7 +677,8 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
       {"methods", {{{"name", "GT"}, {"type", "ground_truth"}},
                    {{"name", "model"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"steps", 2}},
                    {{"name", "model AR"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"sampler", "autoregressive"},
-                    {"memory", {{"type", "memory.regular"}, {"short_frames", 4}}}, {"window", 8}, {"steps", 2}}}},
+                    {"memory", {{"type", "memory.regular"}, {"short_frames", 4}}}, {"window", 8}, {"steps", 2}},
+                   {{"name", "retrieval"}, {"type", "baseline"}, {"baseline", "baseline.retrieval"}}}},
       {"protocol", {{"batch_size", 2}, {"top_k", 2}, {"repeats", 3}, {"diversity_pairs", 5}, {"multimodality_texts", 2}, {"multimodality_samples", 2}}},
       {"transitions", {{"sequences", 2}, {"segments", 2}, {"segment_frames", 16}, {"window", 8}, {"inpaint_frames", 4}}},
       {"postprocess", {{{"type", "postprocess.foot_contact_ceres"}, {"max_iterations", 2}}}}};
@@ -689,7 +690,8 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   EXPECT_EQ(results.at("samplers").at("model").at("sampler"), "whole");
   EXPECT_EQ(results.at("samplers").at("model AR").at("sampler"), "autoregressive");
   EXPECT_EQ(results.at("samplers").at("model AR").at("memory").at("short_frames"), 4);
-  for (const char* m : {"model", "model AR"}) {
+  EXPECT_EQ(results.at("samplers").at("retrieval").at("sampler"), "baseline");
+  for (const char* m : {"model", "model AR", "retrieval"}) {
     const json& row = results.at("results").at(m);
     EXPECT_TRUE(row.at("body").contains("multimodality")) << m;
     EXPECT_TRUE(row.at("jerk").contains("pj") && row.at("jerk").contains("auj")) << m;
@@ -718,6 +720,9 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   json bad = e;
   bad["methods"][1]["sampler"] = "sideways";
   expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/methods/1/sampler");
+  bad = e;
+  bad["methods"][3]["baseline"] = "baseline.retreival";
+  expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 4, "did you mean 'baseline.retrieval'");
 
   // metrics: features as .npy; identical real and generated sets have FID 0.
   const at::Tensor features = at::randn({40, 6}, at::kDouble);

@@ -36,6 +36,7 @@
 #include <sstream>
 
 #include "interact2ar/autoregressive.h"
+#include "interact2ar/baseline.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
@@ -69,7 +70,8 @@ struct EvaluatorRef {
 
 struct MethodSpec {
   std::string name;
-  std::string type;                 // ground_truth | checkpoint
+  std::string type;                 // ground_truth | checkpoint | baseline
+  nlohmann::json baseline;          // baseline plugin (type "baseline")
   std::string perturbation = "none";  // none | noise | trajectory_noise | swap_trajectories
   double scale = 0.1;
   std::string checkpoint;
@@ -122,17 +124,29 @@ void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std
   }
 }
 
+// Where a generated method's motions come from: a checkpoint (CheckpointSource) or a baseline
+// plugin (BaselineSource).
+struct MotionSource {
+  virtual ~MotionSource() = default;
+  // One motion per prompt, [B, frames, 2, 315] world units.
+  virtual at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) = 0;
+  // Multi-action sequences (schedules[i]: the texts of sequence i, `segment` frames each);
+  // undefined when the method cannot continue a motion.
+  virtual at::Tensor sample_schedule(const std::vector<std::vector<std::string>>& schedules, int64_t segment, int64_t inpaint, uint64_t seed,
+                                     int64_t batch) = 0;
+  nlohmann::json resolved;
+};
+
 // A loaded checkpoint and how it samples.
-struct Sampler {
+struct CheckpointSource : MotionSource {
   TrainedModel model;
   bool autoregressive = false;
   std::unique_ptr<MemoryStrategy> memory;
   int64_t window = 0, steps = 50;
   double guidance = 2.5;
-  nlohmann::json resolved;
 
   // One motion per prompt (autoregressive: one schedule per prompt; whole: batched).
-  at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) {
+  at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) override {
     std::vector<at::Tensor> out;
     if (autoregressive) {
       const AutoregressiveModel m = autoregressive_model(model);
@@ -162,7 +176,8 @@ struct Sampler {
   }
 
   // Multi-action sequences: schedules[i] is the texts of sequence i, `segment` frames each.
-  at::Tensor sample_schedule(const std::vector<std::vector<std::string>>& schedules, int64_t segment, int64_t inpaint, uint64_t seed, int64_t batch) {
+  at::Tensor sample_schedule(const std::vector<std::vector<std::string>>& schedules, int64_t segment, int64_t inpaint, uint64_t seed,
+                             int64_t batch) override {
     std::vector<at::Tensor> out;
     if (autoregressive) {
       const AutoregressiveModel m = autoregressive_model(model);
@@ -206,8 +221,51 @@ struct Sampler {
   }
 };
 
-std::unique_ptr<Sampler> make_sampler(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer) {
-  auto s = std::make_unique<Sampler>();
+// A baseline plugin, prepared with the train split.
+struct BaselineSource : MotionSource {
+  std::unique_ptr<Baseline> baseline;
+  at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t, ProgressBar* bar) override {
+    const at::Tensor x = baseline->generate(prompts, frames, seed);
+    if (x.dim() != 4 || x.size(0) != static_cast<int64_t>(prompts.size()) || x.size(1) != frames || x.size(2) != 2 || x.size(3) != motion::kFeatures) {
+      throw DataError("baseline " + baseline->config().value("type", std::string("?")) + " returned motions of the wrong shape (expected [" +
+                      std::to_string(prompts.size()) + ", " + std::to_string(frames) + ", 2, 315])");
+    }
+    if (bar) bar->advance(static_cast<int64_t>(prompts.size()));
+    return x.to(at::kFloat);
+  }
+  at::Tensor sample_schedule(const std::vector<std::vector<std::string>>& schedules, int64_t segment, int64_t, uint64_t seed, int64_t) override {
+    if (!baseline->can_continue()) return at::Tensor();
+    at::Tensor so_far;
+    for (size_t k = 0; k < schedules.front().size(); ++k) {
+      std::vector<std::string> texts;
+      for (const auto& s : schedules) texts.push_back(s[k]);
+      const uint64_t sk = derive_seed(seed, "segment-" + std::to_string(k));
+      so_far = k == 0 ? sample(texts, segment, sk, 0, nullptr) : at::cat({so_far, baseline->continue_motion(so_far, texts, segment, sk).to(at::kFloat)}, 1);
+    }
+    return so_far;
+  }
+};
+
+std::unique_ptr<MotionSource> make_baseline(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer,
+                                            const data::InterXDataset& ds) {
+  auto s = std::make_unique<BaselineSource>();
+  s->baseline = registry.create_as<Baseline>(m.baseline, pointer + "/baseline");
+  const auto train = ds.splits.find("train");
+  if (train == ds.splits.end()) {
+    ConfigError e("a baseline method needs the dataset's train split (data.splits lacks \"train\")");
+    e.set_pointer(pointer);
+    throw e;
+  }
+  BaselineData data;
+  data.train = &train->second.sequences;
+  data.fps = static_cast<double>(ds.options.target_fps);
+  s->baseline->prepare(data);
+  s->resolved = {{"sampler", "baseline"}, {"baseline", s->baseline->config()}, {"can_continue", s->baseline->can_continue()}};
+  return s;
+}
+
+std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer) {
+  auto s = std::make_unique<CheckpointSource>();
   s->model = load_trained_model(m.checkpoint, registry);
   const nlohmann::json training = s->model.config.value("training", nlohmann::json::object());
   const int64_t trained_window = training.value("window_frames", int64_t{0});
@@ -414,7 +472,7 @@ class EvaluateJob : public Job {
       std::vector<Motions> sets;
       at::Tensor mm_motion;  // [K * S, T, 2, 315]
       at::Tensor transition_motion;
-      std::unique_ptr<Sampler> sampler;
+      std::unique_ptr<MotionSource> sampler;
       if (method.type == "ground_truth") {
         for (int64_t g = 0; g < p_.generated_sets; ++g) {
           at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/ground_truth/set-" + std::to_string(g)));
@@ -423,7 +481,7 @@ class EvaluateJob : public Job {
           sets.push_back(std::move(m));
         }
       } else {
-        sampler = make_sampler(method, registry, pointer);
+        sampler = method.type == "baseline" ? make_baseline(method, registry, pointer, ds) : make_sampler(method, registry, pointer);
         samplers[method.name] = sampler->resolved;
         const int64_t items = p_.generated_sets * N + (p_.multimodality_samples >= 2 ? static_cast<int64_t>(mm_texts.size()) * p_.multimodality_samples : 0);
         ProgressOptions po;
@@ -446,7 +504,7 @@ class EvaluateJob : public Job {
         if (tr_.enabled) {
           transition_motion = sampler->sample_schedule(schedules, tr_.segment_frames, tr_.inpaint_frames,
                                                        derive_seed(context.seed, "evaluate/" + method.name + "/transitions"), p_.sampling_batch);
-          if (method.postprocess) transition_motion = refine(chain, transition_motion, fps);
+          if (transition_motion.defined() && method.postprocess) transition_motion = refine(chain, transition_motion, fps);
         }
       }
       const double generation_seconds = seconds_since(t_method);
@@ -599,11 +657,16 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
   OptionReader r(j, pointer, "method");
   MethodSpec m;
   m.name = r.require<std::string>("name", "the row's name in the tables");
-  m.type = r.choice("type", "checkpoint", {"ground_truth", "checkpoint"}, "where the motions come from");
+  m.type = r.choice("type", "checkpoint", {"ground_truth", "checkpoint", "baseline"},
+                    "where the motions come from: the ground truth, a trained checkpoint, or a baseline plugin");
   if (m.type == "ground_truth") {
     m.perturbation = r.choice("perturbation", m.perturbation, {"none", "noise", "trajectory_noise", "swap_trajectories"},
                               "ground truth as it is, with Gaussian noise (scale x the dataset's std) on the whole representation or on the trajectory (root translation and orientation) only, or with the two people's trajectories swapped");
     m.scale = r.get<double>("scale", m.scale, "noise scale relative to the dataset's per-feature std", Bounds::at_least(0));
+  } else if (m.type == "baseline") {
+    m.baseline = registry.resolve(r.raw("baseline", nullptr, "the baseline plugin and its options"), pointer + "/baseline", PluginKind::kBaseline);
+    r.set_resolved("baseline", m.baseline);
+    m.postprocess = r.get<bool>("postprocess", m.postprocess, "apply the experiment's postprocess chain to this method's samples");
   } else {
     m.checkpoint = r.require<std::string>("checkpoint", "checkpoint.pt of a trained model (interact2ar train)");
     m.sampler = r.choice("sampler", m.sampler, {"auto", "whole", "autoregressive"},

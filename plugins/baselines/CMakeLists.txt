@@ -1,0 +1,2 @@
+# A folder per baseline plugin, each with its README.
+add_subdirectory(retrieval)

@@ -1,0 +1,2 @@
+interact2ar_add_plugin(interact2ar_baseline_retrieval SOURCES retrieval_baseline.cc register.cc)
+add_dependencies(interact2ar_plugins interact2ar_baseline_retrieval)
