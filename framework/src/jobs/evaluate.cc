@@ -54,6 +54,7 @@
 #include "interact2ar/postprocess.h"
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
+#include "train_job.h"
 
 namespace interact2ar {
 
@@ -93,22 +94,11 @@ struct Transitions {
   int64_t sequences = 8, segments = 3, segment_frames = 60, window = 30, inpaint_frames = 10;
 };
 
-struct Motions {
-  at::Tensor motion;  // [N, T, 2, 315] world units
-  at::Tensor valid;   // [N, T] bool
-};
+// Motions of one method: [N, T, 2, 315] world units with their [N, T] valid-frame masks.
+using Motions = PaddedCrops;
 
-// A crop of `frames` of each sequence (random start from `gen`), padded, with its mask.
-Motions crops(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator& gen) {
-  const auto N = static_cast<int64_t>(seqs.size());
-  Motions m{at::zeros({N, frames, 2, motion::kFeatures}), at::zeros({N, frames}, at::kBool)};
-  for (int64_t i = 0; i < N; ++i) {
-    const at::Tensor c = data::random_crop(*seqs[static_cast<size_t>(i)], frames, gen);
-    m.motion[i].narrow(0, 0, c.size(0)).copy_(c.narrow(1, 0, 2));
-    m.valid[i].narrow(0, 0, c.size(0)).fill_(true);
-  }
-  return m;
-}
+// A random crop of `frames` of each sequence, padded, with its mask.
+Motions crops(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator& gen) { return padded_crops(seqs, frames, &gen); }
 
 void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std, at::Generator& gen) {
   if (method.perturbation == "noise" || method.perturbation == "trajectory_noise") {
@@ -614,11 +604,8 @@ class EvaluateJob : public Job {
   // features/<evaluator>/<name>.npy (float32 [N, E]): the same numbers through `interact2ar
   // metrics`, or into another codebase's metric scripts.
   static void write_features(const fs::path& out, const std::string& evaluator, const std::string& name, const at::Tensor& features) {
-    const fs::path file = out / "features" / file_name_slug(evaluator) / (name + ".npy");
-    fs::create_directories(file.parent_path());
-    const fs::path tmp = file.string() + ".tmp";
-    io::write_npy(tmp, io::NpyArray::from_tensor(features.to(at::kFloat).contiguous()));
-    fs::rename(tmp, file);
+    // write_npy writes atomically and creates the folders.
+    io::write_npy(out / "features" / file_name_slug(evaluator) / (name + ".npy"), io::NpyArray::from_tensor(features.to(at::kFloat).contiguous()));
   }
   static at::Tensor refine(const PostprocessChain& chain, const at::Tensor& motions, double fps) {
     if (chain.empty()) return motions;
@@ -696,10 +683,7 @@ JobSpec evaluate_job_spec() {
   spec.description = "evaluate methods (ground truth, perturbed ground truth, trained checkpoints) with trained evaluators; tables like the paper's";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
     const std::string title = experiment.get<std::string>("title", "Evaluation", "heading of table.md");
-    OptionReader d(experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options); its test split is evaluated"), "/data", "data");
-    data::InterXOptions data = data::InterXOptions::read(d);
-    d.finish();
-    experiment.set_resolved("data", d.resolved());
+    const data::InterXOptions data = read_data_section(experiment, "the dataset (data/interx.h options); its test split is evaluated");
 
     const nlohmann::json ev = experiment.raw("evaluators", nlohmann::json::array(), "[{\"name\", \"checkpoint\"}]: trained evaluators (interact2ar train-evaluator)");
     if (!ev.is_array() || ev.empty()) experiment.fail("evaluators", "evaluators must be a non-empty array of {\"name\", \"checkpoint\"}");

@@ -488,14 +488,31 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   return out;
 }
 
-TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root) {
-  TrainSpec spec;
-  nlohmann::json data_json = experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options)");
-  if (!default_data_root.empty() && data_json.is_object() && !data_json.contains("root")) data_json["root"] = default_data_root;
+data::InterXOptions read_data_section(OptionReader& experiment, const std::string& doc, const std::string& default_root) {
+  nlohmann::json data_json = experiment.raw("data", nlohmann::json::object(), doc);
+  if (!default_root.empty() && data_json.is_object() && !data_json.contains("root")) data_json["root"] = default_root;
   OptionReader d(data_json, "/data", "data");
-  spec.data = data::InterXOptions::read(d);
+  data::InterXOptions data = data::InterXOptions::read(d);
   d.finish();
   experiment.set_resolved("data", d.resolved());
+  return data;
+}
+
+PaddedCrops padded_crops(const std::vector<const data::MotionSequence*>& sequences, int64_t frames, at::Generator* generator) {
+  const auto N = static_cast<int64_t>(sequences.size());
+  PaddedCrops out{torch::zeros({N, frames, 2, motion::kFeatures}), torch::zeros({N, frames}, torch::kBool)};
+  for (int64_t i = 0; i < N; ++i) {
+    const data::MotionSequence& s = *sequences[static_cast<size_t>(i)];
+    const torch::Tensor crop = generator ? data::random_crop(s, frames, *generator) : s.motion.narrow(0, 0, std::min(frames, s.motion.size(0)));
+    out.motion[i].narrow(0, 0, crop.size(0)).copy_(crop.narrow(1, 0, 2));
+    out.valid[i].narrow(0, 0, crop.size(0)).fill_(true);
+  }
+  return out;
+}
+
+TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root) {
+  TrainSpec spec;
+  spec.data = read_data_section(experiment, "the dataset (data/interx.h options)", default_data_root);
   OptionReader model(experiment.raw("model", nlohmann::json::object(), "text encoder and denoiser plugins"), "/model", "model");
   spec.text_encoder = model.raw("text_encoder", {{"type", "text_encoder.glove_transformer"}}, "text encoder plugin and its options");
   spec.denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");

@@ -73,21 +73,6 @@ struct EvaluatorTraining {
   }
 };
 
-// Crops (random, or from the start when generator is null) of `frames` frames of sequences,
-// padded, with their valid-frame masks.
-std::pair<torch::Tensor, torch::Tensor> crop_batch(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator* gen) {
-  const auto B = static_cast<int64_t>(seqs.size());
-  torch::Tensor x = torch::zeros({B, frames, 2, 315}), valid = torch::zeros({B, frames}, torch::kBool);
-  for (int64_t b = 0; b < B; ++b) {
-    const data::MotionSequence& s = *seqs[static_cast<size_t>(b)];
-    const torch::Tensor crop = gen ? data::random_crop(s, frames, *gen) : s.motion.narrow(0, 0, std::min(frames, s.motion.size(0)));
-    const int64_t n = crop.size(0);
-    x[b].narrow(0, 0, n).copy_(crop.narrow(1, 0, 2));
-    valid[b].narrow(0, 0, n).fill_(true);
-  }
-  return {x, valid};
-}
-
 void save_evaluator(const fs::path& file, Evaluator& e, torch::optim::AdamW& optimizer, int64_t step, at::Generator& gen,
                     const nlohmann::json& config, double fps, int64_t frames) {
   torch::serialize::OutputArchive archive, net, opt;
@@ -156,8 +141,8 @@ class TrainEvaluatorJob : public Job {
       std::ofstream(log_file, std::ios::trunc);
       std::vector<const data::MotionSequence*> fit;
       for (size_t i = 0; i < train.size() && static_cast<int64_t>(fit.size()) < s_.normalisation_sequences; ++i) fit.push_back(&train[i]);
-      const auto [x, valid] = crop_batch(fit, s_.crop_frames, nullptr);
-      ev->fit_normalisation(x, valid);
+      const PaddedCrops fitted = padded_crops(fit, s_.crop_frames, nullptr);
+      ev->fit_normalisation(fitted.motion, fitted.valid);
     }
     std::vector<std::pair<int64_t, double>> curve = read_loss_curve(log_file, step, "loss");
     std::ofstream log(log_file, std::ios::app);
@@ -181,11 +166,11 @@ class TrainEvaluatorJob : public Job {
         seqs.push_back(&seq);
         action[b] = data::parse_action(seq.id);
       }
-      const auto [x, valid] = crop_batch(seqs, s_.crop_frames, &gen);
+      const PaddedCrops crops = padded_crops(seqs, s_.crop_frames, &gen);
       for (const auto* seq : seqs) {
         texts.push_back(seq->texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq->texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
       }
-      const torch::Tensor m = ev->embed_motion(x, valid), t = ev->embed_text(texts);
+      const torch::Tensor m = ev->embed_motion(crops.motion, crops.valid), t = ev->embed_text(texts);
       torch::Tensor logits = m.matmul(t.t()) / s_.temperature;  // [motion, text]
       if (s_.negatives == "other_actions") {
         const torch::Tensor same = action.unsqueeze(1) == action.unsqueeze(0);
@@ -239,8 +224,8 @@ class TrainEvaluatorJob : public Job {
         seqs.push_back(&s);
         texts.push_back(s.texts.front());
       }
-      const auto [x, valid] = crop_batch(seqs, s_.crop_frames, nullptr);
-      const torch::Tensor m = ev->embed_motion(x, valid), t = ev->embed_text(texts);
+      const PaddedCrops crops = padded_crops(seqs, s_.crop_frames, nullptr);
+      const torch::Tensor m = ev->embed_motion(crops.motion, crops.valid), t = ev->embed_text(texts);
       evaluation::MetricOptions mo;
       mo.seed = derive_seed(context.seed, "train_evaluator/test");
       const evaluation::DistributionMetrics metrics = evaluation::distribution_metrics({m}, {t}, torch::Tensor(), torch::Tensor(), mo);
@@ -300,10 +285,7 @@ JobSpec train_evaluator_job_spec() {
   spec.name = "train_evaluator";
   spec.description = "train an evaluator plugin contrastively (text vs motion) on an Inter-X-layout dataset";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
-    OptionReader d(experiment.raw("data", nlohmann::json::object(), "the dataset (data/interx.h options)"), "/data", "data");
-    data::InterXOptions data = data::InterXOptions::read(d);
-    d.finish();
-    experiment.set_resolved("data", d.resolved());
+    const data::InterXOptions data = read_data_section(experiment, "the dataset (data/interx.h options)");
     nlohmann::json evaluator = experiment.raw("evaluator", {{"type", "evaluator.positions_full"}}, "evaluator plugin and its options");
     evaluator = registry.resolve(evaluator, "/evaluator", PluginKind::kEvaluator);
     experiment.set_resolved("evaluator", evaluator);

@@ -60,6 +60,18 @@ struct TrainSpec {
 // `default_data_root`: used when "data" has no "root" (a job that writes its own dataset).
 TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root = "");
 
+// The experiment's "data" section (strict), its resolved value recorded. `default_root`: used when
+// it has no "root" (a job that writes its own dataset). Shared by every job that reads a dataset.
+data::InterXOptions read_data_section(OptionReader& experiment, const std::string& doc, const std::string& default_root = "");
+
+// Padded crops of `frames` frames of each sequence (first two people) with their valid-frame
+// masks: motion [N, frames, 2, 315], valid [N, frames] (a prefix per row). A random start drawn
+// from `generator`, or the first frames when it is null.
+struct PaddedCrops {
+  at::Tensor motion, valid;
+};
+PaddedCrops padded_crops(const std::vector<const data::MotionSequence*>& sequences, int64_t frames, at::Generator* generator);
+
 // A log-scale loss curve (step, loss) as a PNG, written to a temporary file and renamed; nothing
 // for fewer than two points. Shared by the training jobs.
 void plot_losses(const std::filesystem::path& file, const std::vector<std::pair<int64_t, double>>& points);

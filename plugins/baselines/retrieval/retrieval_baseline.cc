@@ -39,6 +39,9 @@ void RetrievalBaseline::prepare(const BaselineData& data) {
   words_.clear();
   for (const auto& s : *train_) {
     if (s.motion.size(1) < 2) throw DataError("baseline.retrieval: sequence " + s.id + " has fewer than 2 people");
+    std::vector<std::set<std::string>> descriptions;
+    for (const std::string& d : s.texts) descriptions.push_back(word_set(d));
+    words_.push_back(std::move(descriptions));
   }
 }
 
@@ -49,7 +52,7 @@ size_t RetrievalBaseline::retrieve(const std::string& text, uint64_t seed) const
   std::vector<size_t> ties;
   for (size_t i = 0; i < train_->size(); ++i) {
     double score = 0;
-    for (const std::string& d : (*train_)[i].texts) score = std::max(score, jaccard(query, word_set(d)));
+    for (const auto& d : words_[i]) score = std::max(score, jaccard(query, d));
     if (score > best + 1e-12) {
       best = score;
       ties = {i};

@@ -36,7 +36,7 @@ class RetrievalBaseline : public Baseline {
   at::Tensor crop(size_t index, int64_t frames, uint64_t seed) const;
   Options options_;
   const std::vector<data::MotionSequence>* train_ = nullptr;
-  std::vector<std::set<std::string>> words_;  // every word of every description, per sequence
+  std::vector<std::vector<std::set<std::string>>> words_;  // per sequence, the word set of each description (tokenised once, in prepare)
 };
 
 }  // namespace interact2ar::plugins
