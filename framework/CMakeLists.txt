@@ -43,6 +43,7 @@ add_library(interact2ar_framework SHARED
   src/io/npy.cc
   src/motion/bvh.cc
   src/motion/exporters.cc
+  src/motion/ground_frame.cc
   src/motion/kinematics.cc
   src/motion/motion_file.cc
   src/motion/quality.cc

@@ -7,6 +7,7 @@
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
+#include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/motion/exporters.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/motion_file.h"
@@ -42,11 +43,19 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
   at::manual_seed(options.seed);
   const auto B = static_cast<int64_t>(prompts.size());
   at::Tensor known_normalised;
+  motion::GroundFrame frame;
   if (known.defined()) {
     if (known.dim() != 4 || known.size(0) != B || known.size(1) >= options.frames || known.size(2) != 2 || known.size(3) != 315) {
       throw DataError("sample_motions_for_prompts: known frames must be [" + std::to_string(B) + ", K < " + std::to_string(options.frames) + ", 2, 315]");
     }
-    known_normalised = (known.to(at::kFloat) - model.mean) / model.std;
+    at::Tensor k = known.to(at::kFloat);
+    if (model.canonical_crops) {
+      // Trained on crops in the ground frame of their first frame: continue in that of the first
+      // known frame, and turn the result back.
+      frame = motion::ground_frame_of(k.select(1, 0));
+      k = motion::to_ground_frame(k, frame);
+    }
+    known_normalised = (k - model.mean) / model.std;
   }
   const at::Tensor condition = model.text->encode(prompts).pooled.to(at::kFloat);  // [B, C]
   const diffusion::CosineSchedule schedule;
@@ -66,7 +75,9 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
   }
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
   const at::Tensor x = diffusion::ddim_sample(schedule, call, {B, options.frames, 2, 315}, o, gen);
-  return (x * model.std + model.mean).to(at::kFloat).contiguous();
+  at::Tensor world = (x * model.std + model.mean).to(at::kFloat);
+  if (frame.yaw.defined()) world = motion::from_ground_frame(world, frame);
+  return world.contiguous();
 }
 
 double min_right_wrist_distance(const at::Tensor& motion) {

@@ -26,6 +26,9 @@ struct INTERACT2AR_API TrainedModel {
   std::unique_ptr<Denoiser> denoiser;
   at::Tensor mean, std;    // [315] normalisation of the representation
   double fps = 30.0;       // the frame rate it was trained at
+  // Trained on crops in the ground frame of their first frame, windows in that of the frame
+  // before them (motion/ground_frame.h): sampling must feed memory and known frames the same way.
+  bool canonical_crops = false;
   int64_t step = 0;
   nlohmann::json config;   // the resolved experiment configuration
 };

@@ -22,6 +22,7 @@
 #include <csignal>
 #include <fstream>
 #include <thread>
+#include <tuple>
 
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
@@ -34,6 +35,8 @@
 #include "train_job.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/ground_frame.h"
+#include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/progress.h"
@@ -62,6 +65,11 @@ TrainSettings TrainSettings::read(OptionReader& r) {
                                      "batch slices computed at once, one torch thread each (1: the whole batch on every thread)", Bounds::in_range(1, 64));
   s.normalise_rotations = r.get<bool>("normalise_rotations", s.normalise_rotations,
                                       "normalise the 6D rotation parts with the dataset's mean and std (false: only the translation)");
+  s.canonical_crops = r.get<bool>("canonical_crops", s.canonical_crops,
+                                  "express each crop in the ground frame of P1's first frame (a window: of P1's frame before it)");
+  s.closest_approach_crops = r.get<double>("closest_approach_crops", s.closest_approach_crops,
+                                         "probability that a crop holds the frame where the two people come closest (else uniform)",
+                                         Bounds::in_range(0, 1));
   s.window_frames = r.get<int64_t>("window_frames", s.window_frames,
                                    "autoregressive training: frames per window, with memory of the frames before it (0: off, whole crops)",
                                    Bounds::at_least(0));
@@ -69,11 +77,78 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.memory_dropout = r.get<double>("memory_dropout", s.memory_dropout,
                                    "probability of masking a sample's whole memory (the model also learns to start without one)",
                                    Bounds::in_range(0, 1));
+  if (s.window_frames > 0 && s.closest_approach_crops > 0) {
+    r.fail("closest_approach_crops", "applies to whole crops only (window_frames 0): windows start uniformly so memory sees every history");
+  }
   if (s.window_frames == 1) r.fail("window_frames", "window_frames must be 0 (off) or >= 2 (the velocity terms need two frames)");
   return s;
 }
 
 namespace {
+
+// The first two people of a sequence, in the ground frame a window starting at `start` is trained
+// in (P1's frame before the window; the window's own first frame when it starts the sequence),
+// or as stored when `canonical` is off. [L, 2, 315].
+torch::Tensor window_world(const data::MotionSequence& seq, int64_t start, bool canonical) {
+  const torch::Tensor people = seq.motion.narrow(1, 0, 2);
+  if (!canonical) return people;
+  const int64_t reference = std::max<int64_t>(start - 1, 0);
+  return motion::to_ground_frame(people.unsqueeze(0), motion::ground_frame_of(people.narrow(0, reference, 1))).squeeze(0);
+}
+
+// Mean and std [315] of the representation as training sees it with canonical crops: crops of
+// `frames` frames (windows, when `windows`) every `frames / 4` frames of every sequence, each in
+// its ground frame. The dataset's own statistics are over the stored frame, where positions and
+// headings spread over the whole room.
+std::pair<torch::Tensor, torch::Tensor> ground_frame_statistics(const std::vector<data::MotionSequence>& train, int64_t frames,
+                                                                bool windows) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor sum = torch::zeros({motion::kFeatures}, torch::kDouble), sum_sq = sum.clone();
+  int64_t count = 0;
+  const int64_t stride = std::max<int64_t>(1, frames / 4);
+  for (const auto& seq : train) {
+    const int64_t L = seq.motion.size(0);
+    for (int64_t start = 0; start == 0 || start + frames <= L; start += stride) {
+      const int64_t n = std::min(frames, L - start);
+      torch::Tensor crop;
+      if (windows) {
+        crop = window_world(seq, start, true).narrow(0, start, n);
+      } else {
+        crop = seq.motion.narrow(1, 0, 2).narrow(0, start, n);
+        crop = motion::to_ground_frame(crop.unsqueeze(0), motion::ground_frame_of(crop.narrow(0, 0, 1))).squeeze(0);
+      }
+      const torch::Tensor rows = crop.reshape({-1, motion::kFeatures}).to(torch::kDouble);
+      sum += rows.sum(0);
+      sum_sq += rows.square().sum(0);
+      count += rows.size(0);
+    }
+  }
+  const torch::Tensor mean = sum / static_cast<double>(count);
+  const torch::Tensor var = (sum_sq / static_cast<double>(count) - mean.square()).clamp_min(0) *
+                            (static_cast<double>(count) / std::max<double>(1.0, static_cast<double>(count - 1)));
+  return {mean.to(torch::kFloat), var.sqrt().clamp_min(1e-4).to(torch::kFloat)};
+}
+
+// Per sequence, the frame where its first two people come closest: the smallest distance between
+// any joint of one and any joint of the other.
+std::vector<int64_t> closest_approach_frames(const std::vector<data::MotionSequence>& sequences) {
+  torch::NoGradGuard no_grad;
+  std::vector<int64_t> out;
+  out.reserve(sequences.size());
+  for (const auto& seq : sequences) {
+    const torch::Tensor p = motion::forward_kinematics(seq.motion.narrow(1, 0, 2)).positions;  // [T, 2, 55, 3]
+    const torch::Tensor d = torch::cdist(p.select(1, 0), p.select(1, 1));                      // [T, 55, 55]
+    out.push_back(d.flatten(1).amin(1).argmin().item<int64_t>());
+  }
+  return out;
+}
+
+// A crop start in [0, L - T] whose crop holds `frame`, uniformly.
+int64_t start_holding(int64_t frame, int64_t L, int64_t T, at::Generator& gen) {
+  if (L <= T) return 0;
+  const int64_t lo = std::max<int64_t>(0, frame - T + 1), hi = std::min(frame, L - T);
+  return lo + torch::randint(0, hi - lo + 1, {1}, gen, torch::kLong).item<int64_t>();
+}
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted = true; }
@@ -164,7 +239,10 @@ class TrainJob : public Job {
       e.set_file(data_.root);
       throw e;
     }
-    torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat).clamp_min(1e-2);
+    torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat);
+    if (s_.canonical_crops) std::tie(mean, std) = ground_frame_statistics(train, s_.window_frames > 0 ? s_.window_frames : s_.crop_frames,
+                                                                           s_.window_frames > 0);
+    std = std.clamp_min(1e-2);
     if (!s_.normalise_rotations) {
       const int64_t rotations = motion::kFeatures - motion::kTranslationSize;
       mean.narrow(0, motion::kTranslationSize, rotations).zero_();
@@ -216,6 +294,7 @@ class TrainJob : public Job {
     std::unique_ptr<MemoryStrategy> memory;
     if (autoregressive) memory = context.registry->create_as<MemoryStrategy>(s_.memory, "/training/memory");
     const int64_t M = autoregressive ? memory->size() : 0;
+    const std::vector<int64_t> closest = s_.closest_approach_crops > 0 ? closest_approach_frames(train) : std::vector<int64_t>();
     while (step < s_.steps) {
       const auto B = s_.batch_size, T = autoregressive ? s_.window_frames : s_.crop_frames;
       // Batch: sequences, crops (or windows and their memory) and texts, all from the job's own
@@ -237,15 +316,23 @@ class TrainJob : public Job {
         const data::MotionSequence& seq = train[static_cast<size_t>(pick[b].item<int64_t>())];
         if (!autoregressive) {
           int64_t start = 0;
-          const torch::Tensor crop = data::random_crop(seq, T, gen, &start);
+          torch::Tensor crop;
+          if (s_.closest_approach_crops > 0 && torch::rand({1}, gen).item<double>() < s_.closest_approach_crops) {
+            const int64_t L = seq.motion.size(0);
+            start = start_holding(closest[static_cast<size_t>(pick[b].item<int64_t>())], L, T, gen);
+            crop = seq.motion.narrow(0, start, std::min(T, L));
+          } else {
+            crop = data::random_crop(seq, T, gen, &start);
+          }
+          if (s_.canonical_crops) crop = motion::to_ground_frame(crop.unsqueeze(0), motion::ground_frame_of(crop.narrow(0, 0, 1))).squeeze(0);
           const int64_t n = crop.size(0);
           x0[b].narrow(0, 0, n).copy_((crop.narrow(1, 0, 2) - mean) / std);
           valid[b].narrow(0, 0, n).fill_(true);
         } else {
           // A window at a uniformly random start (0 included: the first window has no memory).
-          const torch::Tensor full = (seq.motion.narrow(1, 0, 2) - mean) / std;  // [L, 2, D]
-          const int64_t L = full.size(0);
+          const int64_t L = seq.motion.size(0);
           const int64_t start = torch::randint(0, std::max<int64_t>(1, L - T + 1), {1}, gen, torch::kLong).item<int64_t>();
+          const torch::Tensor full = (window_world(seq, start, s_.canonical_crops) - mean) / std;  // [L, 2, D]
           const int64_t n = std::min(T, L - start);
           x0[b].narrow(0, 0, n).copy_(full.narrow(0, start, n));
           valid[b].narrow(0, 0, n).fill_(true);
@@ -454,6 +541,9 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
   if (!out.config.is_object() || !out.config.contains("model")) throw IoError("checkpoint has no model configuration", file.string());
   const nlohmann::json& model = out.config.at("model");
+  // Trained before canonical crops existed (no key): in the stored frame.
+  const nlohmann::json training = out.config.value("training", nlohmann::json::object());
+  out.canonical_crops = training.is_object() && training.value("canonical_crops", false);
   out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
   out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
   try {

@@ -32,6 +32,14 @@ struct TrainSettings {
   // Normalise the 6D rotation parts with the dataset's statistics too (else only the root
   // translation is; 6D values already lie in [-1, 1]). See the README for the measurement.
   bool normalise_rotations = true;
+  // Express each crop in the ground frame of P1's first frame, each window in that of P1's last
+  // frame before it (motion/ground_frame.h), and fit the normalisation on crops so expressed.
+  // Checkpoints without this key in their configuration were trained without it (false).
+  bool canonical_crops = true;
+  // Probability that a whole-sequence crop is drawn among those holding the frame where the two
+  // people come closest (any joint to any joint), rather than among all: in clips with a long
+  // lead-in (a walk up to the partner) most uniform crops miss the moment of contact.
+  double closest_approach_crops = 0.0;
   // Slices of the batch computed at once, each on one torch thread. On this 2-core machine two
   // slices train the small model a little faster than one batch on two intra-op threads (2.9
   // against 2.7 steps/s: its kernels are too small to split well). Dropout then draws from the shared generator in
