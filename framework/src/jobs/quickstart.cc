@@ -106,7 +106,8 @@ class QuickstartJob : public Job {
     bool up_to_date = false;
     if (fs::exists(synth_json, ec)) {
       const nlohmann::json existing = nlohmann::json::parse(std::ifstream(synth_json), nullptr, false);
-      up_to_date = existing.is_object() && existing.contains("options") && existing["options"] == dataset_.to_json();
+      up_to_date = existing.is_object() && existing.contains("options") && existing["options"] == dataset_.to_json() &&
+                   existing.value("generator_version", 1) == synth::kSynthGeneratorVersion;
     }
     if (up_to_date) {
       log_info("quickstart: dataset ", dataset_.out.string(), " is up to date");

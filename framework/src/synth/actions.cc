@@ -1287,12 +1287,18 @@ SynthSequence choreograph_once(const Rig& rig, int64_t action, uint64_t seed, do
   const size_t ordinal = static_cast<size_t>(s.integer(0, 2));
   const size_t n1 = static_cast<size_t>(s.integer(0, static_cast<int>(neutral.size()) - 1));
   const size_t n2 = (n1 + 1 + static_cast<size_t>(s.integer(0, static_cast<int>(neutral.size()) - 2))) % neutral.size();
+  // A symmetric subject ("{a} and {b} shake hands") is often written collectively, as Inter-X's
+  // annotators do: "two people shake hands". Drawn after the motion, so motions do not change.
+  const std::vector<std::string> collective = {"two people", "the two people", "both people"};
   for (size_t k = 0; k < 3; ++k) {
     std::map<std::string, std::string> w = s.words;
     const auto& names = k == ordinal ? std::pair<std::string, std::string>{first, second} : neutral[k == 0 || (k == 1 && ordinal == 0) ? n1 : n2];
     w["a"] = names.first;
     w["b"] = names.second;
-    out.texts.push_back(fill(s.templates.at(order[k]), w));
+    std::string text = s.templates.at(order[k]);
+    const std::string pair = "{a} and {b} ";
+    if (k != ordinal && text.rfind(pair, 0) == 0 && s.chance(0.5)) text = s.pick(collective) + " " + text.substr(pair.size());
+    out.texts.push_back(fill(text, w));
   }
   s.params["actor"] = actor_first ? "P1" : "P2";
   s.params["side"] = side_word(s.side);

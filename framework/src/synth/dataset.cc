@@ -258,7 +258,7 @@ SynthDatasetReport write_synthetic_interx(const SynthDatasetOptions& o) {
   }
   report.retries = retries.load();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_json_atomic(o.out / "synth.json", {{"options", o.to_json()}, {"report", report.to_json()}});
+  write_json_atomic(o.out / "synth.json", {{"generator_version", kSynthGeneratorVersion}, {"options", o.to_json()}, {"report", report.to_json()}});
   return report;
 }
 

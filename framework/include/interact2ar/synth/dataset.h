@@ -26,6 +26,11 @@
 
 namespace interact2ar::synth {
 
+// Recorded in synth.json: the same options make the same data only with the same generator.
+// Bumped whenever a change to the choreographies or texts changes what they make (2: symmetric
+// subjects sometimes written "two people").
+inline constexpr int kSynthGeneratorVersion = 2;
+
 struct INTERACT2AR_API SynthDatasetOptions {
   std::filesystem::path out;
   std::string preset = "quickstart";  // "quickstart" (1,500 sequences) | "interx" (11,388) | "custom"
