@@ -20,4 +20,26 @@ fi
 "$exe" generate --checkpoint "$ckpt" --prompt "two people hug" --frames 150 --disturbances experiments/scenarios/disturbance.json \
   --seed 0 --out runs/scenarios/disturbance
 "$exe" generate --checkpoint "$ckpt" --scene experiments/scenarios/four_people.json --seed 0 --out runs/scenarios/four_people
+# The seam check of issue 6 on this trained small model: 150 frames of a handshake, four samples,
+# raw windows and seam-blended ones (generate's default). Blended, every sample's velocity jump at
+# window starts must be within 1.25x, and on the 3 frames after them within 1.5x, of the jump
+# inside windows; the raw figures are printed for comparison.
+"$exe" generate --checkpoint "$ckpt" --prompt "two people shake hands" --frames 150 --num-samples 4 --seed 1 --no-render \
+  --seam-blend 0 --out runs/scenarios/seams_raw
+"$exe" generate --checkpoint "$ckpt" --prompt "two people shake hands" --frames 150 --num-samples 4 --seed 1 --no-render \
+  --out runs/scenarios/seams_blended
+python3 - <<'PY'
+import json, sys
+ok = True
+for name in ("seams_raw", "seams_blended", "composition"):
+    summary = json.load(open(f"runs/scenarios/{name}/generate.json"))
+    for k, sample in enumerate(summary["samples"]):
+        s = sample["seams"]
+        print(f"{name} sample {k}: seams {s['boundary_mean_m']:.4f} m, after {s['after_mean_m']:.4f} m, inside {s['inside_mean_m']:.4f} m "
+              f"(ratio {s['ratio']:.2f}, after {s['after_ratio']:.2f})")
+        if name != "seams_raw" and (s["ratio"] > 1.25 or s["after_ratio"] > 1.5):
+            print(f"  FAIL: {name} sample {k} has seams rougher than inside its windows", file=sys.stderr)
+            ok = False
+sys.exit(0 if ok else 1)
+PY
 echo "renders: runs/scenarios/{composition,disturbance,four_people}/sample-0/render.mp4 (and sheet.png)"

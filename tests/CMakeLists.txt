@@ -60,6 +60,7 @@ interact2ar_add_test(cli_tests
     SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     USER_PLUGIN_DIR="${INTERACT2AR_USER_PLUGIN_DIR}"
     BAD_PLUGIN_DIR="${INTERACT2AR_BAD_PLUGIN_DIR}"
+    PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}"
     CXX_COMPILER="${CMAKE_CXX_COMPILER}"
     FRAMEWORK_INCLUDE="${PROJECT_SOURCE_DIR}/framework/include"
     TORCH_INCLUDES="${INTERACT2AR_TORCH_INCLUDE_FLAGS}"
@@ -81,6 +82,7 @@ interact2ar_add_test(motion_tests
     motion/kinematics_test.cc
     motion/export_test.cc
     motion/quality_test.cc
+    motion/ground_frame_test.cc
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
 
 interact2ar_add_test(render_tests SOURCES render/render_test.cc)

@@ -36,7 +36,7 @@ namespace fs = std::filesystem;
 
 int generate_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg, scene_arg;
-  int64_t frames = 120, samples = 1, seed = 0, steps = 0, window = 0;
+  int64_t frames = 120, samples = 1, seed = 0, steps = 0, window = 0, seam_blend = 8;
   double guidance = 2.5;
   bool no_render = false;
   std::string postprocess;
@@ -51,6 +51,8 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       ("steps", po::value<int64_t>(&steps), "DDIM steps (default 50; 10 per window when autoregressive)")
       ("memory", po::value<std::string>(&memory_arg), "autoregressive: memory plugin id or JSON (default: the checkpoint's, when trained in windows)")
       ("window", po::value<int64_t>(&window), "autoregressive: frames per window (default: the checkpoint's window_frames, else 30)")
+      ("seam-blend", po::value<int64_t>(&seam_blend)->default_value(seam_blend),
+       "autoregressive: frames over which each window's jump from the history fades out (0: raw windows)")
       ("schedule", po::value<std::string>(&schedule_arg), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
       ("disturbances", po::value<std::string>(&disturbances_arg), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
       ("scene", po::value<std::string>(&scene_arg), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
@@ -58,7 +60,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       ("no-render", po::bool_switch(&no_render), "skip the mp4 and png renders")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --memory M --window N --disturbances E --postprocess P]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --memory M --window N --seam-blend B --disturbances E --postprocess P]",
                      args, options, {}, vm)) {
     return 0;
   }
@@ -66,6 +68,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   if (samples < 1 || samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(samples));
   if (vm.count("steps") && (steps < 1 || steps > 1000)) throw UsageError("generate: --steps must be 1..1000, got " + std::to_string(steps));
   if (vm.count("window") && window < 1) throw UsageError("generate: --window must be >= 1, got " + std::to_string(window));
+  if (seam_blend < 0) throw UsageError("generate: --seam-blend must be >= 0, got " + std::to_string(seam_blend));
   if (seed < 0) throw UsageError("generate: --seed must be >= 0");
   if (static_cast<int>(!prompt.empty()) + static_cast<int>(!schedule_arg.empty()) + static_cast<int>(!scene_arg.empty()) != 1) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
@@ -119,6 +122,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     AutoregressiveOptions o;
     o.window_frames = window;
     o.steps = steps;
+    o.seam_blend_frames = seam_blend;
     o.guidance = guidance;
     o.samples = samples;
     o.seed = static_cast<uint64_t>(seed);
@@ -129,7 +133,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     };
     x = scene ? sample_four_person_scene(autoregressive_model(model), *memory, *scene, o, hooks)
               : sample_autoregressive(autoregressive_model(model), *memory, schedule, events, o, hooks);
-    summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", window}, {"windows", windows}};
+    summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", window}, {"seam_blend_frames", seam_blend}, {"windows", windows}};
     nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
     for (const auto& segment : schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});
     if (scene) {

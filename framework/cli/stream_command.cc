@@ -108,7 +108,7 @@ void emit(const nlohmann::json& line) {
 
 int stream_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
-  int64_t frames = 300, window = 0, steps = 10, seed = 0;
+  int64_t frames = 300, window = 0, steps = 10, seed = 0, seam_blend = 8;
   double guidance = 2.5;
   po::options_description options("stream options");
   options.add_options()
@@ -118,19 +118,22 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       ("window", po::value<int64_t>(&window), "frames per window (default: the checkpoint's window_frames, else 30)")
       ("memory", po::value<std::string>(&memory_arg), "memory plugin id or JSON (default: the checkpoint's, else memory.none)")
       ("steps", po::value<int64_t>(&steps)->default_value(steps), "DDIM steps per window")
+      ("seam-blend", po::value<int64_t>(&seam_blend)->default_value(seam_blend),
+       "frames over which each window's jump from the history fades out (0: raw windows)")
       ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale")
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
       ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
   po::variables_map vm;
-  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --emit joints|motion|none --out-dir DIR]",
+  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --seam-blend B --emit joints|motion|none --out-dir DIR]",
                      args, options, {}, vm)) {
     return 0;
   }
   if (frames < 1) throw UsageError("stream: --frames must be >= 1, got " + std::to_string(frames));
   if (vm.count("window") && window < 1) throw UsageError("stream: --window must be >= 1, got " + std::to_string(window));
   if (steps < 1 || steps > 1000) throw UsageError("stream: --steps must be 1..1000, got " + std::to_string(steps));
+  if (seam_blend < 0) throw UsageError("stream: --seam-blend must be >= 0, got " + std::to_string(seam_blend));
   if (emit_kind != "joints" && emit_kind != "motion" && emit_kind != "none") {
     throw UsageError("stream: --emit must be joints, motion or none, got " + emit_kind);
   }
@@ -151,6 +154,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   AutoregressiveOptions o;
   o.window_frames = window;
   o.steps = steps;
+  o.seam_blend_frames = seam_blend;
   o.guidance = guidance;
   o.samples = 1;
   o.seed = static_cast<uint64_t>(seed);
@@ -248,7 +252,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   log_info("stream: ", latencies.size(), " windows, ", x.size(1), " frames in ", seconds, " s; latency per window mean ", mean, " s, max ",
            worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, ")");
   emit({{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
-        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", window},
+        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", window}, {"seam_blend_frames", seam_blend},
         {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}});
   return 0;
 }

@@ -10,6 +10,7 @@
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
@@ -72,6 +73,29 @@ void apply_disturbance(at::Tensor& history, const DisturbanceEvent& event) {
   r.select(-1, 2).add_(event.dz);
 }
 
+at::Tensor blend_seam(const at::Tensor& history, const at::Tensor& window, int64_t blend_frames) {
+  if (blend_frames < 1 || history.size(1) < 2 || window.size(1) < 1) return window;
+  const int64_t H = history.size(1), n = window.size(1), k = std::min(blend_frames, n);
+  const at::Tensor last = history.select(1, H - 1), velocity = last - history.select(1, H - 2);  // [K, P, D]
+  // The offset of the window's first frame from the history's continuation, and of its first
+  // velocity from the history's last (0 for a one-frame window).
+  const at::Tensor d_position = (last + velocity - window.select(1, 0)).unsqueeze(1);  // [K, 1, P, D]
+  const at::Tensor d_velocity = (n >= 2 ? velocity - (window.select(1, 1) - window.select(1, 0)) : at::zeros_like(velocity)).unsqueeze(1);
+  // Cubic Hermite fade over k frames: offset and velocity offset at frame 0, both 0 at frame k,
+  // so position and velocity are continuous at the seam and where the blend ends.
+  const at::Tensor u = at::arange(k, window.options()).div(static_cast<double>(k)).view({1, k, 1, 1});
+  const at::Tensor h00 = 2 * u.pow(3) - 3 * u.square() + 1, h10 = u.pow(3) - 2 * u.square() + u;
+  at::Tensor out = window.clone();
+  at::Tensor head = out.narrow(1, 0, k);
+  head.add_(d_position * h00 + d_velocity * (h10 * static_cast<double>(k)));
+  // Blended 6D values are put back on the rotation manifold before anyone reads them.
+  const int64_t rotations = motion::kFeatures - motion::kRootOffset;
+  at::Tensor r6 = head.narrow(-1, motion::kRootOffset, rotations);
+  const at::Tensor blocks = r6.reshape({r6.size(0), r6.size(1), r6.size(2), rotations / 6, 6});
+  r6.copy_(motion::matrix_to_rot6d(motion::rot6d_to_matrix(blocks)).reshape(r6.sizes()));
+  return out;
+}
+
 at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryStrategy& memory, std::vector<PromptSegment> schedule,
                                  std::vector<DisturbanceEvent> events, const AutoregressiveOptions& options,
                                  const AutoregressiveHooks& hooks) {
@@ -125,7 +149,15 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
       cached_text = segment.text;
     }
 
-    const at::Tensor normalised = (history - mean) / std;
+    // A model trained on windows in the ground frame of the frame before them sees its memory,
+    // and makes its window, in the frame of the last frame made so far (motion/ground_frame.h).
+    motion::GroundFrame frame;
+    at::Tensor seen = history;
+    if (model.canonical_crops && history.size(1) > 0) {
+      frame = motion::ground_frame_of(history.select(1, history.size(1) - 1));
+      seen = motion::to_ground_frame(history, frame);
+    }
+    const at::Tensor normalised = (seen - mean) / std;
     const MemorySelection selected = memory.select(normalised, at::full({K}, offset + start, at::kLong));
     const int64_t M = selected.frames.defined() ? selected.frames.size(1) : 0;
     const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
@@ -142,7 +174,9 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
       }
       return model.denoiser->forward(in).to(at::kFloat);
     };
-    const at::Tensor window = diffusion::ddim_sample(diffusion_schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
+    at::Tensor window = diffusion::ddim_sample(diffusion_schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
+    if (frame.yaw.defined()) window = motion::from_ground_frame(window, frame);
+    window = blend_seam(history, window, options.seam_blend_frames);
     output = at::cat({output, window}, 1);
     history = at::cat({history, window}, 1);
 
@@ -207,29 +241,36 @@ FourPersonScene read_four_person_scene(const nlohmann::json& j, const std::strin
 }
 
 nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames) {
+  constexpr int64_t kAfter = 3;  // frames after a seam reported on their own
   const int64_t T = motion.size(0);
-  if (T < 3 || window_frames < 1) return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"boundaries", 0}};
+  if (T < 3 || window_frames < 1) {
+    return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"after_mean_m", 0.0}, {"after_ratio", 0.0}, {"boundaries", 0}};
+  }
   const at::Tensor p = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
   const at::Tensor jump = (p.narrow(0, 2, T - 2) - 2 * p.narrow(0, 1, T - 2) + p.narrow(0, 0, T - 2)).norm(2, -1).mean({1, 2});  // [T-2], frame t = i + 2
-  std::vector<bool> is_boundary(static_cast<size_t>(T - 2), false);
+  enum Kind { kInside, kSeam, kAfterSeam };
+  std::vector<Kind> kind(static_cast<size_t>(T - 2), kInside);
   int64_t boundaries = 0;
   for (int64_t b = window_frames; b < T; b += window_frames) {
-    if (b >= 2) {
-      is_boundary[static_cast<size_t>(b - 2)] = true;
-      ++boundaries;
+    if (b < 2) continue;
+    kind[static_cast<size_t>(b - 2)] = kSeam;
+    ++boundaries;
+    for (int64_t a = b + 1; a <= b + kAfter && a < T; ++a) {
+      if (kind[static_cast<size_t>(a - 2)] == kInside) kind[static_cast<size_t>(a - 2)] = kAfterSeam;
     }
   }
   const auto J = jump.accessor<double, 1>();
-  double on = 0, off = 0;
-  int64_t n_off = 0;
+  double sum[3] = {0, 0, 0};
+  int64_t count[3] = {0, 0, 0};
   for (int64_t i = 0; i < T - 2; ++i) {
-    if (is_boundary[static_cast<size_t>(i)]) on += J[i];
-    else { off += J[i]; ++n_off; }
+    sum[kind[static_cast<size_t>(i)]] += J[i];
+    ++count[kind[static_cast<size_t>(i)]];
   }
-  const double boundary_mean = boundaries > 0 ? on / static_cast<double>(boundaries) : 0.0;
-  const double inside_mean = n_off > 0 ? off / static_cast<double>(n_off) : 0.0;
-  return {{"boundary_mean_m", boundary_mean}, {"inside_mean_m", inside_mean},
-          {"ratio", inside_mean > 0 ? boundary_mean / inside_mean : 0.0}, {"boundaries", boundaries}};
+  auto mean = [&](Kind k) { return count[k] > 0 ? sum[k] / static_cast<double>(count[k]) : 0.0; };
+  const double inside = mean(kInside);
+  auto ratio = [&](Kind k) { return inside > 0 ? mean(k) / inside : 0.0; };
+  return {{"boundary_mean_m", mean(kSeam)}, {"inside_mean_m", inside}, {"ratio", ratio(kSeam)},
+          {"after_mean_m", mean(kAfterSeam)}, {"after_ratio", ratio(kAfterSeam)}, {"boundaries", boundaries}};
 }
 
 AutoregressiveModel autoregressive_model(TrainedModel& model) {
@@ -239,6 +280,7 @@ AutoregressiveModel autoregressive_model(TrainedModel& model) {
   m.encode = [text](const std::string& prompt) { return text->encode({prompt}).pooled; };
   m.mean = model.mean;
   m.std = model.std;
+  m.canonical_crops = model.canonical_crops;
   return m;
 }
 

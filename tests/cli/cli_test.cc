@@ -7,9 +7,11 @@
 #include <sstream>
 
 #include "../framework/test_util.h"
+#include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
+#include "interact2ar/plugin_registry.h"
 #include <ATen/ATen.h>
 
 namespace interact2ar {
@@ -476,6 +478,63 @@ TEST(Cli, TrainInParallelShardsMatchesTheWholeBatch) {
   EXPECT_EQ(again.dump(), two.dump());
 }
 
+// Crops around the closest approach train, and the fitted normalisation follows the ground frame:
+// its root translation spreads less than the stored frame's (where people stand all over the room).
+TEST(Cli, TrainWithClosestApproachCropsInTheGroundFrame) {
+  TinyTraining t;
+  const CliResult r = run_cli({"train", t.experiment, "--output-dir", t.out("closest"), "--set", "training.closest_approach_crops=1", "--set",
+                               "training.steps=2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(read_json_file(t.out("closest") + "/config.resolved.json").at("training").at("closest_approach_crops"), 1.0);
+  const CliResult stored = run_cli({"train", t.experiment, "--output-dir", t.out("stored"), "--set", "training.canonical_crops=false", "--set",
+                                    "training.steps=2"});
+  ASSERT_EQ(stored.code, 0) << stored.err;
+  PluginRegistry registry;
+  registry.load_directory(PLUGIN_DIR);
+  const TrainedModel ground = load_trained_model(t.out("closest") + "/checkpoint.pt", registry);
+  const TrainedModel as_stored = load_trained_model(t.out("stored") + "/checkpoint.pt", registry);
+  EXPECT_TRUE(ground.canonical_crops);
+  EXPECT_FALSE(as_stored.canonical_crops);
+  // x and z of the root: spread over a crop's own walk, not over the room.
+  EXPECT_LT(ground.std[0].item<double>() + ground.std[2].item<double>(), as_stored.std[0].item<double>() + as_stored.std[2].item<double>());
+  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_crops=2"}), 3,
+                        "closest_approach_crops");
+}
+
+// Seam blending (generate's default) on a trained tiny model: the velocity jump at each window
+// start is no larger than inside windows, with a margin, and what it spreads over the next frames
+// stays below the raw windows' jump. The small model's figures are asserted by
+// scripts/scenarios.sh and recorded in the README.
+TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
+  TinyTraining t;
+  const CliResult trained = run_cli({"train", t.experiment, "--output-dir", t.out("ar"), "--set", "training.window_frames=10", "--set",
+                                     R"(training.memory={"type": "memory.mixed", "short_frames": 3, "long_frames": 4, "stride": 2})",
+                                     "--set", "training.steps=40", "--set", "training.learning_rate=1e-3", "--set", "training.log_every=20",
+                                     "--set", "training.checkpoint_every=40"});
+  ASSERT_EQ(trained.code, 0) << trained.err;
+  const std::string ckpt = t.out("ar") + "/checkpoint.pt";
+  auto seams = [&](const std::string& out, const std::vector<std::string>& blend) {
+    std::vector<std::string> args = {"generate", "--checkpoint", ckpt, "--prompt", "two people", "--frames", "40", "--num-samples", "2",
+                                     "--steps", "3", "--out", t.out(out), "--no-render"};
+    args.insert(args.end(), blend.begin(), blend.end());
+    const CliResult g = run_cli(args);
+    EXPECT_EQ(g.code, 0) << g.err;
+    const json summary = read_json_file(t.out(out) + "/generate.json");
+    EXPECT_EQ(summary.at("autoregressive").at("seam_blend_frames"), blend.empty() ? 8 : 0);
+    return summary.at("samples");
+  };
+  const json blended = seams("blended", {}), raw = seams("raw", {"--seam-blend", "0"});
+  for (size_t k = 0; k < 2; ++k) {
+    const json& b = blended[k].at("seams");
+    const double raw_jump = raw[k].at("seams").at("boundary_mean_m").get<double>();
+    EXPECT_EQ(b.at("boundaries"), 3);
+    EXPECT_LT(b.at("ratio").get<double>(), 1.25) << b.dump();
+    EXPECT_LT(b.at("boundary_mean_m").get<double>(), raw_jump) << raw[k].dump();
+    EXPECT_LT(b.at("after_mean_m").get<double>(), raw_jump) << b.dump() << raw[k].dump();
+  }
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--seam-blend", "-1", "--out", t.out("bad")}), 2, "--seam-blend");
+}
+
 // Autoregressive training (windows with memory from the ground truth before them) and
 // generation: by default in the checkpoint's windows and memory, with a prompt schedule and a
 // disturbance; the same model also samples without memory.
@@ -490,6 +549,10 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   const json resolved = read_json_file(t.out("ar") + "/config.resolved.json");
   EXPECT_EQ(resolved.at("training").at("memory").at("stride"), 2);
   EXPECT_EQ(resolved.at("training").at("memory_dropout"), 0.1);
+  EXPECT_EQ(resolved.at("training").at("canonical_crops"), true);  // the default: windows in their ground frame
+  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad_ar"), "--set", "training.window_frames=6", "--set",
+                                 "training.closest_approach_crops=0.5"}),
+                        3, "closest_approach_crops");
 
   const std::string ckpt = t.out("ar") + "/checkpoint.pt";
   const std::string schedule = t.dir.write("schedule.json", R"([{"text": "two people hug", "frames": 9}, {"text": "two people wave", "frames": 5}])").string();

@@ -9,6 +9,10 @@
 #include "interact2ar/denoiser.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/ground_frame.h"
+#include "interact2ar/motion/kinematics.h"
+#include "interact2ar/motion/representation.h"
+#include "interact2ar/motion/rotations.h"
 #include "interact2ar/plugin_registry.h"
 
 namespace interact2ar {
@@ -183,6 +187,66 @@ TEST(Autoregressive, APrefixIsContinuedFromAndNotReturned) {
   EXPECT_TRUE(records[0].memory_valid.all().item<bool>());
 }
 
+// A prefix of plausible poses (unit 6D rotations) placed anywhere in the room: [1, H, 2, 315].
+at::Tensor placed_prefix(int64_t H) {
+  at::manual_seed(3);
+  const at::Tensor r = at::rand({1, H, 2, 3}) * 4.0 - 2.0;
+  const at::Tensor root = motion::axis_angle_to_rot6d(at::randn({1, H, 2, 3}));
+  const at::Tensor body = motion::axis_angle_to_rot6d(at::randn({1, H, 2, 21, 3}) * 0.3);
+  const at::Tensor hands = motion::axis_angle_to_rot6d(at::randn({1, H, 2, 30, 3}) * 0.3);
+  return motion::assemble(r, root, body, hands);
+}
+
+TEST(Autoregressive, AGroundFrameModelSeesItsMemoryInTheFrameOfTheLastFrameMade) {
+  Fixture f;
+  f.model.canonical_crops = true;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 1;
+  o.prefix = placed_prefix(7);
+  std::vector<WindowRecord> records;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { records.push_back(r); };
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"a", 8}}, {}, o, hooks);
+  ASSERT_EQ(records.size(), 2u);
+  const motion::GroundFrame frame = motion::ground_frame_of(o.prefix.select(1, 6));
+  const at::Tensor expected = f.normalised(motion::to_ground_frame(o.prefix, frame).narrow(1, 4, 3));
+  EXPECT_TRUE(at::allclose(records[0].memory[0], expected[0], 1e-4, 1e-4));
+  // The second window's memory is the first window in the frame of its own last frame.
+  const at::Tensor made = out.narrow(1, 0, 4);
+  const motion::GroundFrame second = motion::ground_frame_of(made.select(1, 3));
+  EXPECT_TRUE(at::allclose(records[1].memory[0], f.normalised(motion::to_ground_frame(made, second).narrow(1, 1, 3))[0], 1e-4, 1e-4));
+}
+
+TEST(Autoregressive, AGroundFrameModelContinuesAMovedHistoryMovedTheSameWay) {
+  // Where in the room the history stands, and which way it faces, does not change what such a
+  // model makes of it: moving the history moves the continuation rigidly with it.
+  const at::Tensor prefix = placed_prefix(6);
+  motion::GroundFrame move;
+  move.yaw = at::full({1}, 1.1);
+  move.origin = at::tensor({0.7f, -1.3f}).view({1, 2});
+  const at::Tensor moved = motion::from_ground_frame(prefix, move);
+  for (bool canonical : {true, false}) {
+    Fixture f;
+    f.model.canonical_crops = canonical;
+    const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 4}}, "test");
+    AutoregressiveOptions o;
+    o.window_frames = 5;
+    o.steps = 2;
+    o.prefix = prefix;
+    const at::Tensor a = sample_autoregressive(f.model, *memory, {{"a", 10}}, {}, o);
+    o.prefix = moved;
+    const at::Tensor b = sample_autoregressive(f.model, *memory, {{"a", 10}}, {}, o);
+    // Compare joint positions: b must be a moved the same way.
+    const at::Tensor pa = motion::forward_kinematics(motion::from_ground_frame(a, move).to(at::kDouble)).positions;
+    const at::Tensor pb = motion::forward_kinematics(b.to(at::kDouble)).positions;
+    const double gap = (pa - pb).abs().max().item<double>();
+    if (canonical) EXPECT_LT(gap, 1e-3);
+    else EXPECT_GT(gap, 0.1);  // a model in the stored frame sees a different memory
+  }
+}
+
 TEST(Autoregressive, AFourPersonSceneJoinsTheMiddleCoupleOnBothHistories) {
   Fixture f;
   const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 2}}, "test");
@@ -235,9 +299,50 @@ TEST(Autoregressive, SeamsAreMeasuredAtWindowStartsAgainstTheInside) {
   // Frame 10: the 5 cm step less the wobble's 2 mm (opposite signs); frame 20: the wobble alone.
   EXPECT_NEAR(seams.at("boundary_mean_m").get<double>(), (0.048 + 0.002) / 2, 1e-4);
   EXPECT_GT(seams.at("ratio").get<double>(), 5.0);
+  // A step shows again on the next frame (the velocity falls back): frames 11-13 and 21-23.
+  EXPECT_NEAR(seams.at("after_mean_m").get<double>(), (0.048 + 5 * 0.002) / 6, 1e-4);
+  EXPECT_GT(seams.at("after_ratio").get<double>(), 2.0);
   // Without the step the seams are like the rest.
   for (int64_t t = 10; t < 30; ++t) x[t].select(-1, 0).sub_(0.05);
   EXPECT_NEAR(measure_seams(x, 10).at("ratio").get<double>(), 1.0, 0.05);
+}
+
+TEST(Autoregressive, SeamBlendingContinuesTheHistoryAndFadesOut) {
+  // History: a person walking 2 cm per frame along x, 6 frames; the window continues the walk
+  // 5 cm off and turned 0.3 rad further, the kind of step a model makes at a seam.
+  at::Tensor history = placed_prefix(6), window = placed_prefix(6);
+  const at::Tensor pose = history.select(1, 0).narrow(-1, 1, motion::kFeatures - 1).unsqueeze(1);  // y, z and rotations
+  history.narrow(-1, 1, motion::kFeatures - 1).copy_(pose.expand({-1, 6, -1, -1}));
+  window.narrow(-1, 1, motion::kFeatures - 1).copy_(pose.expand({-1, 6, -1, -1}));
+  for (int64_t t = 0; t < 6; ++t) {
+    history.select(1, t).select(-1, 0).fill_(0.02 * static_cast<double>(t));
+    window.select(1, t).select(-1, 0).fill_(0.02 * static_cast<double>(t + 6) + 0.05);
+  }
+  at::Tensor root = window.narrow(-1, 3, 6);
+  root.copy_(motion::matrix_to_rot6d(at::matmul(motion::axis_rotation(1, at::full({1, 6, 2}, 0.3)), motion::rot6d_to_matrix(root))));
+  const at::Tensor out = blend_seam(history, window, 4);
+  // The first frame is the constant-velocity continuation of the history.
+  const at::Tensor continued = 2 * history.select(1, 5) - history.select(1, 4);
+  EXPECT_TRUE(at::allclose(out.select(1, 0), continued, 1e-5, 1e-5));
+  const at::Tensor r6 = out.narrow(-1, 3, motion::kFeatures - 3).reshape({-1, 6});
+  EXPECT_TRUE(at::allclose(motion::matrix_to_rot6d(motion::rot6d_to_matrix(r6)), r6, 1e-5, 1e-5));  // still rotations
+  // Same speed as the history, so only the 5 cm offset fades, along the Hermite curve
+  // h00(u) = 2u^3 - 3u^2 + 1 (u = t / 4): the window is reached at frame 4 and kept from there.
+  for (int64_t t = 1; t < 4; ++t) {
+    const double u = static_cast<double>(t) / 4.0, h00 = 2 * u * u * u - 3 * u * u + 1;
+    EXPECT_NEAR(out[0][t][0][0].item<double>(), 0.02 * static_cast<double>(t + 6) + 0.05 * (1.0 - h00), 1e-5) << t;
+  }
+  EXPECT_TRUE(at::equal(out.narrow(1, 4, 2), window.narrow(1, 4, 2)));
+  // Off, or without two frames of history to continue: the window as it was.
+  EXPECT_TRUE(at::equal(blend_seam(history, window, 0), window));
+  EXPECT_TRUE(at::equal(blend_seam(history.narrow(1, 0, 1), window, 4), window));
+  // Measured: the seam is gone, and what is spread over the next frames is well below the step.
+  const nlohmann::json raw = measure_seams(at::cat({history, window}, 1)[0], 6);
+  const nlohmann::json blended = measure_seams(at::cat({history, out}, 1)[0], 6);
+  const double step = raw.at("boundary_mean_m").get<double>();
+  EXPECT_GT(step, 0.05);
+  EXPECT_LT(blended.at("boundary_mean_m").get<double>(), 0.05 * step);
+  EXPECT_LT(blended.at("after_mean_m").get<double>(), 0.6 * step);
 }
 
 TEST(Autoregressive, BadSchedulesAndEventsAreConfigErrors) {

@@ -49,6 +49,13 @@ struct INTERACT2AR_API AutoregressiveOptions {
   double guidance = 2.5;
   int64_t samples = 1;
   uint64_t seed = 0;
+  // Seam blending (inertialization, as game animation blends between clips): the offset of a
+  // window's first frame from the constant-velocity continuation of the history (its last two
+  // frames), and of its first velocity from the history's, are added to the window and faded
+  // to 0 over this many frames by a cubic Hermite curve, so position and velocity are continuous
+  // at the seam and the model's jump is spread over the blend. 0: off, the windows as the model
+  // makes them. Frames past the blend, and so the window's own motion, are kept.
+  int64_t seam_blend_frames = 0;
   // Frames to continue from, [samples, H0, P, 315] world units (undefined: start from nothing).
   // They are memory, not output: windows start at H0, H0 + n, ...; event frames count from 0
   // at the prefix's first frame.
@@ -72,6 +79,9 @@ struct INTERACT2AR_API AutoregressiveModel {
   std::function<at::Tensor(const std::string&)> encode;  // prompt -> pooled condition [1, C]
   at::Tensor mean, std;                                   // [D] normalisation
   int64_t persons = 2;
+  // Trained on windows in the ground frame of the frame before them (TrainedModel's flag): the
+  // memory is then given in the frame of the last frame made, and each window turned back.
+  bool canonical_crops = false;
 };
 
 // Before window `record.index` is generated the hook may change `events` (a stream adds events
@@ -90,6 +100,11 @@ INTERACT2AR_API at::Tensor sample_autoregressive(const AutoregressiveModel& mode
 
 // The same for a trained model (its text encoder and normalisation).
 INTERACT2AR_API AutoregressiveModel autoregressive_model(TrainedModel& model);
+
+// The seam blending of AutoregressiveOptions::seam_blend_frames: `window` [K, n, P, 315] (world
+// units) continuing `history` [K, H, P, 315]; returned blended (6D parts re-orthonormalised).
+// Unchanged when H < 2 or `blend_frames` < 1.
+INTERACT2AR_API at::Tensor blend_seam(const at::Tensor& history, const at::Tensor& window, int64_t blend_frames);
 
 // Displaces person `event.person` of `history` [K, H, P, 315] (world units) in place: every frame
 // translated by (dx, 0, dz) and turned by yaw_deg about the vertical through the last frame's pelvis.
@@ -113,8 +128,11 @@ INTERACT2AR_API at::Tensor sample_four_person_scene(const AutoregressiveModel& m
 
 // How smooth the seams between windows are: the velocity jump |p(t) - 2 p(t-1) + p(t-2)| of every
 // joint (metres per frame, mean over joints and people) at the first frame of each window after
-// the first, against the same inside windows. {"boundary_mean_m", "inside_mean_m", "ratio",
-// "boundaries"}; ratio 1 means the seams are as smooth as the rest. motion: [T, P, 315].
+// the first, against the same on the frames that are neither a seam nor just after one.
+// {"boundary_mean_m", "inside_mean_m", "ratio", "after_mean_m", "after_ratio", "boundaries"};
+// ratio 1 means the seams are as smooth as the rest. "after" is the 3 frames following each seam
+// (a position step shows there too, and seam blending spreads a jump over them): a blend that only
+// moved the jump would show in after_ratio. motion: [T, P, 315].
 INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames);
 
 // JSON forms (strict: unknown keys are errors naming `pointer`):

@@ -78,7 +78,7 @@ struct MethodSpec {
   std::string checkpoint;
   std::string sampler = "auto";     // auto | whole | autoregressive
   nlohmann::json memory;            // null: the trained one
-  int64_t window = 0, steps = 0;
+  int64_t window = 0, steps = 0, seam_blend_frames = 0;
   double guidance = 2.5;
   bool postprocess = true;
   bool reference() const { return type == "ground_truth" && perturbation == "none"; }
@@ -132,7 +132,7 @@ struct CheckpointSource : MotionSource {
   TrainedModel model;
   bool autoregressive = false;
   std::unique_ptr<MemoryStrategy> memory;
-  int64_t window = 0, steps = 50;
+  int64_t window = 0, steps = 50, seam_blend_frames = 0;
   double guidance = 2.5;
 
   // One motion per prompt (autoregressive: one schedule per prompt; whole: batched).
@@ -145,6 +145,7 @@ struct CheckpointSource : MotionSource {
         o.window_frames = window;
         o.steps = steps;
         o.guidance = guidance;
+        o.seam_blend_frames = seam_blend_frames;
         o.seed = derive_seed(seed, "prompt-" + std::to_string(i));
         out.push_back(sample_autoregressive(m, *memory, {{prompts[i], frames}}, {}, o)[0]);
         if (bar) bar->advance();
@@ -178,6 +179,7 @@ struct CheckpointSource : MotionSource {
         o.window_frames = window;
         o.steps = steps;
         o.guidance = guidance;
+        o.seam_blend_frames = seam_blend_frames;
         o.seed = derive_seed(seed, "schedule-" + std::to_string(i));
         out.push_back(sample_autoregressive(m, *memory, s, {}, o)[0]);
       }
@@ -263,6 +265,7 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
   s->window = m.window > 0 ? m.window : (trained_window > 0 ? trained_window : 30);
   s->steps = m.steps > 0 ? m.steps : (s->autoregressive ? 10 : 50);
   s->guidance = m.guidance;
+  s->seam_blend_frames = m.seam_blend_frames;
   nlohmann::json memory = m.memory;
   if (memory.is_null()) memory = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
   if (s->autoregressive) {
@@ -270,6 +273,7 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
   }
   s->resolved = {{"sampler", s->autoregressive ? "autoregressive" : "whole"}, {"window", s->window}, {"steps", s->steps},
                  {"guidance", s->guidance}, {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
+                 {"seam_blend_frames", s->autoregressive ? s->seam_blend_frames : 0},
                  {"checkpoint_step", s->model.step}};
   return s;
 }
@@ -666,6 +670,9 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
     m.window = r.get<int64_t>("window", m.window, "frames per window (0: as trained, else 30)", Bounds::at_least(0));
     m.steps = r.get<int64_t>("steps", m.steps, "DDIM steps (0: 10 per window, 50 for whole sequences)", Bounds::at_least(0));
     m.guidance = r.get<double>("guidance", m.guidance, "classifier-free guidance scale", Bounds::at_least(0));
+    m.seam_blend_frames = r.get<int64_t>("seam_blend_frames", m.seam_blend_frames,
+                                         "autoregressive: frames over which each window's jump from the history fades (0: raw windows, as the model makes them)",
+                                         Bounds::at_least(0));
     m.postprocess = r.get<bool>("postprocess", m.postprocess, "apply the experiment's postprocess chain to this method's samples");
     std::error_code ec;
     if (!fs::exists(m.checkpoint, ec)) r.fail("checkpoint", "no checkpoint at " + m.checkpoint + " (train it first; see the experiment's description)");
