@@ -86,14 +86,18 @@ TrainSettings TrainSettings::read(OptionReader& r) {
 
 namespace {
 
+// `people` [L, P, 315] in the ground frame of its frame `reference` (motion/ground_frame.h).
+torch::Tensor in_ground_frame_of(const torch::Tensor& people, int64_t reference) {
+  return motion::to_ground_frame(people.unsqueeze(0), motion::ground_frame_of(people.narrow(0, reference, 1))).squeeze(0);
+}
+
 // The first two people of a sequence, in the ground frame a window starting at `start` is trained
 // in (P1's frame before the window; the window's own first frame when it starts the sequence),
 // or as stored when `canonical` is off. [L, 2, 315].
 torch::Tensor window_world(const data::MotionSequence& seq, int64_t start, bool canonical) {
   const torch::Tensor people = seq.motion.narrow(1, 0, 2);
   if (!canonical) return people;
-  const int64_t reference = std::max<int64_t>(start - 1, 0);
-  return motion::to_ground_frame(people.unsqueeze(0), motion::ground_frame_of(people.narrow(0, reference, 1))).squeeze(0);
+  return in_ground_frame_of(people, std::max<int64_t>(start - 1, 0));
 }
 
 // Mean and std [315] of the representation as training sees it with canonical crops: crops of
@@ -110,13 +114,8 @@ std::pair<torch::Tensor, torch::Tensor> ground_frame_statistics(const std::vecto
     const int64_t L = seq.motion.size(0);
     for (int64_t start = 0; start == 0 || start + frames <= L; start += stride) {
       const int64_t n = std::min(frames, L - start);
-      torch::Tensor crop;
-      if (windows) {
-        crop = window_world(seq, start, true).narrow(0, start, n);
-      } else {
-        crop = seq.motion.narrow(1, 0, 2).narrow(0, start, n);
-        crop = motion::to_ground_frame(crop.unsqueeze(0), motion::ground_frame_of(crop.narrow(0, 0, 1))).squeeze(0);
-      }
+      const torch::Tensor crop = windows ? window_world(seq, start, true).narrow(0, start, n)
+                                         : in_ground_frame_of(seq.motion.narrow(1, 0, 2).narrow(0, start, n), 0);
       const torch::Tensor rows = crop.reshape({-1, motion::kFeatures}).to(torch::kDouble);
       sum += rows.sum(0);
       sum_sq += rows.square().sum(0);
@@ -324,7 +323,7 @@ class TrainJob : public Job {
           } else {
             crop = data::random_crop(seq, T, gen, &start);
           }
-          if (s_.canonical_crops) crop = motion::to_ground_frame(crop.unsqueeze(0), motion::ground_frame_of(crop.narrow(0, 0, 1))).squeeze(0);
+          if (s_.canonical_crops) crop = in_ground_frame_of(crop, 0);
           const int64_t n = crop.size(0);
           x0[b].narrow(0, 0, n).copy_((crop.narrow(1, 0, 2) - mean) / std);
           valid[b].narrow(0, 0, n).fill_(true);
