@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -476,6 +477,33 @@ TEST(Cli, TrainInParallelShardsMatchesTheWholeBatch) {
   EXPECT_NEAR(two.at("total").get<double>(), one.at("total").get<double>(), 0.1 * one.at("total").get<double>());
   EXPECT_NEAR(two.at("repr").get<double>(), one.at("repr").get<double>(), 1e-4 * one.at("repr").get<double>());  // a plain mean: exact
   EXPECT_EQ(again.dump(), two.dump());
+}
+
+// The cosine schedule: linear warm-up, then a decay that ends at final_lr_fraction on the last
+// step; the logged rate follows it step by step. Unknown schedules are errors.
+TEST(Cli, TrainCosineScheduleDecaysToTheFinalFraction) {
+  TinyTraining t;
+  const std::vector<std::string> cosine = {"--set", "training.lr_schedule=cosine", "--set", "training.warmup_steps=2", "--set",
+                                           "training.learning_rate=0.001", "--set", "training.final_lr_fraction=0.2"};
+  auto train = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"train", t.experiment, "--output-dir", t.out(out)};
+    args.insert(args.end(), cosine.begin(), cosine.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.code, 0) << r.err;
+  };
+  train("cos", {});
+  std::vector<double> lr;
+  std::istringstream in(read_text_file(t.out("cos") + "/train_log.jsonl"));
+  for (std::string line; std::getline(in, line);) lr.push_back(json::parse(line).at("lr").get<double>());
+  ASSERT_EQ(lr.size(), 6u);
+  EXPECT_DOUBLE_EQ(lr[0], 0.0005);  // warm-up: step 1 of 2
+  EXPECT_DOUBLE_EQ(lr[1], 0.001);   // the peak, where the decay starts
+  // Steps 3..6 of a 4-step decay: lr = 0.001 × (0.2 + 0.8 × (1 + cos(πk/4)) / 2).
+  for (int k = 1; k <= 4; ++k) EXPECT_NEAR(lr[static_cast<size_t>(k + 1)], 0.001 * (0.2 + 0.4 * (1 + std::cos(M_PI * k / 4))), 1e-12) << k;
+  EXPECT_DOUBLE_EQ(lr[5], 0.0002);
+  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.lr_schedule=step"}), 3,
+                        "lr_schedule");
 }
 
 // Crops around the closest approach train, and the fitted normalisation follows the ground frame:

@@ -19,6 +19,7 @@
 #include <cairo.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <thread>
@@ -55,6 +56,10 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.learning_rate = r.get<double>("learning_rate", s.learning_rate, "AdamW learning rate after warm-up", Bounds::greater_than(0));
   s.weight_decay = r.get<double>("weight_decay", s.weight_decay, "AdamW weight decay", Bounds::at_least(0));
   s.warmup_steps = r.get<int64_t>("warmup_steps", s.warmup_steps, "steps of linear learning-rate warm-up", Bounds::at_least(0));
+  s.lr_schedule = r.choice("lr_schedule", s.lr_schedule, {"constant", "cosine"},
+                           "learning rate after warm-up: constant, or cosine decay to final_lr_fraction at the last step");
+  s.final_lr_fraction = r.get<double>("final_lr_fraction", s.final_lr_fraction,
+                                      "cosine schedule: the last step's learning rate as a fraction of learning_rate", Bounds::in_range(0, 1));
   s.grad_clip = r.get<double>("grad_clip", s.grad_clip, "gradient norm clip (0: none)", Bounds::at_least(0));
   s.ema_decay = r.get<double>("ema_decay", s.ema_decay, "decay of the weights' moving average", Bounds::in_range(0, 1));
   s.crop_frames = r.get<int64_t>("crop_frames", s.crop_frames, "frames of each training crop (at the dataset rate)", Bounds::at_least(2));
@@ -82,6 +87,17 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   }
   if (s.window_frames == 1) r.fail("window_frames", "window_frames must be 0 (off) or >= 2 (the velocity terms need two frames)");
   return s;
+}
+
+double TrainSettings::learning_rate_at(int64_t step) const {
+  const int64_t warmup = std::max<int64_t>(1, warmup_steps);
+  if (step + 1 < warmup) return learning_rate * static_cast<double>(step + 1) / static_cast<double>(warmup);
+  if (lr_schedule == "constant") return learning_rate;
+  // Cosine from the first step after warm-up (fraction 0) to the last step (fraction 1).
+  const int64_t decay_steps = steps - warmup;
+  const double fraction = decay_steps <= 0 ? 1.0 : std::min(1.0, static_cast<double>(step + 1 - warmup) / static_cast<double>(decay_steps));
+  const double cosine = 0.5 * (1.0 + std::cos(M_PI * fraction));
+  return learning_rate * (final_lr_fraction + (1.0 - final_lr_fraction) * cosine);
 }
 
 namespace {
@@ -419,7 +435,7 @@ class TrainJob : public Job {
         throw e;
       }
       const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(params, s_.grad_clip) : 0.0;
-      const double lr = s_.learning_rate * std::min(1.0, static_cast<double>(step + 1) / static_cast<double>(std::max<int64_t>(1, s_.warmup_steps)));
+      const double lr = s_.learning_rate_at(step);
       for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
       optimizer.step();
       {

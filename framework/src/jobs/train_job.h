@@ -27,6 +27,11 @@ struct TrainSettings {
   double ema_decay = 0.999;
   int64_t crop_frames = 60;
   double condition_dropout = 0.1;
+  // Learning rate after warm-up: "constant", or "cosine" decay from learning_rate at the end of
+  // warm-up to final_lr_fraction × learning_rate at the last step. A short run on a fixed budget
+  // ends in a better place when the step size shrinks at the end, rather than stopping mid-stride.
+  std::string lr_schedule = "constant";
+  double final_lr_fraction = 0.1;
   int64_t log_every = 10;
   int64_t checkpoint_every = 500;
   // Normalise the 6D rotation parts with the dataset's statistics too (else only the root
@@ -54,6 +59,10 @@ struct TrainSettings {
   double memory_dropout = 0.1;
 
   static TrainSettings read(OptionReader& r);
+
+  // The learning rate of optimizer step `step` (0-based): linear warm-up over warmup_steps, then
+  // lr_schedule. A function of the step alone, so a resumed run continues the same curve.
+  double learning_rate_at(int64_t step) const;
 };
 
 // Everything the train job reads from an experiment: the "data", "model", "losses" and
