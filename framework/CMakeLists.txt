@@ -34,6 +34,7 @@ add_library(interact2ar_framework SHARED
   src/seed.cc
   src/suggest.cc
   src/threads.cc
+  src/autocast.cc
   src/jobs/memory_report.cc
   src/jobs/train.cc
   src/jobs/train_evaluator.cc

@@ -10,12 +10,12 @@
 // fraction of the peak of the same run.
 #include <benchmark/benchmark.h>
 
-#include <ATen/autocast_mode.h>
 #include <torch/torch.h>
 
 #include <iostream>
 
 #include "cli_util.h"
+#include "interact2ar/autocast.h"
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/diffusion/losses.h"
@@ -71,23 +71,6 @@ DenoiserInput window(int64_t B, int64_t T) {
   return in;
 }
 
-// bf16 runs under CPU autocast: matmuls in bf16 (oneDNN), reductions and norms in fp32.
-struct Precision {
-  explicit Precision(bool bf16) : on(bf16) {
-    if (on) {
-      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-      at::autocast::set_cpu_enabled(true);
-    }
-  }
-  ~Precision() {
-    if (on) {
-      at::autocast::set_cpu_enabled(false);
-      at::autocast::clear_cache();
-    }
-  }
-  bool on;
-};
-
 // Times `body` per iteration and reports GFLOP/s and the fraction of this run's peak.
 template <typename Body>
 double timed(benchmark::State& state, double flops, bool bf16, Body body) {
@@ -121,7 +104,7 @@ void BM_Forward(benchmark::State& state) {
   d.module().eval();
   const DenoiserInput in = window(1, 54);
   torch::NoGradGuard no_grad;
-  Precision p(bf16);
+  ScopedBf16Autocast p(bf16);
   timed(state, forward_flops(d.config(), 1, 54, 2), bf16, [&] { benchmark::DoNotOptimize(d.forward(in).data_ptr()); });
 }
 
@@ -137,7 +120,7 @@ void BM_TrainStep(benchmark::State& state) {
     optimizer.zero_grad();
     torch::Tensor loss;
     {
-      Precision p(bf16);
+      ScopedBf16Autocast p(bf16);
       loss = diffusion::diffusion_losses(d.forward(in).to(torch::kFloat), target, mean, std, {}, diffusion::LossOptions{}).total;
     }
     loss.backward();
@@ -161,7 +144,7 @@ void BM_Sample(benchmark::State& state) {
   o.guidance = 2.5;
   at::Generator g = at::detail::createCPUGenerator(1);
   torch::NoGradGuard no_grad;
-  Precision p(bf16);
+  ScopedBf16Autocast p(bf16);
   timed(state, 10 * forward_flops(d.config(), 2, 30, 2), bf16, [&] { benchmark::DoNotOptimize(diffusion::ddim_sample(schedule, call, {1, 30, 2, 315}, o, g).data_ptr()); });
   state.counters["frames/s"] = benchmark::Counter(30, benchmark::Counter::kIsIterationInvariantRate);
 }

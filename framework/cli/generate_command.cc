@@ -37,7 +37,7 @@ namespace fs = std::filesystem;
 int generate_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg, scene_arg;
   int64_t frames = 120, samples = 1, seed = 0, steps = 0, window = 0, seam_blend = 8;
-  double guidance = 2.5;
+  double guidance = 2.5, eta = 0.0;
   bool no_render = false;
   std::string postprocess;
   po::options_description options("generate options");
@@ -49,6 +49,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale (1: none)")
       ("steps", po::value<int64_t>(&steps), "DDIM steps (default 50; 10 per window when autoregressive)")
+      ("eta", po::value<double>(&eta)->default_value(eta), "DDIM stochasticity, 0..1 (0: deterministic; 1: DDPM-like, fresh noise every step)")
       ("memory", po::value<std::string>(&memory_arg), "autoregressive: memory plugin id or JSON (default: the checkpoint's, when trained in windows)")
       ("window", po::value<int64_t>(&window), "autoregressive: frames per window (default: the checkpoint's window_frames, else 30)")
       ("seam-blend", po::value<int64_t>(&seam_blend)->default_value(seam_blend),
@@ -60,13 +61,14 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       ("no-render", po::bool_switch(&no_render), "skip the mp4 and png renders")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --memory M --window N --seam-blend B --disturbances E --postprocess P]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --disturbances E --postprocess P]",
                      args, options, {}, vm)) {
     return 0;
   }
   if (frames < 2 || frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(frames));
   if (samples < 1 || samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(samples));
   if (vm.count("steps") && (steps < 1 || steps > 1000)) throw UsageError("generate: --steps must be 1..1000, got " + std::to_string(steps));
+  if (eta < 0 || eta > 1) throw UsageError("generate: --eta must be in 0..1, got " + std::to_string(eta));
   if (vm.count("window") && window < 1) throw UsageError("generate: --window must be >= 1, got " + std::to_string(window));
   if (seam_blend < 0) throw UsageError("generate: --seam-blend must be >= 0, got " + std::to_string(seam_blend));
   if (seed < 0) throw UsageError("generate: --seed must be >= 0");
@@ -113,7 +115,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   nlohmann::json windows = nlohmann::json::array();
   nlohmann::json summary = {{"prompt", schedule.size() == 1 ? schedule[0].text : std::string()}, {"checkpoint", fs::absolute(checkpoint).string()},
                             {"step", model.step}, {"frames", total}, {"fps", model.fps}, {"seed", seed}, {"guidance", guidance},
-                            {"steps", steps}, {"postprocess", chain.config()}};
+                            {"steps", steps}, {"eta", eta}, {"postprocess", chain.config()}};
   if (autoregressive) {
     const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
     if (trained_window == 0 && memory->size() > 0) {
@@ -124,6 +126,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     o.steps = steps;
     o.seam_blend_frames = seam_blend;
     o.guidance = guidance;
+    o.eta = eta;
     o.samples = samples;
     o.seed = static_cast<uint64_t>(seed);
     AutoregressiveHooks hooks;
@@ -150,6 +153,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     sampling.seed = static_cast<uint64_t>(seed);
     sampling.guidance = guidance;
     sampling.steps = steps;
+    sampling.eta = eta;
     x = sample_motions(model, schedule[0].text, sampling);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

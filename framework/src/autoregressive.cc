@@ -111,6 +111,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
   diffusion::DdimOptions ddim;
   ddim.steps = options.steps;
   ddim.guidance = options.guidance;
+  ddim.eta = options.eta;
 
   at::Tensor output = at::zeros({K, 0, P, D});   // what is returned: frames stay where they were made
   at::Tensor history = at::zeros({K, 0, P, D});  // what memory sees: disturbances displace it

@@ -31,6 +31,7 @@ at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const 
   diffusion::DdimOptions o;
   o.steps = options.steps;
   o.guidance = options.guidance;
+  o.eta = options.eta;
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
   const at::Tensor x = diffusion::ddim_sample(schedule, call, {options.samples, options.frames, 2, 315}, o, gen);
   return (x * model.std + model.mean).to(at::kFloat).contiguous();
@@ -70,6 +71,7 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
   diffusion::DdimOptions o;
   o.steps = options.steps;
   o.guidance = options.guidance;
+  o.eta = options.eta;
   if (known_normalised.defined()) {
     o.constrain = [&](at::Tensor& x0, int64_t) { x0.narrow(1, 0, known_normalised.size(1)).copy_(known_normalised); };
   }

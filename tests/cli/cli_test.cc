@@ -366,6 +366,15 @@ TEST(Cli, TrainWritesLogCurveCheckpointAndResumesExactly) {
   ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples", "2",
                      "--steps", "3", "--seed", "5", "--out", t.out("gen2"), "--no-render"}).code, 0);
   EXPECT_EQ(read_text_file(t.out("gen") + "/sample-1/joints.npy"), read_text_file(t.out("gen2") + "/sample-1/joints.npy"));
+  // Stochastic DDIM (--eta): another motion from the same seed, and again the same when repeated.
+  for (const char* out : {"gen_eta", "gen_eta2"}) {
+    ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples", "2",
+                       "--steps", "3", "--seed", "5", "--eta", "1", "--out", t.out(out), "--no-render"}).code, 0);
+  }
+  EXPECT_NE(read_text_file(t.out("gen_eta") + "/sample-1/joints.npy"), read_text_file(t.out("gen2") + "/sample-1/joints.npy"));
+  EXPECT_EQ(read_text_file(t.out("gen_eta") + "/sample-1/joints.npy"), read_text_file(t.out("gen_eta2") + "/sample-1/joints.npy"));
+  EXPECT_EQ(read_json_file(t.out("gen_eta") + "/generate.json").at("eta"), 1.0);
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "x", "--eta", "2", "--out", t.out("bad_eta")}), 2, "--eta");
   ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--steps", "3",
                      "--seed", "6", "--out", t.out("gen3"), "--no-render"}).code, 0);
   EXPECT_NE(read_text_file(t.out("gen") + "/sample-0/joints.npy"), read_text_file(t.out("gen3") + "/sample-0/joints.npy"));
@@ -504,6 +513,27 @@ TEST(Cli, TrainCosineScheduleDecaysToTheFinalFraction) {
   EXPECT_DOUBLE_EQ(lr[5], 0.0002);
   expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.lr_schedule=step"}), 3,
                         "lr_schedule");
+}
+
+// bf16 training: the denoiser's forward under autocast gives a first gradient close to fp32's but
+// not equal (so the switch reaches the worker threads). The first loss itself is equal: the
+// zero-initialised output layers predict exactly 0 in both.
+TEST(Cli, TrainInBf16IsCloseToFp32) {
+  TinyTraining t;
+  auto first_grad_norm = [&](const std::string& out, const std::string& precision) {
+    const CliResult r = run_cli({"train", t.experiment, "--output-dir", t.out(out), "--set", "training.steps=2", "--set",
+                                 "training.parallel_shards=2", "--set", "training.precision=" + precision, "--set",
+                                 "model.denoiser.dropout=0", "--set", "model.text_encoder.dropout=0"});  // no dropout: only the arithmetic differs
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::istringstream in(read_text_file(t.out(out) + "/train_log.jsonl"));
+    std::string first;
+    std::getline(in, first);
+    return json::parse(first).at("grad_norm").get<double>();
+  };
+  const double fp32 = first_grad_norm("fp32", "fp32"), bf16 = first_grad_norm("bf16", "bf16");
+  EXPECT_TRUE(std::isfinite(bf16));
+  EXPECT_NE(bf16, fp32);
+  EXPECT_NEAR(bf16, fp32, 0.05 * fp32);
 }
 
 // Crops around the closest approach train, and the fitted normalisation follows the ground frame:

@@ -1,9 +1,12 @@
-// Seeds, progress lines, atomic files, logging levels, threads.
+// Seeds, progress lines, atomic files, logging levels, threads, autocast.
 #include <gtest/gtest.h>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
+#include <thread>
+
+#include "interact2ar/autocast.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/logging.h"
@@ -95,6 +98,25 @@ TEST(Threads, ConfigureSetsTorchAndScopedGuardRestores) {
   }
   EXPECT_EQ(at::get_num_threads(), 2);
   EXPECT_GE(configure_threads(0), 1);  // all cores
+}
+
+// Under the guard a linear layer computes in bf16 on this thread only; the state comes back after.
+TEST(Autocast, Bf16GuardIsPerThreadAndRestores) {
+  const at::Tensor x = at::randn({4, 8}), w = at::randn({3, 8});
+  EXPECT_EQ(at::linear(x, w).scalar_type(), at::kFloat);
+  {
+    ScopedBf16Autocast bf16;
+    EXPECT_EQ(at::linear(x, w).scalar_type(), at::kBFloat16);
+    at::ScalarType other = at::kBFloat16;
+    std::thread([&] { other = at::linear(x, w).scalar_type(); }).join();
+    EXPECT_EQ(other, at::kFloat);  // another thread is not under this guard
+    {
+      ScopedBf16Autocast off(false);  // disabled: changes nothing
+      EXPECT_EQ(at::linear(x, w).scalar_type(), at::kBFloat16);
+    }
+    EXPECT_EQ(at::linear(x, w).scalar_type(), at::kBFloat16);
+  }
+  EXPECT_EQ(at::linear(x, w).scalar_type(), at::kFloat);
 }
 
 }  // namespace

@@ -47,6 +47,7 @@ struct INTERACT2AR_API AutoregressiveOptions {
   int64_t window_frames = 30;   // n
   int64_t steps = 10;           // DDIM steps per window
   double guidance = 2.5;
+  double eta = 0.0;  // DDIM stochasticity per window (0: deterministic)
   int64_t samples = 1;
   uint64_t seed = 0;
   // Seam blending (inertialization, as game animation blends between clips): the offset of a

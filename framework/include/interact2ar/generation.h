@@ -30,6 +30,7 @@ struct INTERACT2AR_API SamplingOptions {
   uint64_t seed = 0;
   double guidance = 2.5;  // classifier-free guidance scale; 1 = none
   int64_t steps = 50;     // DDIM steps
+  double eta = 0.0;       // DDIM stochasticity: 0 deterministic, 1 DDPM-like (fresh noise each step)
 };
 
 // [samples, frames, 2, 315] float32 motions in world units (de-normalised) for `prompt`.

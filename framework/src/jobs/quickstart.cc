@@ -80,6 +80,7 @@ GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& r
   spec.sampling.samples = g.get<int64_t>("samples", 2, "samples per prompt", Bounds::in_range(1, 1000));
   spec.sampling.guidance = g.get<double>("guidance", 2.5, "classifier-free guidance scale (1: none)", Bounds::at_least(0));
   spec.sampling.steps = g.get<int64_t>("steps", 50, "DDIM steps", Bounds::in_range(1, 1000));
+  spec.sampling.eta = g.get<double>("eta", 0.0, "DDIM stochasticity (0: deterministic, 1: DDPM-like)", Bounds::in_range(0, 1));
   spec.render = g.get<bool>("render", true, "write render.mp4 and sheet.png per sample");
   spec.min_pelvis_distance = g.get<double>("min_pelvis_distance_m", spec.min_pelvis_distance,
                                            "a wrist check passes only where the two pelvises also stay this far apart (m, ground plane): merged people touch trivially",

@@ -25,6 +25,7 @@
 #include <thread>
 #include <tuple>
 
+#include "interact2ar/autocast.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/denoiser.h"
@@ -60,6 +61,8 @@ TrainSettings TrainSettings::read(OptionReader& r) {
                            "learning rate after warm-up: constant, or cosine decay to final_lr_fraction at the last step");
   s.final_lr_fraction = r.get<double>("final_lr_fraction", s.final_lr_fraction,
                                       "cosine schedule: the last step's learning rate as a fraction of learning_rate", Bounds::in_range(0, 1));
+  s.precision = r.choice("precision", s.precision, {"fp32", "bf16"},
+                         "arithmetic of the forward passes: fp32, or bf16 under CPU autocast (losses and weights stay fp32)");
   s.grad_clip = r.get<double>("grad_clip", s.grad_clip, "gradient norm clip (0: none)", Bounds::at_least(0));
   s.ema_decay = r.get<double>("ema_decay", s.ema_decay, "decay of the weights' moving average", Bounds::in_range(0, 1));
   s.crop_frames = r.get<int64_t>("crop_frames", s.crop_frames, "frames of each training crop (at the dataset rate)", Bounds::at_least(2));
@@ -383,7 +386,6 @@ class TrainJob : public Job {
         DenoiserInput in;
         in.x_t = x_t.narrow(0, b0, n);
         in.timesteps = t.narrow(0, b0, n);
-        in.condition = m.text->encode(std::vector<std::string>(texts.begin() + b0, texts.begin() + b0 + n)).pooled;
         in.keep_condition = keep.narrow(0, b0, n);
         in.frame_valid = valid.narrow(0, b0, n);
         if (M > 0) {
@@ -391,7 +393,15 @@ class TrainJob : public Job {
           in.memory_offsets = memory_offsets.narrow(0, b0, n);
           in.memory_valid = memory_valid.narrow(0, b0, n);
         }
-        const torch::Tensor predicted = m.denoiser->forward(in);
+        in.condition = m.text->encode(std::vector<std::string>(texts.begin() + b0, texts.begin() + b0 + n)).pooled;
+        torch::Tensor predicted;
+        {
+          // Per thread, like the shard itself: each worker opens its own autocast scope. The text
+          // encoder stays in fp32 (libtorch 1.13's transformer masks padding with a masked_fill
+          // that has no bf16 kernel; it is a small part of the step).
+          ScopedBf16Autocast bf16(s_.precision == "bf16");
+          predicted = m.denoiser->forward(in).to(torch::kFloat);
+        }
         diffusion::LossTerms l = diffusion::diffusion_losses(predicted, x0.narrow(0, b0, n), mean, std, in.frame_valid, losses_);
         if (autoregressive) {
           diffusion::add_seam_velocity_loss(l, predicted, x0.narrow(0, b0, n), seam_frame.narrow(0, b0, n), seam_valid.narrow(0, b0, n),

@@ -32,6 +32,9 @@ struct TrainSettings {
   // ends in a better place when the step size shrinks at the end, rather than stopping mid-stride.
   std::string lr_schedule = "constant";
   double final_lr_fraction = 0.1;
+  // "fp32", or "bf16": the denoiser's forward pass under CPU autocast (autocast.h; its matmuls
+  // in bf16); the text encoder, the losses (FK included) and the weights stay fp32.
+  std::string precision = "fp32";
   int64_t log_every = 10;
   int64_t checkpoint_every = 500;
   // Normalise the 6D rotation parts with the dataset's statistics too (else only the root
