@@ -136,8 +136,8 @@ class QuickstartJob : public Job {
     int checks = 0, passed = 0;
     std::ostringstream md;
     md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
-       << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps, guidance "
-       << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
+       << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps (eta "
+       << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
        << generation_.min_pelvis_distance << " m.\n\n| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
     for (size_t i = 0; i < generation_.prompts.size(); ++i) {
       const PromptSpec& p = generation_.prompts[i];
