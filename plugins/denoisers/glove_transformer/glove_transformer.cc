@@ -19,6 +19,9 @@ GloveTransformerEncoder::Options GloveTransformerEncoder::Options::read(OptionRe
   o.dropout = r.get<double>("dropout", o.dropout, "dropout", Bounds::in_range(0.0, 0.9));
   o.max_tokens = r.get<int64_t>("max_tokens", o.max_tokens, "tokens kept per text (the rest is cut)", Bounds::in_range(1, 512));
   o.pooled_dims = r.get<int64_t>("pooled_dims", o.pooled_dims, "width of the pooled sentence vector (the denoiser's condition_dims)", Bounds::in_range(1, 8192));
+  o.pooling = r.get<std::string>("pooling", o.pooling, "how the pooled vector weighs the tokens: \"mean\" or \"attention\" (learned scores)");
+  if (o.pooling != "mean" && o.pooling != "attention") r.fail("pooling", "pooling \"" + o.pooling + "\" is not \"mean\" or \"attention\"");
+  o.lexical_skip = r.get<bool>("lexical_skip", o.lexical_skip, "add a linear map of the mean GloVe vector to the pooled vector");
   if (o.width % o.heads != 0) r.fail("width", "width " + std::to_string(o.width) + " is not a multiple of heads " + std::to_string(o.heads));
   return o;
 }
@@ -35,11 +38,18 @@ struct GloveTransformerEncoder::Network : torch::nn::Module {
           torch::nn::TransformerEncoderOptions(torch::nn::TransformerEncoderLayerOptions(o.width, o.heads).dim_feedforward(o.ff).dropout(o.dropout), o.layers)));
     }
     pool = register_module("pool", torch::nn::Linear(o.width, o.pooled_dims));
+    if (o.pooling == "attention") {
+      // Zero scores: the first step pools with the plain mean; the scores are learned from there.
+      score = register_module("score", torch::nn::Linear(o.width, 1));
+      torch::nn::init::zeros_(score->weight);
+      torch::nn::init::zeros_(score->bias);
+    }
+    if (o.lexical_skip) lexical = register_module("lexical", torch::nn::Linear(glove.dims(), o.pooled_dims));
   }
   text::GloveVectors glove;
   torch::Tensor vectors;
   torch::Tensor unknown;
-  torch::nn::Linear project{nullptr}, pool{nullptr};
+  torch::nn::Linear project{nullptr}, pool{nullptr}, score{nullptr}, lexical{nullptr};
   torch::nn::TransformerEncoder transformer{nullptr};
 };
 
@@ -63,7 +73,10 @@ TextFeatures GloveTransformerEncoder::encode(const std::vector<std::string>& tex
   TextFeatures f;
   f.tokens = h * m;
   f.mask = mask;
-  f.pooled = n.pool((h * m).sum(1) / m.sum(1));
+  torch::Tensor weights = m / m.sum(1, true);  // [B, L, 1], the masked mean
+  if (n.score) weights = torch::softmax(n.score(h).masked_fill(m == 0, -1e9), 1) * m;
+  f.pooled = n.pool((h * weights).sum(1));
+  if (n.lexical) f.pooled = f.pooled + n.lexical((emb * m).sum(1) / m.sum(1));
   return f;
 }
 

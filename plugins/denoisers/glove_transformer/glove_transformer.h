@@ -1,6 +1,7 @@
 // text_encoder.glove_transformer: frozen GloVe word vectors (text/glove.h), a learned
 // projection, sinusoidal positions and a small trainable transformer; per-token features and a
-// pooled sentence vector (masked mean, then a linear map). The text encoder the denoisers
+// pooled sentence vector (masked mean or learned attention weights, then a linear map; optionally plus
+// a linear map of the mean word vector). The text encoder the denoisers
 // condition on; it lives with them (plugins/denoisers/) since the plugin families are fixed.
 #pragma once
 
@@ -23,6 +24,14 @@ class GloveTransformerEncoder : public TextEncoder {
     double dropout = 0.1;
     int64_t max_tokens = 48;
     int64_t pooled_dims = 256;  // the denoiser's condition_dims
+    // How the pooled vector weighs the tokens: "mean" (every real token alike) or "attention"
+    // (a learned score per token, softmax over the real ones; zero-initialised, so it starts
+    // as the mean). A plain mean is dominated by the words every description shares ("the
+    // first person and the second person ...") and by the positions.
+    std::string pooling = "mean";
+    // Adds a linear map of the mean frozen GloVe vector to the pooled vector: a bag-of-words
+    // path that tells descriptions apart from the first step, whatever the transformer does.
+    bool lexical_skip = false;
     static Options read(OptionReader& reader);
   };
   explicit GloveTransformerEncoder(const Options& options);

@@ -38,10 +38,10 @@ std::string tiny_cache(const TempDir& dir) {
   return cache;
 }
 
-std::unique_ptr<TextEncoder> make(const std::string& cache, int64_t layers = 1) {
-  auto e = registry().create_as<TextEncoder>(
-      {{"type", "text_encoder.glove_transformer"}, {"cache", cache}, {"width", 16}, {"heads", 2}, {"ff", 32}, {"layers", layers}, {"pooled_dims", 8}},
-      "/model/text");
+std::unique_ptr<TextEncoder> make(const std::string& cache, int64_t layers = 1, const nlohmann::json& extra = nlohmann::json::object()) {
+  nlohmann::json config = {{"type", "text_encoder.glove_transformer"}, {"cache", cache}, {"width", 16}, {"heads", 2}, {"ff", 32}, {"layers", layers}, {"pooled_dims", 8}};
+  config.update(extra);
+  auto e = registry().create_as<TextEncoder>(config, "/model/text");
   e->module().eval();
   return e;
 }
@@ -87,6 +87,58 @@ TEST(GloveTransformer, UnknownWordsShareOneLearnedVectorAndGradientsFlow) {
   }
 }
 
+torch::Tensor parameter(TextEncoder& e, const std::string& name) {
+  for (const auto& p : e.module().named_parameters()) {
+    if (p.key() == name) return p.value();
+  }
+  ADD_FAILURE() << "no parameter " << name;
+  return {};
+}
+
+TEST(GloveTransformer, AttentionPoolingWeighsTokensBySoftmaxOfTheirScores) {
+  TempDir dir;
+  auto e = make(tiny_cache(dir), 1, {{"pooling", "attention"}});
+  torch::NoGradGuard no_grad;
+  const torch::Tensor W = parameter(*e, "pool.weight"), b = parameter(*e, "pool.bias");
+  const std::vector<std::string> texts = {"two people shake hands .", "hug"};
+  // Zero-initialised scores: the masked mean.
+  TextFeatures f = e->encode(texts);
+  const torch::Tensor mean = f.tokens.sum(1) / f.mask.sum(1, true).to(torch::kFloat);
+  EXPECT_TRUE(torch::allclose(f.pooled, torch::addmm(b, mean, W.t()), 1e-5, 1e-6));
+  // Learned scores: softmax over the real tokens only; padding gets no weight.
+  parameter(*e, "score.weight").copy_(torch::linspace(-1.0, 1.0, 16).unsqueeze(0));
+  parameter(*e, "score.bias").fill_(0.3);
+  f = e->encode(texts);
+  const torch::Tensor scores = torch::matmul(f.tokens, torch::linspace(-1.0, 1.0, 16)) + 0.3;  // [B, L]
+  const torch::Tensor w = torch::softmax(scores.masked_fill(f.mask.logical_not(), -1e9), 1);
+  const torch::Tensor weighted = (f.tokens * w.unsqueeze(-1)).sum(1);
+  EXPECT_TRUE(torch::allclose(f.pooled, torch::addmm(b, weighted, W.t()), 1e-5, 1e-6));
+  EXPECT_FALSE(torch::allclose(weighted[0], mean[0], 1e-3, 1e-3));
+  EXPECT_TRUE(torch::allclose(weighted[1], mean[1], 1e-5, 1e-6));  // one real token: its own features
+  EXPECT_TRUE(torch::allclose(e->encode({"hug"}).pooled[0], f.pooled[1], 1e-5, 1e-6));
+}
+
+TEST(GloveTransformer, TheLexicalSkipAddsABagOfWordsVector) {
+  TempDir dir;
+  auto e = make(tiny_cache(dir), 2, {{"lexical_skip", true}, {"pooling", "attention"}});
+  torch::NoGradGuard no_grad;
+  // Without the transformer's path, the pooled vector is a function of the words, not their order.
+  parameter(*e, "pool.weight").zero_();
+  parameter(*e, "pool.bias").zero_();
+  const at::Tensor p = e->encode({"two people hug", "hug two people", "two people shake hands"}).pooled;
+  EXPECT_TRUE(torch::allclose(p[0], p[1], 1e-5, 1e-6));
+  EXPECT_FALSE(torch::allclose(p[0], p[2], 1e-3, 1e-3));
+  const text::GloveVectors glove = text::load_glove(tiny_cache(dir));
+  const torch::Tensor words = torch::stack({glove.vectors()[glove.find("two")], glove.vectors()[glove.find("people")], glove.vectors()[glove.find("hug")]}).mean(0);
+  EXPECT_TRUE(torch::allclose(p[0], torch::addmv(parameter(*e, "lexical.bias"), parameter(*e, "lexical.weight"), words), 1e-5, 1e-6));
+  {
+    torch::AutoGradMode enable(true);
+    e->module().train();
+    e->encode({"two zebras hug"}).pooled.square().sum().backward();
+    EXPECT_GT(parameter(*e, "lexical.weight").grad().abs().sum().item<float>(), 0.0f);
+  }
+}
+
 TEST(GloveTransformer, AMissingCacheIsAClearError) {
   TempDir dir;
   try {
@@ -96,6 +148,12 @@ TEST(GloveTransformer, AMissingCacheIsAClearError) {
     EXPECT_NE(std::string(e.what()).find("scripts/setup.sh"), std::string::npos) << e.what();
   }
   EXPECT_THROW(registry().create_as<TextEncoder>({{"type", "text_encoder.glove_transformer"}, {"width", 30}, {"heads", 4}}, ""), ConfigError);
+  try {
+    make(tiny_cache(dir), 1, {{"pooling", "max"}});
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/model/text/pooling"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
