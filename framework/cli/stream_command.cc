@@ -1,7 +1,7 @@
 // `interact2ar stream`: autoregressive generation that another program drives in real time.
 //
 //   stream --checkpoint C --prompt "..." [--frames N] [--window n] [--memory M] [--steps D]
-//          [--guidance G] [--seed S] [--emit joints|motion|none] [--out-dir DIR]
+//          [--guidance G] [--eta E] [--seed S] [--emit joints|motion|none] [--out-dir DIR]
 //
 // Generates window by window (autoregressive.h) and, as each window is ready, writes one JSON
 // line to stdout: {"window", "start", "frames", "text", "seconds" (its latency), "fps", and the
@@ -109,7 +109,7 @@ void emit(const nlohmann::json& line) {
 int stream_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
   int64_t frames = 300, window = 0, steps = 10, seed = 0, seam_blend = 8;
-  double guidance = 2.5;
+  double guidance = 2.5, eta = 0.0;
   po::options_description options("stream options");
   options.add_options()
       ("checkpoint", po::value<std::string>(&checkpoint)->required(), "checkpoint.pt written by interact2ar train")
@@ -121,18 +121,20 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       ("seam-blend", po::value<int64_t>(&seam_blend)->default_value(seam_blend),
        "frames over which each window's jump from the history fades out (0: raw windows)")
       ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale")
+      ("eta", po::value<double>(&eta)->default_value(eta), "DDIM stochasticity, 0..1 (0: deterministic; 1: DDPM-like, fresh noise every step)")
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
       ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
   po::variables_map vm;
-  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --seam-blend B --emit joints|motion|none --out-dir DIR]",
+  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --guidance G --eta E --seed S --seam-blend B --emit joints|motion|none --out-dir DIR]",
                      args, options, {}, vm)) {
     return 0;
   }
   if (frames < 1) throw UsageError("stream: --frames must be >= 1, got " + std::to_string(frames));
   if (vm.count("window") && window < 1) throw UsageError("stream: --window must be >= 1, got " + std::to_string(window));
   if (steps < 1 || steps > 1000) throw UsageError("stream: --steps must be 1..1000, got " + std::to_string(steps));
+  if (eta < 0 || eta > 1) throw UsageError("stream: --eta must be in 0..1, got " + std::to_string(eta));
   if (seam_blend < 0) throw UsageError("stream: --seam-blend must be >= 0, got " + std::to_string(seam_blend));
   if (emit_kind != "joints" && emit_kind != "motion" && emit_kind != "none") {
     throw UsageError("stream: --emit must be joints, motion or none, got " + emit_kind);
@@ -156,6 +158,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   o.steps = steps;
   o.seam_blend_frames = seam_blend;
   o.guidance = guidance;
+  o.eta = eta;
   o.samples = 1;
   o.seed = static_cast<uint64_t>(seed);
   StdinLines input;

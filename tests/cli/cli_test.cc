@@ -684,6 +684,18 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   EXPECT_EQ(json::parse(stopped.out).at("frames"), 0);
   expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--emit", "xml"}), 2, "--emit");
   expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--postprocess", "[]"}), 2, "--out-dir");
+  // --eta: stochastic DDIM in every window, reproducible from the seed; out of range is a usage error.
+  const std::string no_commands = t.dir.write("none.jsonl", "").string();
+  auto first_window = [&](const std::string& eta) {
+    const CliResult r = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--frames", "6", "--steps", "3",
+                                 "--seed", "4", "--eta", eta, "--emit", "motion"}, "", no_commands);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return json::parse(r.out.substr(0, r.out.find('\n'))).at("motion");
+  };
+  const json deterministic = first_window("0"), stochastic = first_window("1");
+  EXPECT_NE(deterministic, stochastic);
+  EXPECT_EQ(first_window("1"), stochastic);
+  expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--eta", "-0.5"}), 2, "--eta");
 }
 
 TEST(Cli, TrainSavesACheckpointOnCtrlC) {
