@@ -73,9 +73,13 @@ TextFeatures GloveTransformerEncoder::encode(const std::vector<std::string>& tex
   TextFeatures f;
   f.tokens = h * m;
   f.mask = mask;
-  torch::Tensor weights = m / m.sum(1, true);  // [B, L, 1], the masked mean
-  if (n.score) weights = torch::softmax(n.score(h).masked_fill(m == 0, -1e9), 1) * m;
-  f.pooled = n.pool((h * weights).sum(1));
+  if (n.score) {
+    const torch::Tensor weights = torch::softmax(n.score(h).masked_fill(m == 0, -1e9), 1) * m;  // [B, L, 1]
+    f.pooled = n.pool((h * weights).sum(1));
+  } else {
+    // The masked mean, computed in this order so that earlier runs stay bit-for-bit reproducible.
+    f.pooled = n.pool((h * m).sum(1) / m.sum(1));
+  }
   if (n.lexical) f.pooled = f.pooled + n.lexical((emb * m).sum(1) / m.sum(1));
   return f;
 }
