@@ -73,14 +73,15 @@ TextFeatures GloveTransformerEncoder::encode(const std::vector<std::string>& tex
   TextFeatures f;
   f.tokens = h * m;
   f.mask = mask;
+  const torch::Tensor lengths = m.sum(1);  // [B, 1]
   if (n.score) {
-    const torch::Tensor weights = torch::softmax(n.score(h).masked_fill(m == 0, -1e9), 1) * m;  // [B, L, 1]
-    f.pooled = n.pool((h * weights).sum(1));
+    const torch::Tensor weights = torch::softmax(n.score(h).masked_fill(m == 0, -1e9), 1);  // [B, L, 1]
+    f.pooled = n.pool((f.tokens * weights).sum(1));  // padding rows of f.tokens are zero
   } else {
-    // The masked mean, computed in this order so that earlier runs stay bit-for-bit reproducible.
-    f.pooled = n.pool((h * m).sum(1) / m.sum(1));
+    // The masked mean, summed then divided, so that earlier runs stay bit-for-bit reproducible.
+    f.pooled = n.pool(f.tokens.sum(1) / lengths);
   }
-  if (n.lexical) f.pooled = f.pooled + n.lexical((emb * m).sum(1) / m.sum(1));
+  if (n.lexical) f.pooled = f.pooled + n.lexical((emb * m).sum(1) / lengths);
   return f;
 }
 
