@@ -29,6 +29,7 @@ add_library(interact2ar_framework SHARED
   src/synth/gesture.cc
   src/synth/hand_shapes.cc
   src/synth/rig.cc
+  src/text/contrastive_pretraining.cc
   src/text/glove.cc
   src/text/tokenizer.cc
   src/seed.cc

@@ -98,7 +98,7 @@ interact2ar_add_test(synth_tests
     synth/dataset_test.cc
   LIBRARIES TBB::tbb)
 
-interact2ar_add_test(text_tests SOURCES text/text_test.cc)
+interact2ar_add_test(text_tests SOURCES text/text_test.cc text/contrastive_pretraining_test.cc)
 
 interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc diffusion/losses_test.cc)
 

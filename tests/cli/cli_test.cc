@@ -14,6 +14,7 @@
 #include "interact2ar/io/npy.h"
 #include "interact2ar/plugin_registry.h"
 #include <ATen/ATen.h>
+#include <torch/nn/module.h>
 
 namespace interact2ar {
 namespace {
@@ -557,6 +558,86 @@ TEST(Cli, TrainWithClosestApproachCropsInTheGroundFrame) {
   EXPECT_LT(ground.std[0].item<double>() + ground.std[2].item<double>(), as_stored.std[0].item<double>() + as_stored.std[2].item<double>());
   expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_crops=2"}), 3,
                         "closest_approach_crops");
+}
+
+// Contrastive text pretraining before the diffusion training, then a frozen encoder: logged,
+// the encoder's weights untouched by the diffusion steps (raw weights equal their moving average,
+// while the denoiser's do not), resumable, and measured again by `text separation`.
+TEST(Cli, TrainWithAPretrainedFrozenTextEncoder) {
+  TinyTraining t;
+  const std::vector<std::string> pretrain = {"--set", "training.text_pretraining.steps=12", "--set", "training.text_pretraining.batch_size=8",
+                                             "--set", "training.text_pretraining.log_every=4"};
+  auto train = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"train", t.experiment, "--output-dir", t.out(out)};
+    args.insert(args.end(), pretrain.begin(), pretrain.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run_cli(args);
+  };
+  const CliResult r = train("frozen", {});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("text pretraining (12 steps"), std::string::npos) << r.err;
+  std::vector<json> text_lines;
+  json separation;
+  {
+    std::istringstream in(read_text_file(t.out("frozen") + "/train_log.jsonl"));
+    std::string line;
+    while (std::getline(in, line)) {
+      const json j = json::parse(line);
+      if (j.contains("text_step")) text_lines.push_back(j);
+      if (j.contains("text_separation_after")) separation = j;
+    }
+  }
+  ASSERT_EQ(text_lines.size(), 3u);
+  EXPECT_EQ(text_lines.back().at("text_step"), 12);
+  ASSERT_FALSE(separation.is_null());
+  EXPECT_EQ(separation.at("text_separation_after").at("actions"), separation.at("text_separation_before").at("actions"));
+  EXPECT_GT(separation.at("text_separation_after").at("texts").get<int64_t>(), 0);
+  EXPECT_EQ(json::parse(last_line(t.out("frozen") + "/train_log.jsonl")).at("step"), 6);
+
+  PluginRegistry registry;
+  registry.load_directory(PLUGIN_DIR);
+  auto same = [](torch::nn::Module& a, torch::nn::Module& b) {
+    const auto pa = a.parameters(), pb = b.parameters();
+    for (size_t i = 0; i < pa.size(); ++i)
+      if (!pa[i].equal(pb[i])) return false;
+    return true;
+  };
+  {
+    const TrainedModel raw = load_trained_model(t.out("frozen") + "/checkpoint.pt", registry, false);
+    const TrainedModel ema = load_trained_model(t.out("frozen") + "/checkpoint.pt", registry, true);
+    EXPECT_TRUE(same(raw.text->module(), ema.text->module()));
+    EXPECT_FALSE(same(raw.denoiser->module(), ema.denoiser->module()));
+  }
+  // Fine-tuned instead (freeze false): the encoder moves with the denoiser.
+  ASSERT_EQ(train("tuned", {"--set", "training.text_pretraining.freeze=false"}).code, 0);
+  {
+    const TrainedModel raw = load_trained_model(t.out("tuned") + "/checkpoint.pt", registry, false);
+    const TrainedModel ema = load_trained_model(t.out("tuned") + "/checkpoint.pt", registry, true);
+    EXPECT_FALSE(same(raw.text->module(), ema.text->module()));
+  }
+  // Three steps, then --resume to six: the same as six in one go, and no second pretraining.
+  ASSERT_EQ(train("split", {"--set", "training.steps=3"}).code, 0);
+  const CliResult resumed = train("split", {"--resume"});
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(resumed.err.find("text pretraining"), std::string::npos) << resumed.err;
+  EXPECT_EQ(last_line(t.out("split") + "/train_log.jsonl"), last_line(t.out("frozen") + "/train_log.jsonl"));
+
+  // The separation of the trained encoder, and where prompts lie.
+  const std::string report = t.out("separation.json");
+  const CliResult s = run_cli({"text", "separation", t.out("frozen") + "/checkpoint.pt", "--prompt", "two people", "--prompt", "an", "--json", report});
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_NE(s.out.find("nearest their own action's mean"), std::string::npos) << s.out;
+  const json j = read_json_file(report);
+  EXPECT_EQ(j.at("step"), 6);
+  EXPECT_EQ(j.at("texts"), separation.at("text_separation_after").at("texts"));
+  EXPECT_NEAR(j.at("nearest_own_action_mean").get<double>(), separation.at("text_separation_after").at("nearest_own_action_mean").get<double>(), 1e-9);
+  ASSERT_EQ(j.at("prompts").size(), 2u);
+  EXPECT_EQ(j.at("prompts")[0].at("distances").size(), j.at("actions").get<size_t>());
+  expect_one_line_error(run_cli({"text", "separation"}), 2, "which checkpoint");
+  expect_one_line_error(run_cli({"text", "separation", t.out("nope.pt")}), 6, "checkpoint not found");
+
+  expect_one_line_error(train("bad", {"--set", "training.text_pretraining.positives=label"}), 3, "/training/text_pretraining/positives");
+  expect_one_line_error(train("bad", {"--set", "training.text_pretraining.temprature=0.1"}), 3, "did you mean 'temperature'");
 }
 
 // Seam blending (generate's default) on a trained tiny model: the velocity jump at each window

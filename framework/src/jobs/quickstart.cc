@@ -138,7 +138,19 @@ class QuickstartJob : public Job {
     md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
        << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps (eta "
        << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
-       << generation_.min_pelvis_distance << " m.\n\n| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
+       << generation_.min_pelvis_distance << " m.\n\n";
+    if (train_row.contains("text_pretraining")) {
+      // The text pretraining of this run (absent when the training had already finished).
+      const nlohmann::json& tp = train_row["text_pretraining"];
+      char line[256];
+      std::snprintf(line, sizeof line, "Text encoder: %lld contrastive steps (positives \"%s\")%s; training descriptions nearest their own action's mean: %.0f%% before, %.0f%% after.\n\n",
+                    static_cast<long long>(tp.at("steps").get<int64_t>()), tp.at("positives").get<std::string>().c_str(),
+                    tp.at("frozen").get<bool>() ? ", then frozen" : ", then fine-tuned",
+                    100 * tp.at("separation_before").at("nearest_own_action_mean").get<double>(),
+                    100 * tp.at("separation_after").at("nearest_own_action_mean").get<double>());
+      md << line;
+    }
+    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
     for (size_t i = 0; i < generation_.prompts.size(); ++i) {
       const PromptSpec& p = generation_.prompts[i];
       SamplingOptions sampling = generation_.sampling;

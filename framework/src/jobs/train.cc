@@ -18,12 +18,14 @@
 
 #include <cairo.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <fstream>
 #include <thread>
 #include <tuple>
+#include <unordered_map>
 
 #include "interact2ar/autocast.h"
 #include "interact2ar/checkpoint.h"
@@ -88,6 +90,12 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   if (s.window_frames > 0 && s.closest_approach_crops > 0) {
     r.fail("closest_approach_crops", "applies to whole crops only (window_frames 0): windows start uniformly so memory sees every history");
   }
+  OptionReader pretraining(r.raw("text_pretraining", nlohmann::json::object(),
+                                  "contrastive pretraining of the text encoder before the diffusion training (steps 0: none)"),
+                           r.pointer_of("text_pretraining"), "text_pretraining");
+  s.text_pretraining = text::ContrastivePretrainingOptions::read(pretraining);
+  pretraining.finish();
+  r.set_resolved("text_pretraining", pretraining.resolved());
   if (s.window_frames == 1) r.fail("window_frames", "window_frames must be 0 (off) or >= 2 (the velocity terms need two frames)");
   return s;
 }
@@ -244,6 +252,71 @@ int64_t load_checkpoint(const fs::path& file, Model& m, std::vector<torch::Tenso
   }
 }
 
+// Every description of the training sequences with its action: what the text pretraining trains
+// on and its separation is measured on.
+text::DescribedItems described_items(const std::vector<data::MotionSequence>& train) {
+  text::DescribedItems items;
+  for (const auto& seq : train) {
+    items.descriptions.push_back(seq.texts);
+    items.labels.push_back(seq.action);
+  }
+  return items;
+}
+
+nlohmann::json separation_json(const text::TextSeparation& s) {
+  return {{"nearest_own_action_mean", s.nearest_own_mean}, {"mean_distance_between_action_means", s.mean_distance_between_means},
+          {"mean_norm", s.mean_norm}, {"texts", s.texts}, {"actions", s.labels}};
+}
+
+text::TextSeparation separation_of(TextEncoder& encoder, const text::DescribedItems& items) {
+  std::vector<std::string> texts;
+  std::vector<int64_t> labels;
+  for (size_t i = 0; i < items.descriptions.size(); ++i) {
+    for (const auto& t : items.descriptions[i]) {
+      texts.push_back(t);
+      labels.push_back(items.labels[i]);
+    }
+  }
+  return text::measure_separation(encoder, texts, labels);
+}
+
+// The text pretraining stage: contrastive steps on the training descriptions, each logged to
+// train_log.jsonl ({"text_step", "contrastive"}), and the separation of the actions' descriptions
+// before and after ({"text_separation_before", "text_separation_after"}). Its own generator, so
+// the diffusion batches are the same with or without it.
+nlohmann::json pretrain_text(TextEncoder& encoder, const std::vector<data::MotionSequence>& train,
+                             const text::ContrastivePretrainingOptions& options, const RunContext& context, const fs::path& log_file) {
+  const text::DescribedItems items = described_items(train);
+  const text::TextSeparation before = separation_of(encoder, items);
+  std::ofstream log(log_file, std::ios::app);
+  at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/text_pretraining"));
+  const double loss = text::pretrain_text_encoder(encoder, items, options, gen, [&](int64_t step, double value) {
+    log << nlohmann::json{{"text_step", step}, {"contrastive", value}}.dump() << "\n";
+    log.flush();
+  });
+  const text::TextSeparation after = separation_of(encoder, items);
+  log << nlohmann::json{{"text_separation_before", separation_json(before)}, {"text_separation_after", separation_json(after)}}.dump() << "\n";
+  log_info("train: text pretraining (", options.steps, " steps, positives \"", options.positives, "\"): descriptions nearest their own action's mean ",
+           static_cast<int>(std::lround(100 * before.nearest_own_mean)), "% -> ", static_cast<int>(std::lround(100 * after.nearest_own_mean)), "%",
+           options.freeze ? "; the encoder is frozen from here" : "");
+  return {{"steps", options.steps}, {"final_loss", loss}, {"positives", options.positives}, {"frozen", options.freeze},
+          {"separation_before", separation_json(before)}, {"separation_after", separation_json(after)}};
+}
+
+// The pooled vector of every description of `train` (eval mode, no gradients): the condition of a
+// frozen encoder, computed once.
+std::unordered_map<std::string, torch::Tensor> pooled_vectors_of(TextEncoder& encoder, const std::vector<data::MotionSequence>& train) {
+  std::vector<std::string> texts;
+  for (const auto& seq : train)
+    for (const auto& t : seq.texts) texts.push_back(t);
+  std::sort(texts.begin(), texts.end());
+  texts.erase(std::unique(texts.begin(), texts.end()), texts.end());
+  const torch::Tensor pooled = text::pooled_vectors(encoder, texts);
+  std::unordered_map<std::string, torch::Tensor> out;
+  for (size_t k = 0; k < texts.size(); ++k) out.emplace(texts[k], pooled[static_cast<int64_t>(k)]);
+  return out;
+}
+
 class TrainJob : public Job {
  public:
   TrainJob(data::InterXOptions data, nlohmann::json text, nlohmann::json denoiser, diffusion::LossOptions losses, TrainSettings s)
@@ -280,20 +353,32 @@ class TrainJob : public Job {
     }
     std::vector<torch::Tensor> params = m.parameters();
     torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(s_.learning_rate).weight_decay(s_.weight_decay));
-    std::vector<torch::Tensor> ema;
-    for (const auto& p : params) ema.push_back(p.detach().clone());
     at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/batches"));
     const diffusion::CosineSchedule schedule;
 
     const fs::path checkpoint = context.output_dir / "checkpoint.pt", log_file = context.output_dir / "train_log.jsonl";
+    if (!context.resume) std::ofstream(log_file, std::ios::trunc);
+    const text::ContrastivePretrainingOptions& pretraining = s_.text_pretraining;
+    const bool text_frozen = pretraining.steps > 0 && pretraining.freeze;
+    nlohmann::json text_report = nlohmann::json::object();
+    if (pretraining.steps > 0 && !context.resume) text_report = pretrain_text(*m.text, train, pretraining, context, log_file);
+    // The averages start from the weights the diffusion training starts from (the pretrained
+    // encoder's, when there is one); a resumed run reads them from the checkpoint.
+    std::vector<torch::Tensor> ema;
+    for (const auto& p : params) ema.push_back(p.detach().clone());
     int64_t step = 0;
     if (context.resume) {
       std::error_code ec;
       if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no checkpoint in the run folder", checkpoint.string());
       step = load_checkpoint(checkpoint, m, ema, optimizer, gen);
       log_info("train: resuming ", context.name, " at step ", step);
-    } else {
-      std::ofstream(log_file, std::ios::trunc);
+    }
+    // A frozen encoder gets no gradients, so AdamW skips its weights (and their decay) and the
+    // EMA keeps them; each training text's pooled vector is computed once.
+    std::unordered_map<std::string, torch::Tensor> frozen_condition;
+    if (text_frozen) {
+      for (auto& p : m.text->module().parameters()) p.set_requires_grad(false);
+      frozen_condition = pooled_vectors_of(*m.text, train);
     }
     const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
     std::vector<std::pair<int64_t, double>> curve = read_loss_curve(log_file, step, "total");
@@ -304,7 +389,8 @@ class TrainJob : public Job {
     po.unit = "step";
     ProgressBar bar("train " + context.name, s_.steps, po);
     bar.advance(step);
-    m.text->module().train();
+    if (text_frozen) m.text->module().eval();
+    else m.text->module().train();
     m.denoiser->module().train();
     double last_total = 0;
     bool interrupted = false;
@@ -393,7 +479,13 @@ class TrainJob : public Job {
           in.memory_offsets = memory_offsets.narrow(0, b0, n);
           in.memory_valid = memory_valid.narrow(0, b0, n);
         }
-        in.condition = m.text->encode(std::vector<std::string>(texts.begin() + b0, texts.begin() + b0 + n)).pooled;
+        if (text_frozen) {
+          std::vector<torch::Tensor> rows;
+          for (int64_t i = b0; i < b0 + n; ++i) rows.push_back(frozen_condition.at(texts[static_cast<size_t>(i)]));
+          in.condition = torch::stack(rows);
+        } else {
+          in.condition = m.text->encode(std::vector<std::string>(texts.begin() + b0, texts.begin() + b0 + n)).pooled;
+        }
         torch::Tensor predicted;
         {
           // Per thread, like the shard itself: each worker opens its own autocast scope. The text
@@ -450,7 +542,9 @@ class TrainJob : public Job {
       optimizer.step();
       {
         torch::NoGradGuard no_grad;
-        for (size_t i = 0; i < params.size(); ++i) ema[i].mul_(s_.ema_decay).add_(params[i].detach(), 1 - s_.ema_decay);
+        // Frozen weights are skipped: averaging a constant would still move it by rounding.
+        for (size_t i = 0; i < params.size(); ++i)
+          if (params[i].requires_grad()) ema[i].mul_(s_.ema_decay).add_(params[i].detach(), 1 - s_.ema_decay);
       }
       ++step;
       bar.set_field("loss", last_total);
@@ -474,7 +568,9 @@ class TrainJob : public Job {
     }
     bar.finish();
     std::signal(SIGINT, previous);
-    return {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
+    nlohmann::json result = {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
+    if (!text_report.empty()) result["text_pretraining"] = text_report;
+    return result;
   }
 
  private:

@@ -14,6 +14,7 @@
 #include "interact2ar/diffusion/losses.h"
 #include "interact2ar/job.h"
 #include "interact2ar/options.h"
+#include "interact2ar/text/contrastive_pretraining.h"
 
 namespace interact2ar {
 
@@ -60,6 +61,10 @@ struct TrainSettings {
   int64_t window_frames = 0;
   nlohmann::json memory;  // memory plugin (resolved); used when window_frames > 0
   double memory_dropout = 0.1;
+  // Contrastive pretraining of the text encoder on the training descriptions before the
+  // diffusion training (text/contrastive_pretraining.h; steps 0: none), then frozen unless
+  // `freeze` is false. Skipped on --resume: the checkpoint holds the pretrained encoder.
+  text::ContrastivePretrainingOptions text_pretraining;
 
   static TrainSettings read(OptionReader& r);
 
