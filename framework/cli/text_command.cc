@@ -17,8 +17,8 @@
 #include "interact2ar/files.h"
 #include "interact2ar/options.h"
 #include "interact2ar/plugin_registry.h"
-#include "interact2ar/text/contrastive_pretraining.h"
 #include "interact2ar/suggest.h"
+#include "interact2ar/text/contrastive_pretraining.h"
 #include "interact2ar/text/glove.h"
 #include "interact2ar/text/tokenizer.h"
 
@@ -83,20 +83,18 @@ int separation_command(const GlobalOptions& global, const Args& args) {
   OptionReader reader(data_json, "/data", "data");
   const data::InterXOptions data_options = data::InterXOptions::read(reader);
   const data::InterXDataset ds = data::load_interx(data_options);
-  std::vector<std::string> texts;
-  std::vector<int64_t> labels;
+  text::DescribedItems items;
   for (const auto& seq : ds.splits.at(split).sequences) {
-    for (const auto& t : seq.texts) {
-      texts.push_back(t);
-      labels.push_back(seq.action);
-    }
+    if (seq.texts.empty()) continue;
+    items.descriptions.push_back(seq.texts);
+    items.labels.push_back(seq.action);
   }
-  if (texts.empty()) {
+  if (items.descriptions.empty()) {
     DataError e("text separation: the " + split + " split has no descriptions");
     e.set_file(data_options.root);
     throw e;
   }
-  const text::TextSeparation s = text::measure_separation(*model.text, texts, labels);
+  const text::TextSeparation s = text::measure_separation(*model.text, items);
   const auto& names = data::interx_actions();
   auto name_of = [&](int64_t label) { return label >= 0 && label < static_cast<int64_t>(names.size()) ? names[static_cast<size_t>(label)] : std::to_string(label); };
   std::printf("text encoder of %s (step %lld), %s split: %lld descriptions of %lld actions\n", checkpoint.c_str(),

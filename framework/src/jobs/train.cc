@@ -268,18 +268,6 @@ nlohmann::json separation_json(const text::TextSeparation& s) {
           {"mean_norm", s.mean_norm}, {"texts", s.texts}, {"actions", s.labels}};
 }
 
-text::TextSeparation separation_of(TextEncoder& encoder, const text::DescribedItems& items) {
-  std::vector<std::string> texts;
-  std::vector<int64_t> labels;
-  for (size_t i = 0; i < items.descriptions.size(); ++i) {
-    for (const auto& t : items.descriptions[i]) {
-      texts.push_back(t);
-      labels.push_back(items.labels[i]);
-    }
-  }
-  return text::measure_separation(encoder, texts, labels);
-}
-
 // The text pretraining stage: contrastive steps on the training descriptions, each logged to
 // train_log.jsonl ({"text_step", "contrastive"}), and the separation of the actions' descriptions
 // before and after ({"text_separation_before", "text_separation_after"}). Its own generator, so
@@ -287,14 +275,14 @@ text::TextSeparation separation_of(TextEncoder& encoder, const text::DescribedIt
 nlohmann::json pretrain_text(TextEncoder& encoder, const std::vector<data::MotionSequence>& train,
                              const text::ContrastivePretrainingOptions& options, const RunContext& context, const fs::path& log_file) {
   const text::DescribedItems items = described_items(train);
-  const text::TextSeparation before = separation_of(encoder, items);
+  const text::TextSeparation before = text::measure_separation(encoder, items);
   std::ofstream log(log_file, std::ios::app);
   at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/text_pretraining"));
   const double loss = text::pretrain_text_encoder(encoder, items, options, gen, [&](int64_t step, double value) {
     log << nlohmann::json{{"text_step", step}, {"contrastive", value}}.dump() << "\n";
     log.flush();
   });
-  const text::TextSeparation after = separation_of(encoder, items);
+  const text::TextSeparation after = text::measure_separation(encoder, items);
   log << nlohmann::json{{"text_separation_before", separation_json(before)}, {"text_separation_after", separation_json(after)}}.dump() << "\n";
   log_info("train: text pretraining (", options.steps, " steps, positives \"", options.positives, "\"): descriptions nearest their own action's mean ",
            static_cast<int>(std::lround(100 * before.nearest_own_mean)), "% -> ", static_cast<int>(std::lround(100 * after.nearest_own_mean)), "%",

@@ -130,4 +130,16 @@ TextSeparation measure_separation(TextEncoder& encoder, const std::vector<std::s
   return s;
 }
 
+TextSeparation measure_separation(TextEncoder& encoder, const DescribedItems& items) {
+  std::vector<std::string> texts;
+  std::vector<int64_t> labels;
+  for (size_t i = 0; i < items.descriptions.size(); ++i) {
+    for (const auto& t : items.descriptions[i]) {
+      texts.push_back(t);
+      labels.push_back(items.labels.at(i));
+    }
+  }
+  return measure_separation(encoder, texts, labels);
+}
+
 }  // namespace interact2ar::text

@@ -86,5 +86,7 @@ struct INTERACT2AR_API TextSeparation {
 };
 // Measured on pooled_vectors().
 INTERACT2AR_API TextSeparation measure_separation(TextEncoder& encoder, const std::vector<std::string>& texts, const std::vector<int64_t>& labels);
+// The same over every description of `items`, each labelled with its item's label.
+INTERACT2AR_API TextSeparation measure_separation(TextEncoder& encoder, const DescribedItems& items);
 
 }  // namespace interact2ar::text
