@@ -166,6 +166,32 @@ TEST(Cli, DryRunPrintsResolvedRunsAndWritesNothing) {
   EXPECT_FALSE(std::filesystem::exists(out.path() / "x"));
 }
 
+// The experiments the README tells users to run are validated in full (every plugin option and
+// nested block, strictly) by --dry-run, so a misspelt key in a shipped file fails here rather
+// than ten minutes into someone's training. The evaluation tables and scenario schedules are left
+// out: the tables need trained checkpoints to validate, the schedules are not experiments.
+TEST(Cli, EveryShippedExperimentValidates) {
+  namespace fs = std::filesystem;
+  const fs::path root(SOURCE_DIR);
+  std::vector<fs::path> files;  // relative to the source folder, where run_cli runs
+  for (const auto& e : fs::directory_iterator(root / "experiments")) {
+    if (e.path().extension() == ".json") files.push_back(fs::relative(e.path(), root));
+  }
+  for (const auto& e : fs::directory_iterator(root / "experiments/evaluation")) {
+    if (e.path().stem().string().rfind("evaluator_", 0) == 0) files.push_back(fs::relative(e.path(), root));
+  }
+  ASSERT_GE(files.size(), 11u);  // 6 top-level experiments and 5 evaluator trainings at the time of writing
+  TempDir out;
+  for (const fs::path& file : files) {
+    const CliResult r = run_cli({"run", file.string(), "--dry-run", "--output-dir", (out.path() / "x").string()});
+    EXPECT_EQ(r.code, 0) << file << ": " << r.err;
+    if (r.code == 0) {
+      EXPECT_FALSE(json::parse(r.out).empty()) << file;
+    }
+  }
+  EXPECT_FALSE(fs::exists(out.path() / "x"));
+}
+
 // A user's own memory plugin, built only by the tests, works without touching the framework.
 TEST(Cli, UserMemoryPluginFromPluginDirOrEnvironment) {
   const CliResult r = run_cli({"--plugin-dir", USER_PLUGIN_DIR, "memory", "inspect", "--strategy", "memory.doubling",
