@@ -354,7 +354,7 @@ TEST(Cli, TrainWritesLogCurveCheckpointAndResumesExactly) {
   }
   const json last = json::parse(last_line(t.out("full") + "/train_log.jsonl"));
   EXPECT_EQ(last.at("step"), 6);
-  for (const char* term : {"repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "total", "lr", "grad_norm"}) {
+  for (const char* term : {"repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "joint_affinity", "total", "lr", "grad_norm"}) {
     EXPECT_TRUE(last.contains(term)) << term;
   }
   const json resolved = read_json_file(t.out("full") + "/config.resolved.json");
@@ -584,6 +584,12 @@ TEST(Cli, TrainWithClosestApproachCropsInTheGroundFrame) {
   EXPECT_LT(ground.std[0].item<double>() + ground.std[2].item<double>(), as_stored.std[0].item<double>() + as_stored.std[2].item<double>());
   expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_crops=2"}), 3,
                         "closest_approach_crops");
+  // A margin needs closest-approach crops, and must leave room in the crop.
+  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_margin=5"}), 3,
+                        "closest_approach_margin");
+  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_crops=1", "--set",
+                                 "training.closest_approach_margin=1000"}),
+                        3, "closest_approach_margin");
 }
 
 // Contrastive text pretraining before the diffusion training, then a frozen encoder: logged,

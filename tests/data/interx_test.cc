@@ -1,4 +1,6 @@
 // The Inter-X reader on tiny datasets written in the real on-disk format.
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include <ATen/ATen.h>
@@ -193,6 +195,30 @@ TEST_F(InterXTest, RandomCropsStayInsideTheSequence) {
     EXPECT_TRUE(at::equal(crop, s.motion.narrow(0, start, 30)));
   }
   EXPECT_EQ(random_crop(s, 500, g).size(0), 100);
+}
+
+TEST(CropStartHolding, KeepsTheFrameAtLeastTheMarginFromTheCropsEnds) {
+  at::Generator g = at::detail::createCPUGenerator(3);
+  std::set<int64_t> starts_margin, starts_any;
+  for (int i = 0; i < 400; ++i) {
+    const int64_t m = crop_start_holding(100, 200, 60, 20, g);
+    ASSERT_GE(100 - m, 20);       // the frame at least 20 from the crop's first frame ...
+    ASSERT_LE(100 - m, 59 - 20);  // ... and from its last
+    starts_margin.insert(m);
+    const int64_t a = crop_start_holding(100, 200, 60, 0, g);
+    ASSERT_GE(a, 41);
+    ASSERT_LE(a, 100);
+    starts_any.insert(a);
+  }
+  EXPECT_EQ(starts_margin.size(), 20u);  // every allowed start is drawn: 61 ... 80
+  EXPECT_EQ(*starts_margin.begin(), 61);
+  EXPECT_EQ(starts_any.size(), 60u);
+  // Near the sequence's ends the margin cannot hold: the frame as central as the sequence allows.
+  EXPECT_EQ(crop_start_holding(5, 200, 60, 20, g), 0);
+  EXPECT_EQ(crop_start_holding(195, 200, 60, 20, g), 140);
+  EXPECT_EQ(crop_start_holding(10, 50, 60, 20, g), 0);  // shorter than the crop
+  EXPECT_THROW(crop_start_holding(10, 200, 60, 30, g), DataError);
+  EXPECT_THROW(crop_start_holding(200, 200, 60, 0, g), DataError);
 }
 
 }  // namespace

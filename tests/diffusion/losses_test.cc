@@ -5,6 +5,7 @@
 #include <ATen/ATen.h>
 
 #include "interact2ar/diffusion/losses.h"
+#include "interact2ar/errors.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/synth/gait.h"
 
@@ -30,7 +31,7 @@ TEST(Losses, ZeroForAPerfectPrediction) {
   const LossTerms l = losses(x, x);
   for (const auto& [name, value] : l.terms) EXPECT_NEAR(value.item<double>(), 0.0, 1e-9) << name;
   EXPECT_NEAR(l.total.item<double>(), 0.0, 1e-9);
-  EXPECT_EQ(l.terms.size(), 6u);
+  EXPECT_EQ(l.terms.size(), 7u);
 }
 
 TEST(Losses, TranslationErrorsMoveJointsButNotTheRootOrientation) {
@@ -69,6 +70,52 @@ TEST(Losses, DistanceMapCountsOnlyPairsCloseInTheGroundTruth) {
   at::Tensor apart = close.clone();
   apart.select(2, 1).narrow(-1, 2, 1).add_(0.2f);
   EXPECT_GT(losses(apart, close, {}, o).terms.at("distance_map").item<double>(), 1e-3);
+}
+
+// Unlike the distance map, the affinity term is not zero at a perfect prediction: it pulls pairs
+// that touch in the ground truth towards each other, and ignores pairs that do not touch.
+TEST(Losses, JointAffinityPullsTouchingPairsTogetherAndIgnoresTheRest) {
+  LossOptions o;
+  o.joint_affinity = 1.0;
+  const at::Tensor far = standing(3.0);
+  at::Tensor nearer = far.clone();
+  nearer.select(2, 1).narrow(-1, 2, 1).add_(-1.0f);
+  EXPECT_NEAR(losses(nearer, far, {}, o).terms.at("joint_affinity").item<double>(), 0.0, 1e-12);
+  const at::Tensor touching = standing(0.2);  // face to face 20 cm apart: some joints within 0.1 m
+  const double exact = losses(touching, touching, {}, o).terms.at("joint_affinity").item<double>();
+  EXPECT_GT(exact, 1e-4);
+  at::Tensor closer = touching.clone();
+  closer.select(2, 1).narrow(-1, 2, 1).add_(-0.05f);  // person 1 steps 5 cm in
+  const LossTerms l = losses(closer, touching, {}, o);
+  EXPECT_LT(l.terms.at("joint_affinity").item<double>(), exact);
+  EXPECT_GT(l.terms.at("distance_map").item<double>(), 0.0);  // which the distance map penalises
+  // Off by default: the term is reported but not added.
+  const LossTerms off = losses(touching, touching);
+  EXPECT_NEAR(off.total.item<double>(), 0.0, 1e-9);
+  EXPECT_NEAR(off.terms.at("joint_affinity").item<double>(), exact, 1e-9);
+}
+
+TEST(Losses, KinematicTermsSkipSamplesNoisedPastTheLimit) {
+  const at::Tensor x = standing(3.0);
+  const at::Tensor target = at::cat({x, x});
+  at::Tensor p = target.clone();
+  p.select(0, 0).narrow(-1, 0, 1).add_(0.1f);  // sample 0: 10 cm off on x
+  p.select(0, 1).narrow(-1, 0, 1).add_(0.3f);  // sample 1: 30 cm off
+  LossOptions o;
+  o.kinematic_max_timestep = 500;
+  const at::Tensor t = at::tensor({100, 900}, at::kLong);
+  const LossTerms both = diffusion_losses(p, target, kMean, kStd, {}, o);  // no timesteps: all count
+  const LossTerms low = diffusion_losses(p, target, kMean, kStd, {}, o, t);
+  EXPECT_NEAR(both.terms.at("joints").item<double>(), (0.01 + 0.09) / 2 / 3, 1e-6);
+  EXPECT_NEAR(low.terms.at("joints").item<double>(), 0.01 / 3, 1e-6);  // only sample 0 (t = 100)
+  EXPECT_NEAR(low.terms.at("repr").item<double>(), both.terms.at("repr").item<double>(), 1e-9);
+  const LossTerms none = diffusion_losses(p, target, kMean, kStd, {}, o, at::tensor({600, 900}, at::kLong));
+  EXPECT_NEAR(none.terms.at("joints").item<double>(), 0.0, 1e-12);
+  EXPECT_GT(none.terms.at("repr").item<double>(), 0.0);
+  o.kinematic_max_timestep = 1000;  // the default: every step counts
+  EXPECT_NEAR(diffusion_losses(p, target, kMean, kStd, {}, o, t).terms.at("joints").item<double>(),
+              both.terms.at("joints").item<double>(), 1e-9);
+  EXPECT_THROW(diffusion_losses(p, target, kMean, kStd, {}, o, at::tensor({1, 2, 3}, at::kLong)), DataError);
 }
 
 TEST(Losses, PaddingFramesAreIgnoredAndWeightsScaleTerms) {

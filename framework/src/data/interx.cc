@@ -614,4 +614,15 @@ at::Tensor random_crop(const MotionSequence& s, int64_t frames, at::Generator& g
   return s.motion.narrow(0, begin, std::min(frames, T));
 }
 
+int64_t crop_start_holding(int64_t frame, int64_t length, int64_t frames, int64_t margin, at::Generator& gen) {
+  if (frame < 0 || frame >= length || margin < 0 || 2 * margin >= frames) {
+    throw DataError("crop_start_holding: needs 0 <= frame < length and 0 <= 2 * margin < frames (frame " + std::to_string(frame) +
+                    ", length " + std::to_string(length) + ", frames " + std::to_string(frames) + ", margin " + std::to_string(margin) + ")");
+  }
+  if (length <= frames) return 0;
+  const int64_t lo = std::max<int64_t>(0, frame - frames + 1 + margin), hi = std::min(frame - margin, length - frames);
+  if (hi < lo) return std::clamp<int64_t>(frame - (frames - 1) / 2, 0, length - frames);
+  return lo + at::randint(0, hi - lo + 1, {1}, gen, at::TensorOptions().dtype(at::kLong)).item<int64_t>();
+}
+
 }  // namespace interact2ar::data

@@ -17,6 +17,7 @@ at::Tensor masked_mean(const at::Tensor& values, const at::Tensor& mask) {
 }
 
 constexpr int64_t kFeet[4] = {7, 8, 10, 11};  // ankles and toes
+constexpr int64_t kScheduleSteps = 1000;      // diffusion/diffusion.h: the training schedule
 
 }  // namespace
 
@@ -29,6 +30,13 @@ LossOptions LossOptions::read(OptionReader& r) {
   o.velocity = r.get<double>("velocity", o.velocity, "weight of the joint velocity loss", weight);
   o.foot_contact = r.get<double>("foot_contact", o.foot_contact, "weight of the foot velocity loss on ground-truth contact frames", weight);
   o.distance_map = r.get<double>("distance_map", o.distance_map, "weight of the loss on distances between the people's joints", weight);
+  o.joint_affinity = r.get<double>("joint_affinity", o.joint_affinity,
+                                   "weight of the pull to contact: predicted distances of joint pairs that touch in the ground truth, towards 0", weight);
+  o.joint_affinity_threshold = r.get<double>("joint_affinity_threshold", o.joint_affinity_threshold,
+                                             "metres: joint pairs of two people closer than this in the ground truth touch", Bounds::greater_than(0));
+  o.kinematic_max_timestep = r.get<int64_t>("kinematic_max_timestep", o.kinematic_max_timestep,
+                                           "diffusion steps t >= this leave the kinematic terms out (1000: every step counts)",
+                                           Bounds::in_range(1, kScheduleSteps));
   o.contact_height = r.get<double>("contact_height", o.contact_height, "metres: a foot this close to the floor may be in contact", Bounds::greater_than(0));
   o.contact_speed = r.get<double>("contact_speed", o.contact_speed, "m/s: a low foot slower than this is in contact", Bounds::greater_than(0));
   o.distance_threshold = r.get<double>("distance_threshold", o.distance_threshold, "metres: distance-map pairs closer than this in the ground truth count", Bounds::greater_than(0));
@@ -39,7 +47,10 @@ LossOptions LossOptions::read(OptionReader& r) {
 }
 
 LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, const at::Tensor& mean, const at::Tensor& std,
-                           const at::Tensor& frame_valid, const LossOptions& o) {
+                           const at::Tensor& frame_valid, const LossOptions& o, const at::Tensor& timesteps) {
+  if (timesteps.defined() && (timesteps.dim() != 1 || timesteps.size(0) != pred.size(0))) {
+    throw DataError("losses: timesteps must be [B], one per sample");
+  }
   if (pred.sizes() != target.sizes() || pred.dim() != 4 || pred.size(3) != motion::kFeatures) {
     throw DataError("losses: prediction and target must both be [B, T, P, 315]");
   }
@@ -53,17 +64,24 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
   out.terms["root_orientation"] = masked_mean(
       (motion::root_6d(pred_raw) - motion::root_6d(target_raw)).square(), v4);
 
+  // The kinematic terms count only the samples noised less than kinematic_max_timestep (InterGen's
+  // T̄): far up the schedule the x0 prediction is a blur of many motions, and pulling its joints
+  // or contacts to one ground truth fights the representation loss rather than teaching anything.
+  at::Tensor kvalid = valid;
+  if (timesteps.defined() && o.kinematic_max_timestep < kScheduleSteps) {
+    kvalid = valid & (timesteps.to(at::kLong) < o.kinematic_max_timestep).view({B, 1});
+  }
   const at::Tensor jp = motion::forward_kinematics(pred_raw).positions;  // [B, T, P, 55, 3]
   at::Tensor jt;
   {
     at::NoGradGuard no_grad;
     jt = motion::forward_kinematics(target_raw).positions;
   }
-  const at::Tensor v5 = valid.view({B, T, 1, 1, 1});
+  const at::Tensor v5 = kvalid.view({B, T, 1, 1, 1});
   out.terms["joints"] = masked_mean((jp - jt).square(), v5);
 
   if (T >= 2) {
-    const at::Tensor pair_valid = (valid.narrow(1, 1, T - 1) & valid.narrow(1, 0, T - 1)).view({B, T - 1, 1, 1, 1});
+    const at::Tensor pair_valid = (kvalid.narrow(1, 1, T - 1) & kvalid.narrow(1, 0, T - 1)).view({B, T - 1, 1, 1, 1});
     const at::Tensor vp = jp.narrow(1, 1, T - 1) - jp.narrow(1, 0, T - 1);
     const at::Tensor vt = jt.narrow(1, 1, T - 1) - jt.narrow(1, 0, T - 1);
     out.terms["velocity"] = masked_mean((vp - vt).square(), pair_valid);
@@ -82,6 +100,7 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
 
   // Distances between the joints of every pair of different people, where they are close.
   at::Tensor numerator = at::zeros({}, pred.options()), count = at::zeros({}, pred.options());
+  at::Tensor affinity = at::zeros({}, pred.options()), affinity_count = at::zeros({}, pred.options());
   for (int64_t a = 0; a < P; ++a) {
     for (int64_t b = a + 1; b < P; ++b) {
       // sqrt(|d|^2 + eps): finite gradients where two joints touch (cdist's are not at 0).
@@ -94,23 +113,27 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
         at::NoGradGuard no_grad;
         dt = distances(jt.select(2, a).flatten(0, 1), jt.select(2, b).flatten(0, 1));
       }
-      const at::Tensor close = (dt < o.distance_threshold) & valid.reshape({B * T, 1, 1});
+      const at::Tensor close = (dt < o.distance_threshold) & kvalid.reshape({B * T, 1, 1});
       const at::Tensor m = close.to(pred.scalar_type());
       numerator = numerator + ((dp - dt).square() * m).sum();
       count = count + m.sum();
+      const at::Tensor touching = ((dt < o.joint_affinity_threshold) & kvalid.reshape({B * T, 1, 1})).to(pred.scalar_type());
+      affinity = affinity + (dp.square() * touching).sum();
+      affinity_count = affinity_count + touching.sum();
     }
   }
   out.terms["distance_map"] = numerator / count.clamp_min(1.0);
+  out.terms["joint_affinity"] = affinity / affinity_count.clamp_min(1.0);
 
   out.total = o.repr * out.terms["repr"] + o.root_orientation * out.terms["root_orientation"] + o.joints * out.terms["joints"] +
               o.velocity * out.terms["velocity"] + o.foot_contact * out.terms["foot_contact"] +
-              o.distance_map * out.terms["distance_map"];
+              o.distance_map * out.terms["distance_map"] + o.joint_affinity * out.terms["joint_affinity"];
   return out;
 }
 
 void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& pred, const at::Tensor& target, const at::Tensor& previous,
                             const at::Tensor& previous_valid, const at::Tensor& first_valid, const at::Tensor& mean, const at::Tensor& std,
-                            const LossOptions& o) {
+                            const LossOptions& o, const at::Tensor& timesteps) {
   const at::Tensor jp = motion::forward_kinematics(pred.select(1, 0) * std + mean).positions;  // [B, P, 55, 3]
   at::Tensor jt, jm;
   {
@@ -118,7 +141,9 @@ void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& pred, const at::
     jt = motion::forward_kinematics(target.select(1, 0) * std + mean).positions;
     jm = motion::forward_kinematics(previous * std + mean).positions;
   }
-  const at::Tensor both = (previous_valid & first_valid).view({-1, 1, 1, 1});
+  at::Tensor both = previous_valid & first_valid;
+  if (timesteps.defined() && o.kinematic_max_timestep < kScheduleSteps) both = both & (timesteps.to(at::kLong) < o.kinematic_max_timestep);
+  both = both.view({-1, 1, 1, 1});
   terms.terms["seam_velocity"] = masked_mean(((jp - jm) - (jt - jm)).square(), both);
   terms.total = terms.total + o.seam_velocity * terms.terms["seam_velocity"];
 }

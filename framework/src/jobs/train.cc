@@ -80,6 +80,16 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.closest_approach_crops = r.get<double>("closest_approach_crops", s.closest_approach_crops,
                                          "probability that a crop holds the frame where the two people come closest (else uniform)",
                                          Bounds::in_range(0, 1));
+  s.closest_approach_margin = r.get<int64_t>("closest_approach_margin", s.closest_approach_margin,
+                                            "closest-approach crops: frames at least between that frame and either end of the crop",
+                                            Bounds::at_least(0));
+  if (s.closest_approach_margin > 0 && s.closest_approach_crops == 0) {
+    r.fail("closest_approach_margin", "needs closest_approach_crops > 0 (it places the closest approach inside those crops)");
+  }
+  if (2 * s.closest_approach_margin >= s.crop_frames) {
+    r.fail("closest_approach_margin", "must be less than half of crop_frames (" + std::to_string(s.crop_frames) + "), got " +
+                                          std::to_string(s.closest_approach_margin));
+  }
   s.window_frames = r.get<int64_t>("window_frames", s.window_frames,
                                    "autoregressive training: frames per window, with memory of the frames before it (0: off, whole crops)",
                                    Bounds::at_least(0));
@@ -167,13 +177,6 @@ std::vector<int64_t> closest_approach_frames(const std::vector<data::MotionSeque
     out.push_back(d.flatten(1).amin(1).argmin().item<int64_t>());
   }
   return out;
-}
-
-// A crop start in [0, L - T] whose crop holds `frame`, uniformly.
-int64_t start_holding(int64_t frame, int64_t L, int64_t T, at::Generator& gen) {
-  if (L <= T) return 0;
-  const int64_t lo = std::max<int64_t>(0, frame - T + 1), hi = std::min(frame, L - T);
-  return lo + torch::randint(0, hi - lo + 1, {1}, gen, torch::kLong).item<int64_t>();
 }
 
 std::atomic<bool> g_interrupted{false};
@@ -411,7 +414,7 @@ class TrainJob : public Job {
           torch::Tensor crop;
           if (s_.closest_approach_crops > 0 && torch::rand({1}, gen).item<double>() < s_.closest_approach_crops) {
             const int64_t L = seq.motion.size(0);
-            start = start_holding(closest[static_cast<size_t>(pick[b].item<int64_t>())], L, T, gen);
+            start = data::crop_start_holding(closest[static_cast<size_t>(pick[b].item<int64_t>())], L, T, s_.closest_approach_margin, gen);
             crop = seq.motion.narrow(0, start, std::min(T, L));
           } else {
             crop = data::random_crop(seq, T, gen, &start);
@@ -482,10 +485,10 @@ class TrainJob : public Job {
           ScopedBf16Autocast bf16(s_.precision == "bf16");
           predicted = m.denoiser->forward(in).to(torch::kFloat);
         }
-        diffusion::LossTerms l = diffusion::diffusion_losses(predicted, x0.narrow(0, b0, n), mean, std, in.frame_valid, losses_);
+        diffusion::LossTerms l = diffusion::diffusion_losses(predicted, x0.narrow(0, b0, n), mean, std, in.frame_valid, losses_, in.timesteps);
         if (autoregressive) {
           diffusion::add_seam_velocity_loss(l, predicted, x0.narrow(0, b0, n), seam_frame.narrow(0, b0, n), seam_valid.narrow(0, b0, n),
-                                            in.frame_valid.select(1, 0), mean, std, losses_);
+                                            in.frame_valid.select(1, 0), mean, std, losses_, in.timesteps);
         }
         const double share = static_cast<double>(n) / static_cast<double>(B);
         (l.total * share).backward();

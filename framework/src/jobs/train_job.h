@@ -49,6 +49,11 @@ struct TrainSettings {
   // people come closest (any joint to any joint), rather than among all: in clips with a long
   // lead-in (a walk up to the partner) most uniform crops miss the moment of contact.
   double closest_approach_crops = 0.0;
+  // In those crops, at least this many frames between the closest approach and either end of
+  // the crop (0: anywhere in it). With a margin the moment of contact lies near the middle of
+  // every such crop instead of anywhere, so the model does not learn a contact whose timing is
+  // spread over the whole window.
+  int64_t closest_approach_margin = 0;
   // Slices of the batch computed at once, each on one torch thread. On this 2-core machine two
   // slices train the small model a little faster than one batch on two intra-op threads (2.9
   // against 2.7 steps/s: its kernels are too small to split well). Dropout then draws from the shared generator in

@@ -139,4 +139,13 @@ INTERACT2AR_API void write_split(const std::filesystem::path& root, const std::s
 INTERACT2AR_API at::Tensor random_crop(const MotionSequence& sequence, int64_t frames, at::Generator& generator,
                                        int64_t* start = nullptr);
 
+// The start of a `frames`-frame crop of a `length`-frame sequence that holds frame `frame` at
+// least `margin` frames from either end of the crop, uniformly among such starts (0 when the
+// sequence is no longer than the crop). Where no start meets the margin (the frame too near an
+// end of the sequence), the feasible start that brings the frame nearest the crop's middle.
+// margin 0: uniformly among all crops holding the frame. Needs 0 <= frame < length and
+// 0 <= 2 * margin < frames.
+INTERACT2AR_API int64_t crop_start_holding(int64_t frame, int64_t length, int64_t frames, int64_t margin,
+                                           at::Generator& generator);
+
 }  // namespace interact2ar::data

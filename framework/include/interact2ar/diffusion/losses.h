@@ -9,8 +9,14 @@
 //     + w_dist  * mean |D̂ - D|^2 on close pairs     pairwise distances between the joints of
 //                                                  different people, only where the ground
 //                                                  truth pair is closer than a threshold
+//     + w_aff   * mean |D̂|^2 on touching pairs      joint affinity (InterGen): the predicted
+//                                                  distance of pairs that touch in the ground
+//                                                  truth (closer than 0.1 m), pulled to 0
 //
-// Defaults: 1.0, 0.1, 1.0, 1.0, 1.0, 0.5 (issue 5). FK and the root orientation use the
+// Defaults: 1.0, 0.1, 1.0, 1.0, 1.0, 0.5 (issue 5) and 0 for the joint affinity, which is not
+// part of the issue's loss. The distance map reproduces the ground truth's distances, so a model
+// that stops a few centimetres short of a contact pays little; the affinity term is biased
+// towards touching on purpose. FK and the root orientation use the
 // de-normalised motion (x * std + mean). Padding frames are masked out of every term (a velocity
 // needs both of its frames valid). Each term is reported on its own, unweighted.
 #pragma once
@@ -30,6 +36,12 @@ struct INTERACT2AR_API LossOptions {
   double contact_height = 0.05;    // m: a foot joint this close to the floor (y = 0) ...
   double contact_speed = 0.2;      // m/s: ... and slower than this is in contact
   double distance_threshold = 0.5; // m: joint pairs of two people closer than this in the ground truth
+  double joint_affinity = 0.0;     // weight of the joint-affinity term (0: off)
+  double joint_affinity_threshold = 0.1;  // m: pairs closer than this in the ground truth touch
+  // Samples noised to a diffusion step t >= this are left out of the kinematic terms (joints,
+  // velocity, foot contact, distance map, joint affinity, seam velocity); the representation and
+  // root-orientation terms see every step. 1000 (the schedule's length): none is left out.
+  int64_t kinematic_max_timestep = 1000;
   double fps = 30.0;               // frame rate, for the contact speed threshold
   double seam_velocity = 1.0;      // autoregressive training: velocity continuity across the memory/window seam
 
@@ -38,13 +50,16 @@ struct INTERACT2AR_API LossOptions {
 
 struct INTERACT2AR_API LossTerms {
   at::Tensor total;                       // weighted sum, a scalar with gradient
-  std::map<std::string, at::Tensor> terms; // "repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map"
+  std::map<std::string, at::Tensor> terms; // "repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "joint_affinity"
 };
 
 // predicted, target: [B, T, P, 315] normalised; mean, std: [315]; frame_valid: [B, T] bool or
-// undefined (all valid). Needs T >= 2 for the velocity terms (they are 0 otherwise).
+// undefined (all valid); timesteps: [B] the diffusion step of each sample, or undefined (every
+// sample counts in every term, whatever kinematic_max_timestep says). Needs T >= 2 for the
+// velocity terms (they are 0 otherwise).
 INTERACT2AR_API LossTerms diffusion_losses(const at::Tensor& predicted, const at::Tensor& target, const at::Tensor& mean,
-                                           const at::Tensor& std, const at::Tensor& frame_valid, const LossOptions& options);
+                                           const at::Tensor& std, const at::Tensor& frame_valid, const LossOptions& options,
+                                           const at::Tensor& timesteps = at::Tensor());
 
 // Autoregressive training: adds the term "seam_velocity" to `terms` (and its weighted value to
 // the total): mean |(FK(x̂_0) - FK(m)) - (FK(x_0) - FK(m))|^2, the velocity from the last memory
@@ -52,10 +67,10 @@ INTERACT2AR_API LossTerms diffusion_losses(const at::Tensor& predicted, const at
 // where m and the first window frame are valid. The velocity term inside the window does not see
 // the seam; without this one a window may start off at the right pose but the wrong speed.
 // predicted, target: [B, T, P, 315] normalised; previous: [B, P, 315] normalised; previous_valid,
-// first_valid: [B] bool.
+// first_valid: [B] bool; timesteps as for diffusion_losses.
 INTERACT2AR_API void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& predicted, const at::Tensor& target,
                                             const at::Tensor& previous, const at::Tensor& previous_valid,
                                             const at::Tensor& first_valid, const at::Tensor& mean, const at::Tensor& std,
-                                            const LossOptions& options);
+                                            const LossOptions& options, const at::Tensor& timesteps = at::Tensor());
 
 }  // namespace interact2ar::diffusion
