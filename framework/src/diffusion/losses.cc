@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
@@ -17,7 +18,16 @@ at::Tensor masked_mean(const at::Tensor& values, const at::Tensor& mask) {
 }
 
 constexpr int64_t kFeet[4] = {7, 8, 10, 11};  // ankles and toes
-constexpr int64_t kScheduleSteps = 1000;      // diffusion/diffusion.h: the training schedule
+
+// `valid` ([B] or [B, T] bool) limited to the samples noised less than kinematic_max_timestep
+// (InterGen's T̄), the ones the kinematic terms count: far up the schedule the x0 prediction is a
+// blur of many motions, and pulling its joints or contacts to one ground truth fights the
+// representation loss rather than teaching anything. Undefined timesteps: `valid` as it is.
+at::Tensor kinematic_valid(const at::Tensor& valid, const at::Tensor& timesteps, const LossOptions& o) {
+  if (!timesteps.defined() || o.kinematic_max_timestep >= kTrainingSteps) return valid;
+  const at::Tensor counted = timesteps.to(at::kLong) < o.kinematic_max_timestep;  // [B]
+  return valid & (valid.dim() == 2 ? counted.view({-1, 1}) : counted);
+}
 
 }  // namespace
 
@@ -36,7 +46,7 @@ LossOptions LossOptions::read(OptionReader& r) {
                                              "metres: joint pairs of two people closer than this in the ground truth touch", Bounds::greater_than(0));
   o.kinematic_max_timestep = r.get<int64_t>("kinematic_max_timestep", o.kinematic_max_timestep,
                                            "diffusion steps t >= this leave the kinematic terms out (1000: every step counts)",
-                                           Bounds::in_range(1, kScheduleSteps));
+                                           Bounds::in_range(1, kTrainingSteps));
   o.contact_height = r.get<double>("contact_height", o.contact_height, "metres: a foot this close to the floor may be in contact", Bounds::greater_than(0));
   o.contact_speed = r.get<double>("contact_speed", o.contact_speed, "m/s: a low foot slower than this is in contact", Bounds::greater_than(0));
   o.distance_threshold = r.get<double>("distance_threshold", o.distance_threshold, "metres: distance-map pairs closer than this in the ground truth count", Bounds::greater_than(0));
@@ -64,13 +74,7 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
   out.terms["root_orientation"] = masked_mean(
       (motion::root_6d(pred_raw) - motion::root_6d(target_raw)).square(), v4);
 
-  // The kinematic terms count only the samples noised less than kinematic_max_timestep (InterGen's
-  // T̄): far up the schedule the x0 prediction is a blur of many motions, and pulling its joints
-  // or contacts to one ground truth fights the representation loss rather than teaching anything.
-  at::Tensor kvalid = valid;
-  if (timesteps.defined() && o.kinematic_max_timestep < kScheduleSteps) {
-    kvalid = valid & (timesteps.to(at::kLong) < o.kinematic_max_timestep).view({B, 1});
-  }
+  const at::Tensor kvalid = kinematic_valid(valid, timesteps, o);
   const at::Tensor jp = motion::forward_kinematics(pred_raw).positions;  // [B, T, P, 55, 3]
   at::Tensor jt;
   {
@@ -99,6 +103,7 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
   }
 
   // Distances between the joints of every pair of different people, where they are close.
+  const at::Tensor pair_frames = kvalid.reshape({B * T, 1, 1});
   at::Tensor numerator = at::zeros({}, pred.options()), count = at::zeros({}, pred.options());
   at::Tensor affinity = at::zeros({}, pred.options()), affinity_count = at::zeros({}, pred.options());
   for (int64_t a = 0; a < P; ++a) {
@@ -113,11 +118,11 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
         at::NoGradGuard no_grad;
         dt = distances(jt.select(2, a).flatten(0, 1), jt.select(2, b).flatten(0, 1));
       }
-      const at::Tensor close = (dt < o.distance_threshold) & kvalid.reshape({B * T, 1, 1});
+      const at::Tensor close = (dt < o.distance_threshold) & pair_frames;
       const at::Tensor m = close.to(pred.scalar_type());
       numerator = numerator + ((dp - dt).square() * m).sum();
       count = count + m.sum();
-      const at::Tensor touching = ((dt < o.joint_affinity_threshold) & kvalid.reshape({B * T, 1, 1})).to(pred.scalar_type());
+      const at::Tensor touching = ((dt < o.joint_affinity_threshold) & pair_frames).to(pred.scalar_type());
       affinity = affinity + (dp.square() * touching).sum();
       affinity_count = affinity_count + touching.sum();
     }
@@ -127,7 +132,9 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
 
   out.total = o.repr * out.terms["repr"] + o.root_orientation * out.terms["root_orientation"] + o.joints * out.terms["joints"] +
               o.velocity * out.terms["velocity"] + o.foot_contact * out.terms["foot_contact"] +
-              o.distance_map * out.terms["distance_map"] + o.joint_affinity * out.terms["joint_affinity"];
+              o.distance_map * out.terms["distance_map"];
+  // Off by default: then reported only, so the backward pass does not run through it for nothing.
+  if (o.joint_affinity > 0) out.total = out.total + o.joint_affinity * out.terms["joint_affinity"];
   return out;
 }
 
@@ -141,9 +148,7 @@ void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& pred, const at::
     jt = motion::forward_kinematics(target.select(1, 0) * std + mean).positions;
     jm = motion::forward_kinematics(previous * std + mean).positions;
   }
-  at::Tensor both = previous_valid & first_valid;
-  if (timesteps.defined() && o.kinematic_max_timestep < kScheduleSteps) both = both & (timesteps.to(at::kLong) < o.kinematic_max_timestep);
-  both = both.view({-1, 1, 1, 1});
+  const at::Tensor both = kinematic_valid(previous_valid & first_valid, timesteps, o).view({-1, 1, 1, 1});
   terms.terms["seam_velocity"] = masked_mean(((jp - jm) - (jt - jm)).square(), both);
   terms.total = terms.total + o.seam_velocity * terms.terms["seam_velocity"];
 }

@@ -25,12 +25,15 @@ class Generator;
 
 namespace interact2ar::diffusion {
 
+// The number of diffusion steps models are trained with (issue 5: a 1000-step schedule).
+inline constexpr int64_t kTrainingSteps = 1000;
+
 // Nichol & Dhariwal's cosine schedule: alpha_bar(t) = f(t) / f(0), f(t) = cos^2(((t/T + s) /
 // (1 + s)) * pi/2), s = 0.008, betas clipped to 0.999. Steps t = 0 .. T-1; alpha_bar(0) is just
 // below 1, alpha_bar(T-1) about 0.
 class INTERACT2AR_API CosineSchedule {
  public:
-  explicit CosineSchedule(int64_t steps = 1000, double offset = 0.008);
+  explicit CosineSchedule(int64_t steps = kTrainingSteps, double offset = 0.008);
 
   int64_t steps() const { return static_cast<int64_t>(alpha_bar_.size()); }
   double alpha_bar(int64_t t) const;   // t in [0, steps); t = -1 means "clean" (1.0)
