@@ -515,6 +515,27 @@ TEST(Cli, TrainInParallelShardsMatchesTheWholeBatch) {
   EXPECT_EQ(again.dump(), two.dump());
 }
 
+// training.threads fixes the torch threads of the whole job, so the model does not depend on the
+// process's thread count (--threads, all cores by default). The tiny run is sensitive to it:
+// its distance map is a reduction large enough to be split among threads, and trained on 1
+// thread against 2 its logged losses differ in the last bits from the first step. Left at 0 the
+// option resolves to the process's count, so config.resolved.json says what ran.
+TEST(Cli, TrainOnFixedThreadsIsTheSameModelWhateverTheProcessThreads) {
+  TinyTraining t;
+  auto train = [&](const std::string& out, const std::string& process_threads, const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"--threads", process_threads, "train", t.experiment, "--output-dir", t.out(out), "--set", "training.steps=3"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return read_json_file(t.out(out) + "/config.resolved.json").at("training").at("threads").get<int64_t>();
+  };
+  EXPECT_EQ(train("one", "1", {"--set", "training.threads=2"}), 2);
+  EXPECT_EQ(train("three", "3", {"--set", "training.threads=2"}), 2);
+  EXPECT_EQ(read_text_file(t.out("one") + "/train_log.jsonl"), read_text_file(t.out("three") + "/train_log.jsonl"));
+  EXPECT_EQ(train("default", "3", {}), 3);
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.threads=-1"}), 3, "/training/threads");
+}
+
 // The cosine schedule: linear warm-up, then a decay that ends at final_lr_fraction on the last
 // step; the logged rate follows it step by step. Unknown schedules are errors.
 TEST(Cli, TrainCosineScheduleDecaysToTheFinalFraction) {
@@ -911,9 +932,10 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
                                   {"motion_hidden", 8}, {"text_hidden", 8}, {"embedding", 8}}},
                    {"training", {{"steps", 4}, {"batch_size", 4}, {"crop_frames", 16}, {"log_every", 1}}}};
   const std::string ev_file = t.dir.write("ev.json", ev.dump(2)).string();
-  const CliResult trained = run_cli({"train-evaluator", ev_file});
+  const CliResult trained = run_cli({"--threads", "1", "train-evaluator", ev_file});
   ASSERT_EQ(trained.code, 0) << trained.err;
   EXPECT_TRUE(std::filesystem::exists(t.out("ev") + "/evaluator.pt"));
+  EXPECT_EQ(read_json_file(t.out("ev") + "/config.resolved.json").at("training").at("threads"), 1);  // 0 resolves to --threads
   expect_one_line_error(run_cli({"train-evaluator", t.experiment, "--dry-run"}), 3, "job is \"train_evaluator\"");
   expect_one_line_error(run_cli({"train", ev_file, "--dry-run"}), 3, "job is \"train\"");
 

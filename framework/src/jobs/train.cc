@@ -73,6 +73,7 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.checkpoint_every = r.get<int64_t>("checkpoint_every", s.checkpoint_every, "steps between checkpoints", Bounds::at_least(1));
   s.parallel_shards = r.get<int64_t>("parallel_shards", s.parallel_shards,
                                      "batch slices computed at once, one torch thread each (1: the whole batch on every thread)", Bounds::in_range(1, 64));
+  s.threads = read_threads(r);
   s.normalise_rotations = r.get<bool>("normalise_rotations", s.normalise_rotations,
                                       "normalise the 6D rotation parts with the dataset's mean and std (false: only the translation)");
   s.canonical_crops = r.get<bool>("canonical_crops", s.canonical_crops,
@@ -108,6 +109,15 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   r.set_resolved("text_pretraining", pretraining.resolved());
   if (s.window_frames == 1) r.fail("window_frames", "window_frames must be 0 (off) or >= 2 (the velocity terms need two frames)");
   return s;
+}
+
+int64_t read_threads(OptionReader& r) {
+  int64_t threads = r.get<int64_t>("threads", 0,
+                                   "torch threads of the training outside the shards (0: --threads, all cores by default); the model depends on it",
+                                   Bounds::in_range(0, 1024));
+  if (threads == 0) threads = configured_threads();
+  r.set_resolved("threads", threads);
+  return threads;
 }
 
 double TrainSettings::learning_rate_at(int64_t step) const {
@@ -314,6 +324,8 @@ class TrainJob : public Job {
       : data_(std::move(data)), text_config_(std::move(text)), denoiser_config_(std::move(denoiser)), losses_(losses), s_(s) {}
 
   nlohmann::json run(const RunContext& context) override {
+    // The whole job on s_.threads (the shards on one each, below): not on the machine's count.
+    ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
     const data::InterXDataset ds = data::load_interx(data_);
     const auto& train = ds.splits.at("train").sequences;
     if (train.empty()) {

@@ -30,6 +30,7 @@
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
+#include "interact2ar/threads.h"
 #include "train_job.h"
 
 namespace interact2ar {
@@ -54,6 +55,7 @@ struct EvaluatorTraining {
   int64_t normalisation_sequences = 256;
   int64_t log_every = 10;
   int64_t checkpoint_every = 250;
+  int64_t threads = 0;  // torch threads of the whole job (train_job.h: read_threads)
 
   static EvaluatorTraining read(OptionReader& r) {
     EvaluatorTraining s;
@@ -69,6 +71,7 @@ struct EvaluatorTraining {
                                                "training sequences the input normalisation is fitted on", Bounds::at_least(1));
     s.log_every = r.get<int64_t>("log_every", s.log_every, "steps between log lines", Bounds::at_least(1));
     s.checkpoint_every = r.get<int64_t>("checkpoint_every", s.checkpoint_every, "steps between checkpoints", Bounds::at_least(1));
+    s.threads = read_threads(r);
     return s;
   }
 };
@@ -101,6 +104,8 @@ class TrainEvaluatorJob : public Job {
       : data_(std::move(data)), evaluator_(std::move(evaluator)), s_(s) {}
 
   nlohmann::json run(const RunContext& context) override {
+    // On s_.threads, not the machine's count: the evaluator then depends on the seed alone.
+    ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
     data::InterXOptions data = data_;
     const data::InterXDataset ds = data::load_interx(data);
     const auto& train = ds.splits.at("train").sequences;

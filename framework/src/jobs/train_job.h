@@ -18,6 +18,14 @@
 
 namespace interact2ar {
 
+// `training.threads` of a training job: torch intra-op threads, 0 meaning the process's
+// (configured_threads()), resolved to the concrete number so config.resolved.json says what ran.
+// A training's result depends on it: parallel reductions (gradient norms, the backward pass's
+// sums) add their partial results in an order set by how many threads share the work, and
+// training amplifies a last-bit difference into another model (measured: the quickstart's
+// contrastive loss after 300 text steps is 0.9204 on 1 thread, 0.9207 on 2, 0.9154 on 4).
+int64_t read_threads(OptionReader& r);
+
 struct TrainSettings {
   int64_t batch_size = 16;
   int64_t steps = 2000;
@@ -59,6 +67,12 @@ struct TrainSettings {
   // against 2.7 steps/s: its kernels are too small to split well). Dropout then draws from the shared generator in
   // whichever order the threads reach it: with dropout > 0 a run is not bit-reproducible.
   int64_t parallel_shards = 1;
+  // Torch intra-op threads of everything the job computes outside the shards (statistics, text
+  // pretraining, gradient clipping, the optimizer and EMA; with one shard, the whole step).
+  // 0: the process's (--threads; all cores by default), recorded as that number in
+  // config.resolved.json. Fixed, a seed trains the same model on any machine with the same CPU
+  // kernels; left at 0, a machine with another core count trains another model (read_threads).
+  int64_t threads = 0;
   // Autoregressive training (0: off, whole crops of crop_frames). Each sample is a window of
   // window_frames at a random position of its sequence, with the memory the strategy picks from
   // the ground-truth frames before it (short histories masked); with probability
