@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "../framework/test_util.h"
@@ -513,6 +514,48 @@ TEST(Cli, TrainInParallelShardsMatchesTheWholeBatch) {
   EXPECT_NEAR(two.at("total").get<double>(), one.at("total").get<double>(), 0.1 * one.at("total").get<double>());
   EXPECT_NEAR(two.at("repr").get<double>(), one.at("repr").get<double>(), 1e-4 * one.at("repr").get<double>());  // a plain mean: exact
   EXPECT_EQ(again.dump(), two.dump());
+}
+
+// training.epochs: the length in passes over the training split, floor(sequences / batch) steps
+// each (the log line says how many); every log line carries its epoch; a run of one epoch resumed
+// to two ends where two in one go end (each epoch's shuffle comes from the seed and the epoch, not
+// from state); steps and epochs together, or an epoch shorter than one batch, are config errors.
+TEST(Cli, TrainForEpochs) {
+  TinyTraining t;
+  json e = read_json_file(t.experiment);
+  e["training"].erase("steps");
+  e["training"]["epochs"] = 2;
+  e["training"]["batch_size"] = 8;
+  const std::string file = t.dir.write("epochs.json", e.dump(2)).string();
+  const CliResult full = run_cli({"train", file, "--output-dir", t.out("full")});
+  ASSERT_EQ(full.code, 0) << full.err;
+  const std::smatch m = [&] {
+    std::smatch found;
+    std::regex_search(full.err, found, std::regex("2 epochs of (\\d+) steps \\((\\d+) training sequences, batch 8, (\\d+) left out"));
+    return found;
+  }();
+  ASSERT_EQ(m.size(), 4u) << full.err;
+  const int64_t per_epoch = std::stoll(m[1]), sequences = std::stoll(m[2]);
+  EXPECT_EQ(per_epoch, sequences / 8);
+  EXPECT_EQ(std::stoll(m[3]), sequences % 8);
+  std::vector<json> lines;
+  {
+    std::istringstream in(read_text_file(t.out("full") + "/train_log.jsonl"));
+    std::string line;
+    while (std::getline(in, line)) lines.push_back(json::parse(line));
+  }
+  ASSERT_EQ(static_cast<int64_t>(lines.size()), 2 * per_epoch);  // log_every 1
+  for (const json& l : lines) EXPECT_EQ(l.at("epoch"), (l.at("step").get<int64_t>() - 1) / per_epoch + 1) << l.dump();
+  EXPECT_FALSE(read_json_file(t.out("full") + "/config.resolved.json").at("training").contains("steps"));
+
+  ASSERT_EQ(run_cli({"train", file, "--output-dir", t.out("split"), "--set", "training.epochs=1"}).code, 0);
+  const CliResult resumed = run_cli({"train", file, "--output-dir", t.out("split"), "--resume"});
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(last_line(t.out("split") + "/train_log.jsonl"), last_line(t.out("full") + "/train_log.jsonl"));
+
+  expect_one_line_error(run_cli({"train", file, "--dry-run", "--set", "training.steps=5"}), 3, "give either steps or epochs");
+  expect_one_line_error(run_cli({"--log-level", "warn", "train", file, "--output-dir", t.out("big"), "--set", "training.batch_size=1000"}), 3,
+                        "/training/epochs: an epoch needs at least batch_size (1000) training sequences");
 }
 
 // training.threads fixes the torch threads of the whole job, so the model does not depend on the

@@ -55,7 +55,13 @@ namespace fs = std::filesystem;
 TrainSettings TrainSettings::read(OptionReader& r) {
   TrainSettings s;
   s.batch_size = r.get<int64_t>("batch_size", s.batch_size, "sequences per step", Bounds::at_least(1));
-  s.steps = r.get<int64_t>("steps", s.steps, "optimizer steps in total", Bounds::at_least(1));
+  s.epochs = r.get<int64_t>("epochs", s.epochs,
+                            "length in passes over the training sequences, each a fresh shuffle without replacement (0: use steps)",
+                            Bounds::at_least(0));
+  if (s.epochs > 0 && r.has("steps")) r.fail("epochs", "give either steps or epochs, not both");
+  // With epochs the number of steps depends on the dataset: it is computed when the data is
+  // loaded (and logged), not recorded here.
+  if (s.epochs == 0) s.steps = r.get<int64_t>("steps", s.steps, "optimizer steps in total", Bounds::at_least(1));
   s.learning_rate = r.get<double>("learning_rate", s.learning_rate, "AdamW learning rate after warm-up", Bounds::greater_than(0));
   s.weight_decay = r.get<double>("weight_decay", s.weight_decay, "AdamW weight decay", Bounds::at_least(0));
   s.warmup_steps = r.get<int64_t>("warmup_steps", s.warmup_steps, "steps of linear learning-rate warm-up", Bounds::at_least(0));
@@ -333,6 +339,18 @@ class TrainJob : public Job {
       e.set_file(data_.root);
       throw e;
     }
+    // Epochs: the step count follows from the split's size.
+    const int64_t steps_per_epoch = s_.epochs > 0 ? static_cast<int64_t>(train.size()) / s_.batch_size : 0;
+    if (s_.epochs > 0) {
+      if (steps_per_epoch == 0) {
+        throw ConfigError("an epoch needs at least batch_size (" + std::to_string(s_.batch_size) + ") training sequences; the train split of " +
+                              data_.root + " has " + std::to_string(train.size()),
+                          "/training/epochs");
+      }
+      s_.steps = s_.epochs * steps_per_epoch;
+      log_info("train: ", s_.epochs, " epochs of ", steps_per_epoch, " steps (", train.size(), " training sequences, batch ", s_.batch_size, ", ",
+               static_cast<int64_t>(train.size()) % s_.batch_size, " left out of each shuffle) = ", s_.steps, " steps");
+    }
     torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat);
     if (s_.canonical_crops) std::tie(mean, std) = ground_frame_statistics(train, s_.window_frames > 0 ? s_.window_frames : s_.crop_frames,
                                                                            s_.window_frames > 0);
@@ -402,11 +420,24 @@ class TrainJob : public Job {
     if (autoregressive) memory = context.registry->create_as<MemoryStrategy>(s_.memory, "/training/memory");
     const int64_t M = autoregressive ? memory->size() : 0;
     const std::vector<int64_t> closest = s_.closest_approach_crops > 0 ? closest_approach_frames(train) : std::vector<int64_t>();
+    torch::Tensor order;  // epochs: this epoch's shuffle of the training sequences
+    int64_t order_epoch = -1;
     while (step < s_.steps) {
       const auto B = s_.batch_size, T = autoregressive ? s_.window_frames : s_.crop_frames;
       // Batch: sequences, crops (or windows and their memory) and texts, all from the job's own
       // generator.
-      const torch::Tensor pick = torch::randint(0, static_cast<int64_t>(train.size()), {B}, gen, torch::kLong);
+      torch::Tensor pick;
+      if (steps_per_epoch > 0) {
+        const int64_t epoch = step / steps_per_epoch;
+        if (epoch != order_epoch) {
+          at::Generator shuffle = at::detail::createCPUGenerator(derive_seed(context.seed, "train/epoch/" + std::to_string(epoch)));
+          order = torch::randperm(static_cast<int64_t>(train.size()), shuffle, torch::kLong);
+          order_epoch = epoch;
+        }
+        pick = order.narrow(0, (step % steps_per_epoch) * B, B);
+      } else {
+        pick = torch::randint(0, static_cast<int64_t>(train.size()), {B}, gen, torch::kLong);
+      }
       torch::Tensor x0 = torch::zeros({B, T, 2, 315}), valid = torch::zeros({B, T}, torch::kBool);
       torch::Tensor memory_frames, memory_offsets, memory_valid, seam_frame, seam_valid;
       if (M > 0) {
@@ -554,6 +585,7 @@ class TrainJob : public Job {
       bar.advance();
       if (step % s_.log_every == 0 || step == s_.steps) {
         nlohmann::json line = {{"step", step}, {"total", last_total}, {"lr", lr}, {"grad_norm", grad_norm}};
+        if (steps_per_epoch > 0) line["epoch"] = (step - 1) / steps_per_epoch + 1;  // the epoch this step belongs to, from 1
         for (const auto& [name, value] : loss.terms) line[name] = value.item<double>();
         log << line.dump() << "\n";
         log.flush();
@@ -572,6 +604,7 @@ class TrainJob : public Job {
     bar.finish();
     std::signal(SIGINT, previous);
     nlohmann::json result = {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
+    if (s_.epochs > 0) result["epochs"] = s_.epochs;
     if (!text_report.empty()) result["text_pretraining"] = text_report;
     return result;
   }

@@ -29,6 +29,13 @@ int64_t read_threads(OptionReader& r);
 struct TrainSettings {
   int64_t batch_size = 16;
   int64_t steps = 2000;
+  // Length in passes over the training sequences instead of steps (0: `steps`). Each epoch is a
+  // fresh shuffle, cut into floor(sequences / batch_size) batches without replacement (the few
+  // left over sit out that epoch: drop_last), so steps = epochs × that. The shuffle of epoch e
+  // comes from a generator of its own, seeded from the experiment's seed and e, so --resume in
+  // the middle of an epoch continues its order. With `steps`, every batch is drawn uniformly
+  // with replacement. Giving both is an error.
+  int64_t epochs = 0;
   double learning_rate = 1e-4;
   double weight_decay = 2e-5;
   int64_t warmup_steps = 100;
