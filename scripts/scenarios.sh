@@ -9,6 +9,7 @@
 # runs/quickstart/synthetic_interx --preset quickstart --seed 0`) first.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the README's numbers were measured with
 exe="${BUILD_DIR:-$here/build}/bin/interact2ar"
 cd "$here"
 [[ -d runs/quickstart/synthetic_interx ]] || "$exe" data synth --out runs/quickstart/synthetic_interx --preset quickstart --seed 0

@@ -1,5 +1,7 @@
 #include "interact2ar/threads.h"
 
+#include <dlfcn.h>
+
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -34,6 +36,16 @@ int configure_threads(int threads) {
 int configured_threads() {
   std::lock_guard<std::mutex> lock(g_mutex);
   return g_threads > 0 ? g_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+std::string blas_kernels() {
+  // Looked up rather than linked: torch reaches the BLAS through Debian's libblas.so.3
+  // alternative, which need not be OpenBLAS.
+  using CoreName = char* (*)();
+  const auto corename = reinterpret_cast<CoreName>(dlsym(RTLD_DEFAULT, "openblas_get_corename"));
+  if (corename == nullptr) return "";
+  const char* name = corename();
+  return name == nullptr ? "" : name;
 }
 
 ScopedTorchThreads::ScopedTorchThreads(int threads) : previous_(at::get_num_threads()) {

@@ -565,11 +565,14 @@ TEST(Cli, TrainForEpochs) {
 // option resolves to the process's count, so config.resolved.json says what ran.
 TEST(Cli, TrainOnFixedThreadsIsTheSameModelWhateverTheProcessThreads) {
   TinyTraining t;
+  // The BLAS kernels are pinned as scripts/cpu_kernels.sh pins them (the set-up installs
+  // OpenBLAS), and the log names them: the other thing besides the threads a model depends on.
   auto train = [&](const std::string& out, const std::string& process_threads, const std::vector<std::string>& extra) {
     std::vector<std::string> args = {"--threads", process_threads, "train", t.experiment, "--output-dir", t.out(out), "--set", "training.steps=3"};
     args.insert(args.end(), extra.begin(), extra.end());
-    const CliResult r = run_cli(args);
+    const CliResult r = run_cli(args, "OPENBLAS_CORETYPE=Haswell");
     EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("BLAS kernels: OpenBLAS Haswell"), std::string::npos) << r.err;
     return read_json_file(t.out(out) + "/config.resolved.json").at("training").at("threads").get<int64_t>();
   };
   EXPECT_EQ(train("one", "1", {"--set", "training.threads=2"}), 2);

@@ -6,6 +6,8 @@
 // ScopedTorchThreads(1) in the task, or the two pools oversubscribe the cores.
 #pragma once
 
+#include <string>
+
 #include "interact2ar/export.h"
 
 namespace interact2ar {
@@ -14,6 +16,12 @@ namespace interact2ar {
 INTERACT2AR_API int configure_threads(int threads);
 // The number set by configure_threads(), or the hardware count before it was called.
 INTERACT2AR_API int configured_threads();
+
+// The kernels OpenBLAS chose when it was loaded ("Haswell", "Cooperlake", ...; the environment
+// variable OPENBLAS_CORETYPE overrides its choice), or "" when the BLAS in use is not OpenBLAS.
+// A training run depends on them as it does on the thread count (their sums round differently),
+// so the training jobs record them; scripts/cpu_kernels.sh pins them for the README's numbers.
+INTERACT2AR_API std::string blas_kernels();
 
 // Sets torch's intra-op thread count for the current thread's scope and restores it after.
 class INTERACT2AR_API ScopedTorchThreads {

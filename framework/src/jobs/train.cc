@@ -332,6 +332,8 @@ class TrainJob : public Job {
   nlohmann::json run(const RunContext& context) override {
     // The whole job on s_.threads (the shards on one each, below): not on the machine's count.
     ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
+    const std::string kernels = blas_kernels();
+    log_info("train: ", s_.threads, " torch thread(s), BLAS kernels: ", kernels.empty() ? "not OpenBLAS" : "OpenBLAS " + kernels);
     const data::InterXDataset ds = data::load_interx(data_);
     const auto& train = ds.splits.at("train").sequences;
     if (train.empty()) {
@@ -605,6 +607,9 @@ class TrainJob : public Job {
     std::signal(SIGINT, previous);
     nlohmann::json result = {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
     if (s_.epochs > 0) result["epochs"] = s_.epochs;
+    // What the model depends on besides the configuration (threads.h).
+    result["threads"] = s_.threads;
+    result["blas_kernels"] = kernels;
     if (!text_report.empty()) result["text_pretraining"] = text_report;
     return result;
   }

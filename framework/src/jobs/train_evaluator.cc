@@ -217,6 +217,7 @@ class TrainEvaluatorJob : public Job {
     bar.finish();
     std::signal(SIGINT, previous);
     nlohmann::json summary = {{"steps", step}, {"final_loss", last}, {"batch_accuracy", last_accuracy}, {"checkpoint", checkpoint.string()},
+                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()},
                               {"evaluator", ev->input_name()}};
     // The ground truth's R-Precision on the test split: what this evaluator can tell apart.
     const auto split = ds.splits.find("test");
