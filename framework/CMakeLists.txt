@@ -20,6 +20,7 @@ add_library(interact2ar_framework SHARED
   src/plugin_registry.cc
   src/postprocess.cc
   src/progress.cc
+  src/render/line_plot.cc
   src/render/stick_figure.cc
   src/synth/actions.cc
   src/synth/choreography.cc

@@ -109,15 +109,13 @@ void write_memory_plot(const fs::path& png, const std::string& title,
 
   cairo_destroy(cr);
   cairo_surface_flush(surface);
-  const fs::path tmp = png.string() + ".tmp.png";
-  const cairo_status_t status = cairo_surface_write_to_png(surface, tmp.c_str());
-  cairo_surface_destroy(surface);
-  if (status != CAIRO_STATUS_SUCCESS) {
-    throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
+  try {
+    detail::write_png_atomically(surface, png);
+  } catch (...) {
+    cairo_surface_destroy(surface);
+    throw;
   }
-  std::error_code ec;
-  fs::rename(tmp, png, ec);
-  if (ec) throw IoError("cannot rename PNG into place: " + ec.message(), png.string());
+  cairo_surface_destroy(surface);
 }
 
 }  // namespace interact2ar

@@ -3,6 +3,7 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "../framework/test_util.h"
@@ -10,6 +11,7 @@
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
+#include "interact2ar/render/line_plot.h"
 #include "interact2ar/render/stick_figure.h"
 
 namespace interact2ar::render {
@@ -122,6 +124,71 @@ TEST(Render, WritesMp4GifAndContactSheetFiles) {
   }
   EXPECT_EQ(files, 3);
   EXPECT_THROW(render_clip(clip, dir.path() / "clip.avi", o), UsageError);
+}
+
+// How much of colour c a pixel shows over the white background (antialiased lines blend with
+// it): the same fraction a in every channel, p = 255 (1 - a) + 255 c a; -1 when the channels
+// disagree (another colour, a grey grid line, a blend of two lines).
+double coverage(const std::array<int, 3>& p, const std::array<double, 3>& c) {
+  double a = -1;
+  for (int i = 0; i < 3; ++i) {
+    const double span = 255 * (1 - c[i]);
+    if (span < 20) {
+      if (std::abs(p[i] - 255 * c[i]) > 12) return -1;
+      continue;
+    }
+    const double ai = (255 - p[i]) / span;
+    if (a >= 0 && std::abs(ai - a) > 0.12) return -1;
+    a = a < 0 ? ai : a;
+  }
+  return a;
+}
+
+// Rows (top to bottom) where series k's colour covers at least half a pixel in the plot area
+// (left of the legend column).
+std::vector<int> rows_of(const std::vector<uint8_t>& rgb, const LinePlotOptions& o, size_t k) {
+  const auto c = series_color(k);
+  std::vector<int> rows;
+  for (int y = 31; y < o.height - 41; ++y) {
+    for (int x = 62; x < o.width - 202; ++x) {
+      if (coverage(pixel(rgb, o.width, x, y), c) >= 0.5) {
+        rows.push_back(y);
+        break;
+      }
+    }
+  }
+  return rows;
+}
+
+// Loss curves: every series in its colour on a log axis (a falling curve falls across the whole
+// height; a flat one stays on one level, 1.5 of the 4 decades below the top), gaps where a value
+// cannot be drawn, a PNG only once there is a curve.
+TEST(LinePlot, SeriesOnALogAxisInTheirColours) {
+  LinePlotOptions o;
+  PlotSeries total{"total", {}}, flat{"flat term", {}}, broken{"zero term", {}};
+  for (int s = 1; s <= 49; ++s) {
+    total.points.emplace_back(s, std::pow(10.0, -4.0 * (s - 1) / 48.0));  // 1 .. 1e-4, a straight line on the log axis
+    flat.points.emplace_back(s, std::pow(10.0, -1.5));  // off the decade grid lines
+    broken.points.emplace_back(s, s % 2 ? 0.0 : 0.1);
+  }
+  const std::vector<uint8_t> rgb = plot_log_lines_rgb({total, flat, broken}, o);
+  ASSERT_EQ(rgb.size(), static_cast<size_t>(o.width * o.height * 3));
+  const std::vector<int> rows_total = rows_of(rgb, o, 0), rows_flat = rows_of(rgb, o, 1);
+  ASSERT_FALSE(rows_total.empty());
+  ASSERT_FALSE(rows_flat.empty());
+  const double top = 30, bottom = o.height - 40;
+  EXPECT_LE(rows_flat.back() - rows_flat.front(), 2);
+  EXPECT_NEAR(rows_flat.front(), top + (bottom - top) * 1.5 / 4, 2);
+  EXPECT_LT(rows_total.front(), top + 6);
+  EXPECT_GT(rows_total.back(), bottom - 6);
+  // Every other value of the third series is 0: no two drawable neighbours, so no line.
+  EXPECT_TRUE(rows_of(rgb, o, 2).empty());
+
+  TempDir dir;
+  write_log_line_plot({PlotSeries{"total", {{1, 0.5}}}}, o, dir.path() / "one.png");
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "one.png"));  // one point: no curve yet
+  write_log_line_plot({total, flat}, o, dir.path() / "curves.png");
+  EXPECT_GT(std::filesystem::file_size(dir.path() / "curves.png"), 1000u);
 }
 
 }  // namespace

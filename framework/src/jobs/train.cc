@@ -16,7 +16,6 @@
 // last good checkpoint untouched; Ctrl-C saves a checkpoint and stops.
 #include <torch/torch.h>
 
-#include <cairo.h>
 
 #include <algorithm>
 #include <atomic>
@@ -404,7 +403,12 @@ class TrainJob : public Job {
       frozen_condition = pooled_vectors_of(*m.text, train);
     }
     const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
-    std::vector<std::pair<int64_t, double>> curve = read_loss_curve(log_file, step, "total");
+    // Every logged loss term gets a curve, the total first; a term with weight 0 is logged but
+    // is not part of the total, so it is not drawn as if it were.
+    std::set<std::string> not_curves = {"lr", "grad_norm", "epoch"};
+    if (losses_.joint_affinity == 0) not_curves.insert("joint_affinity");
+    LossCurves curves("total", not_curves);
+    curves.read(log_file, step);
     std::ofstream log(log_file, std::ios::app);
     g_interrupted = false;
     const auto previous = std::signal(SIGINT, on_interrupt);
@@ -591,12 +595,12 @@ class TrainJob : public Job {
         for (const auto& [name, value] : loss.terms) line[name] = value.item<double>();
         log << line.dump() << "\n";
         log.flush();
-        curve.emplace_back(step, last_total);
+        curves.add(line);
       }
       interrupted = g_interrupted.load();
       if (step % s_.checkpoint_every == 0 || step == s_.steps || interrupted) {
         save_checkpoint(checkpoint, m, ema, optimizer, step, gen, config, {mean, std, losses_.fps});
-        plot_losses(context.output_dir / "loss_curve.png", curve);
+        curves.plot(context.output_dir / "loss_curve.png", "training loss, " + context.name);
       }
       if (interrupted) {
         log_warn("train: interrupted at step ", step, "; checkpoint saved, continue with --resume");
@@ -604,6 +608,9 @@ class TrainJob : public Job {
       }
     }
     bar.finish();
+    // Once more at the end, so a run resumed after it finished redraws the curves too (in the
+    // current style, from the whole log).
+    curves.plot(context.output_dir / "loss_curve.png", "training loss, " + context.name);
     std::signal(SIGINT, previous);
     nlohmann::json result = {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
     if (s_.epochs > 0) result["epochs"] = s_.epochs;
@@ -623,69 +630,35 @@ class TrainJob : public Job {
 
 }  // namespace
 
-std::vector<std::pair<int64_t, double>> read_loss_curve(const fs::path& log_file, int64_t last_step, const std::string& key) {
-  std::vector<std::pair<int64_t, double>> curve;
-  std::ifstream in(log_file);
-  std::string line;
-  while (std::getline(in, line)) {
-    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_object() && j.contains("step") && j.contains(key) && j["step"].get<int64_t>() <= last_step) {
-      curve.emplace_back(j["step"].get<int64_t>(), j[key].get<double>());
-    }
-  }
-  return curve;
+LossCurves::LossCurves(std::string headline, std::set<std::string> excluded)
+    : headline_(std::move(headline)), excluded_(std::move(excluded)) {
+  series_.push_back({headline_, {}});
 }
 
-void plot_losses(const fs::path& file, const std::vector<std::pair<int64_t, double>>& points) {
-  if (points.size() < 2) return;
-  const int W = 640, H = 360, L = 60, R = 20, T = 30, B = 40;
-  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-  cairo_t* cr = cairo_create(surface);
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  double lo = 1e300, hi = -1e300;
-  for (const auto& [s, v] : points) {
-    lo = std::min(lo, std::log10(std::max(v, 1e-12)));
-    hi = std::max(hi, std::log10(std::max(v, 1e-12)));
+void LossCurves::add(const nlohmann::json& line) {
+  if (!line.is_object() || !line.contains("step") || !line["step"].is_number()) return;
+  const double step = line["step"].get<double>();
+  for (const auto& [key, value] : line.items()) {
+    if (key == "step" || excluded_.count(key) > 0 || !value.is_number()) continue;
+    auto it = std::find_if(series_.begin(), series_.end(), [&](const render::PlotSeries& s) { return s.name == key; });
+    if (it == series_.end()) it = series_.insert(series_.end(), render::PlotSeries{key, {}});
+    it->points.emplace_back(step, value.get<double>());
   }
-  if (hi - lo < 1e-6) hi = lo + 1;
-  const double s0 = static_cast<double>(points.front().first), s1 = std::max(static_cast<double>(points.back().first), s0 + 1);
-  auto x = [&](double s) { return L + (W - L - R) * (s - s0) / (s1 - s0); };
-  auto y = [&](double v) { return H - B - (H - T - B) * (std::log10(std::max(v, 1e-12)) - lo) / (hi - lo); };
-  cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
-  cairo_rectangle(cr, L, T, W - L - R, H - T - B);
-  cairo_stroke(cr);
-  cairo_set_source_rgb(cr, 0.12, 0.35, 0.75);
-  cairo_set_line_width(cr, 1.5);
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (i == 0) cairo_move_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
-    else cairo_line_to(cr, x(static_cast<double>(points[i].first)), y(points[i].second));
+}
+
+void LossCurves::read(const fs::path& log_file, int64_t last_step) {
+  std::ifstream in(log_file);
+  std::string text;
+  while (std::getline(in, text)) {
+    const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_object() && j.contains("step") && j["step"].is_number() && j["step"].get<int64_t>() <= last_step) add(j);
   }
-  cairo_stroke(cr);
-  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, 13);
-  char text[160];
-  std::snprintf(text, sizeof text, "training loss (log scale): %.4g at step %lld", points.back().second, static_cast<long long>(points.back().first));
-  cairo_move_to(cr, L, 20);
-  cairo_show_text(cr, text);
-  std::snprintf(text, sizeof text, "step %lld .. %lld", static_cast<long long>(points.front().first), static_cast<long long>(points.back().first));
-  cairo_move_to(cr, L, H - 12);
-  cairo_show_text(cr, text);
-  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, hi));
-  cairo_move_to(cr, 4, T + 10);
-  cairo_show_text(cr, text);
-  std::snprintf(text, sizeof text, "%.3g", std::pow(10.0, lo));
-  cairo_move_to(cr, 4, H - B);
-  cairo_show_text(cr, text);
-  cairo_destroy(cr);
-  cairo_surface_flush(surface);
-  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid()) + ".png";
-  const cairo_status_t status = cairo_surface_write_to_png(surface, tmp.c_str());
-  cairo_surface_destroy(surface);
-  if (status != CAIRO_STATUS_SUCCESS) throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
+}
+
+void LossCurves::plot(const fs::path& png, const std::string& title) const {
+  render::LinePlotOptions o;
+  o.title = title;
+  render::write_log_line_plot(series_, o, png);
 }
 
 TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {

@@ -149,7 +149,8 @@ class TrainEvaluatorJob : public Job {
       const PaddedCrops fitted = padded_crops(fit, s_.crop_frames, nullptr);
       ev->fit_normalisation(fitted.motion, fitted.valid);
     }
-    std::vector<std::pair<int64_t, double>> curve = read_loss_curve(log_file, step, "loss");
+    LossCurves curves("loss", {"batch_accuracy"});  // the accuracy is no loss: it rises
+    curves.read(log_file, step);
     std::ofstream log(log_file, std::ios::app);
     g_interrupted = false;
     const auto previous = std::signal(SIGINT, on_evaluator_interrupt);
@@ -200,14 +201,15 @@ class TrainEvaluatorJob : public Job {
       bar.set_field("loss", last);
       bar.advance();
       if (step % s_.log_every == 0 || step == s_.steps) {
-        log << nlohmann::json{{"step", step}, {"loss", last}, {"batch_accuracy", last_accuracy}}.dump() << "\n";
+        const nlohmann::json line = {{"step", step}, {"loss", last}, {"batch_accuracy", last_accuracy}};
+        log << line.dump() << "\n";
         log.flush();
-        curve.emplace_back(step, last);
+        curves.add(line);
       }
       interrupted = g_interrupted.load();
       if (step % s_.checkpoint_every == 0 || step == s_.steps || interrupted) {
         save_evaluator(checkpoint, *ev, optimizer, step, gen, config, fps, s_.crop_frames);
-        plot_losses(context.output_dir / "loss_curve.png", curve);
+        curves.plot(context.output_dir / "loss_curve.png", "evaluator loss, " + context.name);
       }
       if (interrupted) {
         log_warn("train_evaluator: interrupted at step ", step, "; checkpoint saved, continue with --resume");
@@ -215,6 +217,9 @@ class TrainEvaluatorJob : public Job {
       }
     }
     bar.finish();
+    // Once more at the end, so a run resumed after it finished redraws the curves too (in the
+    // current style, from the whole log).
+    curves.plot(context.output_dir / "loss_curve.png", "evaluator loss, " + context.name);
     std::signal(SIGINT, previous);
     nlohmann::json summary = {{"steps", step}, {"final_loss", last}, {"batch_accuracy", last_accuracy}, {"checkpoint", checkpoint.string()},
                               {"threads", s_.threads}, {"blas_kernels", blas_kernels()},

@@ -4,11 +4,14 @@
 
 #include <filesystem>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "interact2ar/render/line_plot.h"
 
 #include "interact2ar/data/interx.h"
 #include "interact2ar/diffusion/losses.h"
@@ -123,13 +126,27 @@ struct PaddedCrops {
 };
 PaddedCrops padded_crops(const std::vector<const data::MotionSequence*>& sequences, int64_t frames, at::Generator* generator);
 
-// A log-scale loss curve (step, loss) as a PNG, written to a temporary file and renamed; nothing
-// for fewer than two points. Shared by the training jobs.
-void plot_losses(const std::filesystem::path& file, const std::vector<std::pair<int64_t, double>>& points);
+// The loss curves of a training, for loss_curve.png: one series per numeric key of the log's
+// step lines except the `excluded` ones, the `headline` key (the total) first and the others in
+// the lines' key order, so every logged term gets its curve without a list to keep in step
+// with the losses. Shared by the training jobs.
+class LossCurves {
+ public:
+  LossCurves(std::string headline, std::set<std::string> excluded);
+  // A train_log.jsonl line; lines without "step" (the text pretraining's) are not curves.
+  void add(const nlohmann::json& line);
+  // The step lines of `log_file` up to `last_step` (a resumed run's curves continue the old
+  // ones); nothing when the file does not exist.
+  void read(const std::filesystem::path& log_file, int64_t last_step);
+  // The log-scale plot (render/line_plot.h), written atomically; nothing before two points.
+  void plot(const std::filesystem::path& png, const std::string& title) const;
+  const std::vector<render::PlotSeries>& series() const { return series_; }
 
-// The (step, value of `key`) points of a train_log.jsonl up to `last_step` (a resumed run's
-// curve continues the old one); none when the file does not exist.
-std::vector<std::pair<int64_t, double>> read_loss_curve(const std::filesystem::path& log_file, int64_t last_step, const std::string& key);
+ private:
+  std::string headline_;
+  std::set<std::string> excluded_;
+  std::vector<render::PlotSeries> series_;
+};
 
 // The job that trains `spec` in its run folder (checkpoint.pt, train_log.jsonl, loss_curve.png).
 std::unique_ptr<Job> make_train_job(const TrainSpec& spec);

@@ -178,19 +178,7 @@ std::vector<uint8_t> render_frame_rgb(const at::Tensor& joints, const Camera& ca
   draw_frame(cr.get(), joints.to(at::kDouble).contiguous(), camera, o.width, o.height, 0, 0, o.caption,
              counter_text(frame, frames, fps));
   cairo_surface_flush(surface.get());
-  const unsigned char* px = cairo_image_surface_get_data(surface.get());
-  const int stride = cairo_image_surface_get_stride(surface.get());
-  std::vector<uint8_t> rgb(static_cast<size_t>(o.width) * static_cast<size_t>(o.height) * 3);
-  for (int y = 0; y < o.height; ++y) {
-    for (int x = 0; x < o.width; ++x) {
-      const unsigned char* p = px + y * stride + x * 4;  // B G R x on little-endian
-      uint8_t* q = rgb.data() + (static_cast<size_t>(y) * static_cast<size_t>(o.width) + static_cast<size_t>(x)) * 3;
-      q[0] = p[2];
-      q[1] = p[1];
-      q[2] = p[0];
-    }
-  }
-  return rgb;
+  return detail::surface_rgb(surface.get());
 }
 
 void render_clip(const motion::MotionClip& clip, const fs::path& out, RenderOptions o) {
@@ -300,14 +288,7 @@ void render_strip_sheet(const std::vector<SheetStrip>& strips, const fs::path& o
   cairo_surface_flush(surface.get());
   std::error_code ec;
   if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
-  const fs::path tmp = out.parent_path() / (out.stem().string() + ".tmp." + std::to_string(::getpid()) + ".png");
-  const cairo_status_t status = cairo_surface_write_to_png(surface.get(), tmp.c_str());
-  if (status != CAIRO_STATUS_SUCCESS) throw IoError(std::string("cannot write PNG: ") + cairo_status_to_string(status), tmp.string());
-  fs::rename(tmp, out, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot rename into place: " + ec.message(), out.string());
-  }
+  detail::write_png_atomically(surface.get(), out);
   log_info("sheet: ", out.string(), " (", strips.size(), " strips)");
 }
 
