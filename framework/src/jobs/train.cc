@@ -16,7 +16,6 @@
 // last good checkpoint untouched; Ctrl-C saves a checkpoint and stops.
 #include <torch/torch.h>
 
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -630,9 +629,8 @@ class TrainJob : public Job {
 
 }  // namespace
 
-LossCurves::LossCurves(std::string headline, std::set<std::string> excluded)
-    : headline_(std::move(headline)), excluded_(std::move(excluded)) {
-  series_.push_back({headline_, {}});
+LossCurves::LossCurves(std::string headline, std::set<std::string> excluded) : excluded_(std::move(excluded)) {
+  series_.push_back({std::move(headline), {}});
 }
 
 void LossCurves::add(const nlohmann::json& line) {

@@ -140,10 +140,8 @@ class LossCurves {
   void read(const std::filesystem::path& log_file, int64_t last_step);
   // The log-scale plot (render/line_plot.h), written atomically; nothing before two points.
   void plot(const std::filesystem::path& png, const std::string& title) const;
-  const std::vector<render::PlotSeries>& series() const { return series_; }
 
  private:
-  std::string headline_;
   std::set<std::string> excluded_;
   std::vector<render::PlotSeries> series_;
 };
