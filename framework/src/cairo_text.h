@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -13,6 +14,16 @@
 #include "interact2ar/errors.h"
 
 namespace interact2ar::detail {
+
+// Owners of cairo objects, so an exception between create and destroy leaks nothing.
+struct SurfaceDeleter {
+  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
+};
+struct ContextDeleter {
+  void operator()(cairo_t* c) const { cairo_destroy(c); }
+};
+using SurfacePtr = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
+using ContextPtr = std::unique_ptr<cairo_t, ContextDeleter>;
 
 // Draws `text` with its baseline at y, starting at x (or ending at x when right-aligned).
 inline void draw_text(cairo_t* cr, double x, double y, const std::string& text, double size, bool right = false) {

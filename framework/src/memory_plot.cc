@@ -38,8 +38,9 @@ void write_memory_plot(const fs::path& png, const std::string& title,
   const double frames = static_cast<double>(std::max<int64_t>(total_frames, 1));
   auto x_of = [&](double f) { return label_w + margin + plot_w * f / frames; };
 
-  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height);
-  cairo_t* cr = cairo_create(surface);
+  const detail::SurfacePtr surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height));
+  detail::ContextPtr owner(cairo_create(surface.get()));
+  cairo_t* cr = owner.get();
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
@@ -107,15 +108,9 @@ void write_memory_plot(const fs::path& png, const std::string& title,
   cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
   draw_text(cr, margin + 140, axis_y + 31, "memory frame", 10);
 
-  cairo_destroy(cr);
-  cairo_surface_flush(surface);
-  try {
-    detail::write_png_atomically(surface, png);
-  } catch (...) {
-    cairo_surface_destroy(surface);
-    throw;
-  }
-  cairo_surface_destroy(surface);
+  owner.reset();
+  cairo_surface_flush(surface.get());
+  detail::write_png_atomically(surface.get(), png);
 }
 
 }  // namespace interact2ar

@@ -140,10 +140,9 @@ class QuickstartJob : public Job {
        << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
        << generation_.min_pelvis_distance << " m.\n\n";
     // The model depends on these as well as on the configuration (README, "Job train": threads).
+    const std::string kernels = train_row.value("blas_kernels", std::string());
     md << "Trained on " << train_row.value("threads", int64_t{0}) << " torch thread(s) with "
-       << (train_row.value("blas_kernels", std::string()).empty() ? std::string("a BLAS other than OpenBLAS")
-                                                                  : "OpenBLAS's " + train_row.value("blas_kernels", std::string()) + " kernels")
-       << ".\n\n";
+       << (kernels.empty() ? std::string("a BLAS other than OpenBLAS") : "OpenBLAS's " + kernels + " kernels") << ".\n\n";
     if (train_row.contains("text_pretraining")) {
       // The text pretraining of this run (absent when the training had already finished).
       const nlohmann::json& tp = train_row["text_pretraining"];

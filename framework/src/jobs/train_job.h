@@ -11,12 +11,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "interact2ar/render/line_plot.h"
-
 #include "interact2ar/data/interx.h"
 #include "interact2ar/diffusion/losses.h"
 #include "interact2ar/job.h"
 #include "interact2ar/options.h"
+#include "interact2ar/render/line_plot.h"
 #include "interact2ar/text/contrastive_pretraining.h"
 
 namespace interact2ar {
@@ -78,10 +77,8 @@ struct TrainSettings {
   // whichever order the threads reach it: with dropout > 0 a run is not bit-reproducible.
   int64_t parallel_shards = 1;
   // Torch intra-op threads of everything the job computes outside the shards (statistics, text
-  // pretraining, gradient clipping, the optimizer and EMA; with one shard, the whole step).
-  // 0: the process's (--threads; all cores by default), recorded as that number in
-  // config.resolved.json. Fixed, a seed trains the same model on any machine with the same CPU
-  // kernels; left at 0, a machine with another core count trains another model (read_threads).
+  // pretraining, gradient clipping, the optimizer and EMA; with one shard, the whole step); why
+  // it is an option: read_threads.
   int64_t threads = 0;
   // Autoregressive training (0: off, whole crops of crop_frames). Each sample is a window of
   // window_frames at a random position of its sequence, with the memory the strategy picks from

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <memory>
 
 #include "../cairo_text.h"
 
@@ -29,16 +28,9 @@ std::string step_number(double x) {
   return text;
 }
 
-struct SurfaceDeleter {
-  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
-};
-struct ContextDeleter {
-  void operator()(cairo_t* c) const { cairo_destroy(c); }
-};
-
-std::unique_ptr<cairo_surface_t, SurfaceDeleter> draw(const std::vector<PlotSeries>& series, const LinePlotOptions& o) {
-  std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, o.width, o.height));
-  std::unique_ptr<cairo_t, ContextDeleter> owner(cairo_create(surface.get()));
+detail::SurfacePtr draw(const std::vector<PlotSeries>& series, const LinePlotOptions& o) {
+  detail::SurfacePtr surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, o.width, o.height));
+  detail::ContextPtr owner(cairo_create(surface.get()));
   cairo_t* cr = owner.get();
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);

@@ -33,13 +33,6 @@ Vec unit(const Vec& a) {
 
 constexpr double kFieldOfView = 40.0 * 3.14159265358979323846 / 180.0;
 
-struct SurfaceDeleter {
-  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
-};
-struct ContextDeleter {
-  void operator()(cairo_t* c) const { cairo_destroy(c); }
-};
-
 bool is_face(int64_t j) { return j >= 22 && j <= 24; }
 bool is_finger(int64_t j) { return j >= 25; }
 
@@ -173,8 +166,8 @@ Camera fit_camera(const at::Tensor& joints_in, int width, int height) {
 
 std::vector<uint8_t> render_frame_rgb(const at::Tensor& joints, const Camera& camera, const RenderOptions& o,
                                       int64_t frame, int64_t frames, double fps) {
-  std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, o.width, o.height));
-  std::unique_ptr<cairo_t, ContextDeleter> cr(cairo_create(surface.get()));
+  detail::SurfacePtr surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, o.width, o.height));
+  detail::ContextPtr cr(cairo_create(surface.get()));
   draw_frame(cr.get(), joints.to(at::kDouble).contiguous(), camera, o.width, o.height, 0, 0, o.caption,
              counter_text(frame, frames, fps));
   cairo_surface_flush(surface.get());
@@ -204,9 +197,9 @@ void render_clip(const motion::MotionClip& clip, const fs::path& out, RenderOpti
     const int cell_w = o.width / 2, cell_h = o.height / 2;
     const Camera cam = fit_camera(joints, cell_w, cell_h);
     const int title = 30;
-    std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(
+    detail::SurfacePtr surface(
         cairo_image_surface_create(CAIRO_FORMAT_RGB24, columns * cell_w, rows * cell_h + title));
-    std::unique_ptr<cairo_t, ContextDeleter> cr(cairo_create(surface.get()));
+    detail::ContextPtr cr(cairo_create(surface.get()));
     cairo_set_source_rgb(cr.get(), 1, 1, 1);
     cairo_paint(cr.get());
     cairo_set_source_rgb(cr.get(), 0.1, 0.1, 0.1);
@@ -261,9 +254,9 @@ void render_strip_sheet(const std::vector<SheetStrip>& strips, const fs::path& o
   const int strip_w = o.frames * o.frame_width, cell_w = strip_w + gap, cell_h = label_h + o.frame_height + gap;
   const int columns = std::min<int>(o.columns, static_cast<int>(strips.size()));
   const int rows = (static_cast<int>(strips.size()) + columns - 1) / columns;
-  std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(
+  detail::SurfacePtr surface(
       cairo_image_surface_create(CAIRO_FORMAT_RGB24, columns * cell_w + gap, title_h + rows * cell_h + gap));
-  std::unique_ptr<cairo_t, ContextDeleter> cr(cairo_create(surface.get()));
+  detail::ContextPtr cr(cairo_create(surface.get()));
   cairo_set_source_rgb(cr.get(), 1, 1, 1);
   cairo_paint(cr.get());
   cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
