@@ -1,7 +1,9 @@
 # interact2ar_add_plugin(<target> SOURCES <files...> [LIBRARIES <libs...>] [OUTPUT_DIR <dir>])
 #
-# Builds one plugin library: a MODULE (dlopen-only) library linked against the framework, with
-# hidden symbols, written to the build's plugin folder where `interact2ar` discovers it. The
+# Builds one plugin library: a MODULE (dlopen-only) library linked against the core library
+# (libinteract2ar_core: the plugin ABI surface) and LIBRARIES (another framework library such as
+# interact2ar::data or interact2ar::text where the plugin needs one), with hidden symbols,
+# written to the build's plugin folder where `interact2ar` discovers it. The
 # library must contain exactly one INTERACT2AR_PLUGIN_LIBRARY(...) block (see
 # framework/include/interact2ar/plugin_abi.h).
 function(interact2ar_add_plugin target)
@@ -13,7 +15,7 @@ function(interact2ar_add_plugin target)
     set(ARG_OUTPUT_DIR ${INTERACT2AR_PLUGIN_OUTPUT_DIR})
   endif()
   add_library(${target} MODULE ${ARG_SOURCES})
-  target_link_libraries(${target} PRIVATE interact2ar::framework ${ARG_LIBRARIES})
+  target_link_libraries(${target} PRIVATE interact2ar::core ${ARG_LIBRARIES})
   set_target_properties(${target} PROPERTIES
     PREFIX ""
     LIBRARY_OUTPUT_DIRECTORY ${ARG_OUTPUT_DIR})

@@ -1,9 +1,9 @@
-# Sourced by the scripts that reproduce the README's numbers (quickstart.sh, scenarios.sh,
+# Sourced by the scripts that reproduce the documented numbers (quickstart.sh, scenarios.sh,
 # evaluation.sh): pins the CPU kernels the libraries pick at start-up, so a training run is the
-# one measured in the README on any x86-64 CPU with AVX2 and FMA, not only on the development
+# one measured in docs/ on any x86-64 CPU with AVX2 and FMA, not only on the development
 # machine's.
 #
-# Why: a training run turns a last-bit difference into another model (README, "Job train",
+# Why: a training run turns a last-bit difference into another model (docs/jobs/train.md,
 # `threads`), and the libraries choose their kernels by CPU: OpenBLAS (sgemm) picks Haswell
 # kernels on the development machine (an AMD EPYC) but SkylakeX ones on an AVX-512 Intel CPU,
 # whose sums round differently; ATen and oneDNN dispatch by instruction set as well. These

@@ -11,7 +11,7 @@
 # Pass --retrain to train the evaluators again. Times are printed per step.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the README's numbers were measured with
+source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the documented numbers were measured with
 exe="${BUILD_DIR:-$here/build}/bin/interact2ar"
 cd "$here"
 retrain=0

@@ -12,7 +12,7 @@
 # evaluation.sh): they train further models.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the README's numbers were measured with
+source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the documented numbers were measured with
 build_dir="${BUILD_DIR:-$here/build}"
 bash "$here/scripts/setup.sh"
 cd "$here"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The adaptive scenarios of the README: trains the small autoregressive model
+# The adaptive scenarios (docs/generation.md): trains the small autoregressive model
 # (experiments/autoregressive_small.json, on the quickstart dataset) unless its checkpoint exists,
 # then runs each scenario file of experiments/scenarios/ on it, under runs/scenarios/:
 #   composition  a prompt schedule: handshake, then hug (memory carries the motion across)
@@ -9,7 +9,7 @@
 # runs/quickstart/synthetic_interx --preset quickstart --seed 0`) first.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the README's numbers were measured with
+source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the documented numbers were measured with
 exe="${BUILD_DIR:-$here/build}/bin/interact2ar"
 cd "$here"
 [[ -d runs/quickstart/synthetic_interx ]] || "$exe" data synth --out runs/quickstart/synthetic_interx --preset quickstart --seed 0

@@ -8,18 +8,34 @@ foreach(dir ${TORCH_INCLUDE_DIRS})
   endif()
 endforeach()
 
-# interact2ar_add_test(<name> SOURCES ... [LIBRARIES ...] [DEFINITIONS ...])
+# Every test runs with plain progress lines, and with OpenMP threads that sleep instead of spinning
+# while they wait: `ctest -j2` runs two torch processes on two cores, and spinning threads would
+# take each other's cores (the numbers are the same either way; only the waiting differs).
+# (Two properties of one value each: a list value would not survive gtest_discover_tests.)
+set(INTERACT2AR_TEST_PROPERTIES ENVIRONMENT "INTERACT2AR_PROGRESS=plain" ENVIRONMENT_MODIFICATION "OMP_WAIT_POLICY=set:PASSIVE")
+
+# interact2ar_add_test(<name> SOURCES ... [LIBRARIES ...] [DEFINITIONS ...] [PER_TEST])
+#
+# A suite is one CTest test that runs the whole executable: starting a process that loads
+# libtorch costs more than most unit tests themselves, so one process per suite. PER_TEST suites
+# (long tests: the command line, the training jobs) are split into one CTest test per GoogleTest
+# test instead, so that `ctest -j` runs them side by side.
 function(interact2ar_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;DEFINITIONS" ${ARGN})
+  cmake_parse_arguments(ARG "PER_TEST" "" "SOURCES;LIBRARIES;DEFINITIONS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${INTERACT2AR_MALLOC_LIBS} interact2ar::framework GTest::gtest GTest::gtest_main ${ARG_LIBRARIES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
   target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
   interact2ar_project_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       PROPERTIES ENVIRONMENT "INTERACT2AR_PROGRESS=plain")
+  if(ARG_PER_TEST)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+                         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                         PROPERTIES ${INTERACT2AR_TEST_PROPERTIES})
+  else()
+    add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(${name} PROPERTIES ${INTERACT2AR_TEST_PROPERTIES})
+  endif()
 endfunction()
 
 add_subdirectory(bad_plugins)
@@ -53,8 +69,9 @@ interact2ar_add_test(memory_plugin_tests
     MEMORY_MIXED_PLUGIN="$<TARGET_FILE:interact2ar_memory_mixed>")
 add_dependencies(memory_plugin_tests interact2ar_plugins)
 
-interact2ar_add_test(cli_tests
+interact2ar_add_test(cli_tests PER_TEST
   SOURCES cli/cli_test.cc
+  LIBRARIES interact2ar_cli
   DEFINITIONS
     INTERACT2AR_EXE="$<TARGET_FILE:interact2ar>"
     SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -64,7 +81,7 @@ interact2ar_add_test(cli_tests
     CXX_COMPILER="${CMAKE_CXX_COMPILER}"
     FRAMEWORK_INCLUDE="${PROJECT_SOURCE_DIR}/framework/include"
     TORCH_INCLUDES="${INTERACT2AR_TORCH_INCLUDE_FLAGS}"
-    FRAMEWORK_LIBRARY="$<TARGET_FILE:interact2ar_framework>")
+    FRAMEWORK_LIBRARY="$<TARGET_FILE:interact2ar_core>")
 add_dependencies(cli_tests interact2ar interact2ar_user_plugins interact2ar_bad_plugins)
 
 
@@ -108,12 +125,16 @@ interact2ar_add_test(autoregressive_tests
 add_dependencies(autoregressive_tests interact2ar_plugins)
 
 interact2ar_add_test(denoiser_plugin_tests
-  SOURCES plugins/denoisers/denoiser_test.cc plugins/denoisers/text_encoder_test.cc
+  SOURCES plugins/denoisers/denoiser_test.cc
   DEFINITIONS
     DENOISER_INTERGEN_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_intergen>"
-    DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>"
-    TEXT_GLOVE_TRANSFORMER_PLUGIN="$<TARGET_FILE:interact2ar_text_glove_transformer>")
+    DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>")
 add_dependencies(denoiser_plugin_tests interact2ar_plugins)
+
+interact2ar_add_test(text_encoder_plugin_tests
+  SOURCES plugins/text_encoders/glove_transformer_test.cc
+  DEFINITIONS TEXT_GLOVE_TRANSFORMER_PLUGIN="$<TARGET_FILE:interact2ar_text_glove_transformer>")
+add_dependencies(text_encoder_plugin_tests interact2ar_plugins)
 
 interact2ar_add_test(postprocess_plugin_tests
   SOURCES plugins/postprocess/foot_contact_ceres_test.cc
@@ -121,6 +142,11 @@ interact2ar_add_test(postprocess_plugin_tests
 add_dependencies(postprocess_plugin_tests interact2ar_plugins)
 
 interact2ar_add_test(evaluation_tests SOURCES evaluation/metrics_test.cc)
+
+interact2ar_add_test(training_tests PER_TEST
+  SOURCES training/training_parts_test.cc training/train_job_test.cc
+  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}")
+add_dependencies(training_tests interact2ar_plugins)
 
 interact2ar_add_test(evaluator_plugin_tests
   SOURCES plugins/evaluators/evaluator_test.cc

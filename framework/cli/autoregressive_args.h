@@ -1,5 +1,4 @@
-// Command-line pieces shared by `generate` and `stream`: JSON arguments and the autoregressive
-// defaults a checkpoint carries.
+// Command-line pieces shared by `generate` and `stream`: JSON arguments.
 #pragma once
 
 #include <filesystem>
@@ -29,21 +28,6 @@ inline nlohmann::json memory_argument(const std::string& value) {
   const bool looks_json = !value.empty() && (value.front() == '{' || value.front() == '"');
   if (looks_json || std::filesystem::is_regular_file(value, ec)) return json_argument("memory", value);
   return nlohmann::json(value);
-}
-
-// What a checkpoint was trained with: window_frames (0: whole crops, no memory) and its memory
-// plugin (memory.none for whole crops): the defaults of autoregressive generation from it.
-struct TrainedWindows {
-  int64_t window_frames = 0;
-  nlohmann::json memory = "memory.none";
-};
-
-inline TrainedWindows trained_windows(const TrainedModel& model) {
-  const nlohmann::json training = model.config.value("training", nlohmann::json::object());
-  TrainedWindows t;
-  t.window_frames = training.value("window_frames", int64_t{0});
-  if (t.window_frames > 0) t.memory = training.value("memory", nlohmann::json("memory.none"));
-  return t;
 }
 
 }  // namespace interact2ar::cli

@@ -1,5 +1,5 @@
 // `interact2ar bench <suite>`: Google Benchmark suites for the speed targets recorded in the
-// README. Any --benchmark_* flag is passed through (e.g. --benchmark_min_time=2).
+// docs/benchmarks.md. Any --benchmark_* flag is passed through (e.g. --benchmark_min_time=2).
 #include <benchmark/benchmark.h>
 
 #include <ATen/ATen.h>

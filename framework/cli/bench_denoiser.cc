@@ -19,12 +19,17 @@
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/diffusion/losses.h"
+#include "interact2ar/motion/representation.h"
+#include "interact2ar/sampling.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/suggest.h"
 
 namespace interact2ar::cli {
 
 namespace {
+
+// The benchmarks measure a dyad, the paper's setting.
+constexpr int64_t kPersons = 2;
 
 struct DenoiserBench {
   std::unique_ptr<PluginRegistry> registry;
@@ -50,10 +55,10 @@ double forward_flops(const nlohmann::json& c, double B, double T, double P) {
   const double N = B * P * T;
   if (c.at("type") == "denoiser.intergen") {
     const double d = c.at("latent").get<double>();
-    return 2 * N * 315 * d + stack_flops(c, "", B, P, T) + 2 * N * d * 315;
+    return 2 * N * motion::kFeatures * d + stack_flops(c, "", B, P, T) + 2 * N * d * motion::kFeatures;
   }
   const double e = c.at("encoder_latent").get<double>();
-  double flops = 2 * N * 315 * e + stack_flops(c, "encoder_", B, P, T);
+  double flops = 2 * N * motion::kFeatures * e + stack_flops(c, "encoder_", B, P, T);
   const std::pair<const char*, double> heads[] = {{"trajectory_", 9}, {"body_", 126}, {"hands_", 180}};
   for (const auto& [h, out] : heads) {
     const double d = c.at(std::string(h) + "latent").get<double>();
@@ -64,7 +69,7 @@ double forward_flops(const nlohmann::json& c, double B, double T, double P) {
 
 DenoiserInput window(int64_t B, int64_t T) {
   DenoiserInput in;
-  in.x_t = torch::randn({B, T, 2, 315});
+  in.x_t = torch::randn({B, T, kPersons, motion::kFeatures});
   in.timesteps = torch::randint(0, 1000, {B}, torch::kLong);
   in.condition = torch::randn({B, bench().denoiser->condition_dims()});
   in.keep_condition = torch::ones({B}, torch::kBool);
@@ -105,7 +110,7 @@ void BM_Forward(benchmark::State& state) {
   const DenoiserInput in = window(1, 54);
   torch::NoGradGuard no_grad;
   ScopedBf16Autocast p(bf16);
-  timed(state, forward_flops(d.config(), 1, 54, 2), bf16, [&] { benchmark::DoNotOptimize(d.forward(in).data_ptr()); });
+  timed(state, forward_flops(d.config(), 1, 54, kPersons), bf16, [&] { benchmark::DoNotOptimize(d.forward(in).data_ptr()); });
 }
 
 void BM_TrainStep(benchmark::State& state) {
@@ -114,8 +119,8 @@ void BM_TrainStep(benchmark::State& state) {
   d.module().train();
   torch::optim::AdamW optimizer(d.module().parameters(), torch::optim::AdamWOptions(1e-4).weight_decay(2e-5));
   const DenoiserInput in = window(16, 54);
-  const torch::Tensor target = torch::randn({16, 54, 2, 315}) * 0.1;
-  const torch::Tensor mean = torch::zeros({315}), std = torch::ones({315});
+  const torch::Tensor target = torch::randn({16, 54, kPersons, motion::kFeatures}) * 0.1;
+  const torch::Tensor mean = torch::zeros({motion::kFeatures}), std = torch::ones({motion::kFeatures});
   auto step = [&] {
     optimizer.zero_grad();
     torch::Tensor loss;
@@ -127,7 +132,7 @@ void BM_TrainStep(benchmark::State& state) {
     optimizer.step();
   };
   step();  // the optimizer's state and the allocator's pools exist before timing starts
-  timed(state, 3 * forward_flops(d.config(), 16, 54, 2), bf16, step);
+  timed(state, 3 * forward_flops(d.config(), 16, 54, kPersons), bf16, step);
 }
 
 void BM_Sample(benchmark::State& state) {
@@ -141,11 +146,11 @@ void BM_Sample(benchmark::State& state) {
   };
   diffusion::DdimOptions o;
   o.steps = 10;
-  o.guidance = 2.5;
+  o.guidance = SamplerSettings::kGuidance;
   at::Generator g = at::detail::createCPUGenerator(1);
   torch::NoGradGuard no_grad;
   ScopedBf16Autocast p(bf16);
-  timed(state, 10 * forward_flops(d.config(), 2, 30, 2), bf16, [&] { benchmark::DoNotOptimize(diffusion::ddim_sample(schedule, call, {1, 30, 2, 315}, o, g).data_ptr()); });
+  timed(state, 10 * forward_flops(d.config(), 2, 30, kPersons), bf16, [&] { benchmark::DoNotOptimize(diffusion::ddim_sample(schedule, call, {1, 30, kPersons, motion::kFeatures}, o, g).data_ptr()); });
   state.counters["frames/s"] = benchmark::Counter(30, benchmark::Counter::kIsIterationInvariantRate);
 }
 
@@ -168,7 +173,7 @@ int bench_denoiser(const GlobalOptions& global, const Args& args) {
   int64_t parameters = 0;
   for (const auto& p : bench().denoiser->module().parameters()) parameters += p.numel();
   std::cout << "denoiser." << model << " preset " << preset << ": " << parameters << " parameters, "
-            << forward_flops(bench().denoiser->config(), 1, 54, 2) / 1e9 << " GFLOP per forward of 54 frames x 2 people\n";
+            << forward_flops(bench().denoiser->config(), 1, 54, kPersons) / 1e9 << " GFLOP per forward of 54 frames x 2 people\n";
   for (int bf16 = 0; bf16 < 2; ++bf16) {
     const std::string tag = bf16 ? "bf16" : "fp32";
     benchmark::RegisterBenchmark(("denoiser/" + tag + "/matmul_peak_2048").c_str(), BM_Peak)->Arg(bf16)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -1,6 +1,6 @@
 // Subcommands of the `interact2ar` executable. Each parses its own arguments (after the
 // subcommand name) and returns the process exit code; errors are thrown as interact2ar::Error
-// and turned into one line and an exit code by main().
+// and turned into one line and an exit code by run().
 #pragma once
 
 #include <string>
@@ -14,6 +14,11 @@ struct GlobalOptions {
 };
 
 using Args = std::vector<std::string>;
+
+// The whole command line as main() receives it: parses the global options, runs the subcommand,
+// and returns the exit code (errors printed as one line on stderr). Each call configures the log
+// level and threads anew, so it can be called more than once in a process.
+int run(int argc, char** argv);
 
 int plugins_command(const GlobalOptions& global, const Args& args);
 int memory_command(const GlobalOptions& global, const Args& args);

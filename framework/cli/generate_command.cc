@@ -29,6 +29,8 @@
 #include "interact2ar/logging.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
+#include "interact2ar/sampling.h"
+#include "sampling_args.h"
 
 namespace interact2ar::cli {
 
@@ -36,8 +38,8 @@ namespace fs = std::filesystem;
 
 int generate_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg, scene_arg;
-  int64_t frames = 120, samples = 1, seed = 0, steps = 0, window = 0, seam_blend = 8;
-  double guidance = 2.5, eta = 0.0;
+  int64_t frames = 120, samples = 1, seed = 0;
+  SamplerSettings sampling;
   bool no_render = false;
   std::string postprocess;
   po::options_description options("generate options");
@@ -46,14 +48,9 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       ("prompt", po::value<std::string>(&prompt), "what the people do (or --schedule)")
       ("frames", po::value<int64_t>(&frames)->default_value(frames), "length, at the model's frame rate")
       ("num-samples", po::value<int64_t>(&samples)->default_value(samples), "samples of the prompt")
-      ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
-      ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale (1: none)")
-      ("steps", po::value<int64_t>(&steps), "DDIM steps (default 50; 10 per window when autoregressive)")
-      ("eta", po::value<double>(&eta)->default_value(eta), "DDIM stochasticity, 0..1 (0: deterministic; 1: DDPM-like, fresh noise every step)")
-      ("memory", po::value<std::string>(&memory_arg), "autoregressive: memory plugin id or JSON (default: the checkpoint's, when trained in windows)")
-      ("window", po::value<int64_t>(&window), "autoregressive: frames per window (default: the checkpoint's window_frames, else 30)")
-      ("seam-blend", po::value<int64_t>(&seam_blend)->default_value(seam_blend),
-       "autoregressive: frames over which each window's jump from the history fades out (0: raw windows)")
+      ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed");
+  add_sampler_options(options, sampling, memory_arg);
+  options.add_options()
       ("schedule", po::value<std::string>(&schedule_arg), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
       ("disturbances", po::value<std::string>(&disturbances_arg), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
       ("scene", po::value<std::string>(&scene_arg), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
@@ -67,10 +64,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   }
   if (frames < 2 || frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(frames));
   if (samples < 1 || samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(samples));
-  if (vm.count("steps") && (steps < 1 || steps > 1000)) throw UsageError("generate: --steps must be 1..1000, got " + std::to_string(steps));
-  if (eta < 0 || eta > 1) throw UsageError("generate: --eta must be in 0..1, got " + std::to_string(eta));
-  if (vm.count("window") && window < 1) throw UsageError("generate: --window must be >= 1, got " + std::to_string(window));
-  if (seam_blend < 0) throw UsageError("generate: --seam-blend must be >= 0, got " + std::to_string(seam_blend));
+  check_sampler_options("generate", vm, sampling);
   if (seed < 0) throw UsageError("generate: --seed must be >= 0");
   if (static_cast<int>(!prompt.empty()) + static_cast<int>(!schedule_arg.empty()) + static_cast<int>(!scene_arg.empty()) != 1) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
@@ -91,12 +85,10 @@ int generate_command(const GlobalOptions& global, const Args& args) {
 
   // Autoregressive when asked for, or when the model was trained in windows.
   const TrainedWindows trained = trained_windows(model);
-  const int64_t trained_window = trained.window_frames;
+  if (!memory_arg.empty()) sampling.memory = memory_argument(memory_arg);
   nlohmann::json memory_config;
-  if (!memory_arg.empty()) {
-    memory_config = memory_argument(memory_arg);
-  } else if (trained_window > 0 || !schedule.empty() || !events.empty() || scene || vm.count("window")) {
-    memory_config = trained.memory;
+  if (!memory_arg.empty() || trained.window_frames > 0 || !schedule.empty() || !events.empty() || scene || vm.count("window")) {
+    memory_config = sampling.resolved_memory(trained);
   }
   const bool autoregressive = !memory_config.is_null();
   if (!autoregressive && !events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");
@@ -107,8 +99,9 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   }
   int64_t total = 0;
   for (const auto& segment : schedule) total += segment.frames;
-  if (!vm.count("steps")) steps = autoregressive ? 10 : 50;
-  if (!vm.count("window")) window = trained_window > 0 ? trained_window : 30;
+  const int64_t steps = sampling.resolved_steps(autoregressive), window = sampling.resolved_window(trained);
+  const double guidance = sampling.guidance, eta = sampling.eta;
+  const int64_t seam_blend = sampling.seam_blend_frames;
 
   const auto start = std::chrono::steady_clock::now();
   at::Tensor x;
@@ -118,7 +111,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
                             {"steps", steps}, {"eta", eta}, {"postprocess", chain.config()}};
   if (autoregressive) {
     const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
-    if (trained_window == 0 && memory->size() > 0) {
+    if (trained.window_frames == 0 && memory->size() > 0) {
       log_warn("generate: this checkpoint was trained on whole crops, never with memory; --memory ", memory->config().dump(), " may not help");
     }
     AutoregressiveOptions o;
@@ -147,14 +140,14 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     summary["schedule"] = schedule_json;
     summary["disturbances"] = events_json;
   } else {
-    SamplingOptions sampling;
-    sampling.frames = total;
-    sampling.samples = samples;
-    sampling.seed = static_cast<uint64_t>(seed);
-    sampling.guidance = guidance;
-    sampling.steps = steps;
-    sampling.eta = eta;
-    x = sample_motions(model, schedule[0].text, sampling);
+    SamplingOptions whole;
+    whole.frames = total;
+    whole.samples = samples;
+    whole.seed = static_cast<uint64_t>(seed);
+    whole.guidance = guidance;
+    whole.steps = steps;
+    whole.eta = eta;
+    x = sample_motions(model, schedule[0].text, whole);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary["seconds"] = seconds;

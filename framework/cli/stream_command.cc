@@ -41,6 +41,8 @@
 #include "interact2ar/motion/motion_file.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
+#include "interact2ar/sampling.h"
+#include "sampling_args.h"
 
 namespace interact2ar::cli {
 
@@ -108,34 +110,25 @@ void emit(const nlohmann::json& line) {
 
 int stream_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
-  int64_t frames = 300, window = 0, steps = 10, seed = 0, seam_blend = 8;
-  double guidance = 2.5, eta = 0.0;
+  int64_t frames = 300, seed = 0;
+  SamplerSettings sampling;
   po::options_description options("stream options");
   options.add_options()
       ("checkpoint", po::value<std::string>(&checkpoint)->required(), "checkpoint.pt written by interact2ar train")
       ("prompt", po::value<std::string>(&prompt)->required(), "the first prompt (stdin {\"prompt\": ...} switches it)")
       ("frames", po::value<int64_t>(&frames)->default_value(frames), "total length unless stdin changes it")
-      ("window", po::value<int64_t>(&window), "frames per window (default: the checkpoint's window_frames, else 30)")
-      ("memory", po::value<std::string>(&memory_arg), "memory plugin id or JSON (default: the checkpoint's, else memory.none)")
-      ("steps", po::value<int64_t>(&steps)->default_value(steps), "DDIM steps per window")
-      ("seam-blend", po::value<int64_t>(&seam_blend)->default_value(seam_blend),
-       "frames over which each window's jump from the history fades out (0: raw windows)")
-      ("guidance", po::value<double>(&guidance)->default_value(guidance), "classifier-free guidance scale")
-      ("eta", po::value<double>(&eta)->default_value(eta), "DDIM stochasticity, 0..1 (0: deterministic; 1: DDPM-like, fresh noise every step)")
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
       ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
+  add_sampler_options(options, sampling, memory_arg);
   po::variables_map vm;
   if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --guidance G --eta E --seed S --seam-blend B --emit joints|motion|none --out-dir DIR]",
                      args, options, {}, vm)) {
     return 0;
   }
   if (frames < 1) throw UsageError("stream: --frames must be >= 1, got " + std::to_string(frames));
-  if (vm.count("window") && window < 1) throw UsageError("stream: --window must be >= 1, got " + std::to_string(window));
-  if (steps < 1 || steps > 1000) throw UsageError("stream: --steps must be 1..1000, got " + std::to_string(steps));
-  if (eta < 0 || eta > 1) throw UsageError("stream: --eta must be in 0..1, got " + std::to_string(eta));
-  if (seam_blend < 0) throw UsageError("stream: --seam-blend must be >= 0, got " + std::to_string(seam_blend));
+  check_sampler_options("stream", vm, sampling);
   if (emit_kind != "joints" && emit_kind != "motion" && emit_kind != "none") {
     throw UsageError("stream: --emit must be joints, motion or none, got " + emit_kind);
   }
@@ -148,9 +141,11 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       PostprocessChain::build(registry, postprocess.empty() ? nlohmann::json() : read_postprocess_argument(postprocess), "--postprocess");
   TrainedModel model = load_trained_model(checkpoint, registry);
   const TrainedWindows trained = trained_windows(model);
-  const nlohmann::json memory_config = memory_arg.empty() ? trained.memory : memory_argument(memory_arg);
-  const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
-  if (!vm.count("window")) window = trained.window_frames > 0 ? trained.window_frames : 30;
+  if (!memory_arg.empty()) sampling.memory = memory_argument(memory_arg);
+  const auto memory = registry.create_as<MemoryStrategy>(sampling.resolved_memory(trained), "--memory");
+  const int64_t window = sampling.resolved_window(trained), steps = sampling.resolved_steps(true);
+  const int64_t seam_blend = sampling.seam_blend_frames;
+  const double guidance = sampling.guidance, eta = sampling.eta;
   if (!out_dir.empty()) fs::create_directories(out_dir);
 
   AutoregressiveOptions o;

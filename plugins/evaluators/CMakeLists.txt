@@ -2,7 +2,7 @@
 # precompiled <torch/torch.h>; each plugin library is its registration file linked against it.
 add_library(interact2ar_contrastive_evaluators STATIC contrastive/contrastive_evaluator.cc)
 set_target_properties(interact2ar_contrastive_evaluators PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(interact2ar_contrastive_evaluators PUBLIC interact2ar::framework)
+target_link_libraries(interact2ar_contrastive_evaluators PUBLIC interact2ar::core interact2ar::text)
 target_precompile_headers(interact2ar_contrastive_evaluators PRIVATE <torch/torch.h>)
 interact2ar_project_warnings(interact2ar_contrastive_evaluators)
 

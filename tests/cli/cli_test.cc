@@ -1,6 +1,11 @@
 // The `interact2ar` executable as a user meets it: exit codes, one-line errors, outputs.
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <iostream>
 
 #include <cmath>
 #include <cstdlib>
@@ -9,11 +14,14 @@
 #include <sstream>
 
 #include "../framework/test_util.h"
+#include "commands.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
 #include "interact2ar/plugin_registry.h"
+#include "interact2ar/synth/dataset.h"
+#include "interact2ar/text/glove.h"
 #include <ATen/ATen.h>
 #include <torch/nn/module.h>
 
@@ -34,21 +42,66 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-CliResult run_cli(const std::vector<std::string>& args, const std::string& env = "", const std::string& stdin_file = "/dev/null") {
-  static int counter = 0;
+// The command line in its own process, as a shell runs it: for what needs a process of its own
+// (an environment variable read at start-up, stdin, Ctrl-C, the benchmark library's globals).
+CliResult run_cli_process(const std::vector<std::string>& args, const std::string& env, const std::string& stdin_file) {
   TempDir scratch;
   const std::string out = (scratch.path() / "out").string(), err = (scratch.path() / "err").string();
   std::string cmd = "cd " + quote(SOURCE_DIR) + " && env -u INTERACT2AR_PLUGIN_PATH " + env + " " +
                     quote(INTERACT2AR_EXE);
   for (const std::string& a : args) cmd += " " + quote(a);
   cmd += " >" + quote(out) + " 2>" + quote(err) + " <" + quote(stdin_file);
-  ++counter;
   const int status = std::system(cmd.c_str());
   CliResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   r.out = read_text_file(out);
   r.err = read_text_file(err);
   return r;
+}
+
+// The same command line in this process (cli::run, what main() calls), with stdout and stderr
+// captured: starting a process that loads libtorch costs more than most commands' work.
+CliResult run_cli_in_process(const std::vector<std::string>& args) {
+  TempDir scratch;
+  const std::string out = (scratch.path() / "out").string(), err = (scratch.path() / "err").string();
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  const int saved_out = ::dup(1), saved_err = ::dup(2);
+  const int out_fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644), err_fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ::dup2(out_fd, 1);
+  ::dup2(err_fd, 2);
+  ::close(out_fd);
+  ::close(err_fd);
+  std::vector<std::string> words = {"interact2ar"};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(SOURCE_DIR);
+  ::unsetenv("INTERACT2AR_PLUGIN_PATH");
+  CliResult r;
+  r.code = cli::run(static_cast<int>(words.size()), argv.data());
+  std::filesystem::current_path(cwd);
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  ::dup2(saved_out, 1);
+  ::dup2(saved_err, 2);
+  ::close(saved_out);
+  ::close(saved_err);
+  r.out = read_text_file(out);
+  r.err = read_text_file(err);
+  return r;
+}
+
+// In-process unless the call needs a process: an environment, stdin, or a command with process
+// state of its own (`stream` polls stdin, `bench` runs Google Benchmark's global registry).
+CliResult run_cli(const std::vector<std::string>& args, const std::string& env = "", const std::string& stdin_file = "/dev/null") {
+  const bool own_process = !env.empty() || stdin_file != "/dev/null" ||
+                           std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "stream" || a == "bench"; });
+  return own_process ? run_cli_process(args, env, stdin_file) : run_cli_in_process(args);
 }
 
 // A user error: the given exit code and exactly one line on stderr, starting "interact2ar: ".
@@ -321,12 +374,17 @@ struct TinyTraining {
   TempDir dir;
   std::string experiment;
   TinyTraining() {
+    // Made in-process (`data synth` and `text build-cache` have tests of their own).
     const std::string root = (dir.path() / "data").string();
-    EXPECT_EQ(run_cli({"data", "synth", "--out", root, "--preset", "custom", "--sequences", "40"}).code, 0);
+    synth::SynthDatasetOptions data;
+    data.out = root;
+    data.preset = "custom";
+    data.sequences = 40;
+    synth::write_synthetic_interx(data);
     const auto wink = dir.write("wink.json", R"({"dimensions":2,"words":["two","people","an"],)"
                                              R"("vectors":{"two":[0.5,1,1.1,0],"people":[2,3,3.6,1],"an":[4,5,6.4,2]}})");
     const std::string cache = (dir.path() / "glove.bin").string();
-    EXPECT_EQ(run_cli({"text", "build-cache", "--json", wink.string(), "--out", cache}).code, 0);
+    text::convert_wink_embeddings(wink, cache);
     const json e = {{"name", "tiny"}, {"seed", 4}, {"job", "train"}, {"output_dir", (dir.path() / "out").string()},
                     {"data", {{"root", root}, {"cache_dir", (dir.path() / "cache").string()}}},
                     {"model", {{"text_encoder", {{"type", "text_encoder.glove_transformer"}, {"cache", cache}, {"width", 16}, {"heads", 2},
@@ -346,40 +404,22 @@ std::string last_line(const std::string& file) {
   return last;
 }
 
-TEST(Cli, TrainWritesLogCurveCheckpointAndResumesExactly) {
+// What the command line adds to the train job (its semantics: tests/training): the exit codes and
+// one-line errors of a diverged loss and a missing checkpoint; then generation from the trained
+// checkpoint (EMA weights): every file, and the same seed gives the same motion.
+TEST(Cli, TrainThenGenerateFromTheCheckpoint) {
   TinyTraining t;
   const CliResult full = run_cli({"train", t.experiment, "--output-dir", t.out("full")});
   ASSERT_EQ(full.code, 0) << full.err;
-  for (const char* f : {"checkpoint.pt", "train_log.jsonl", "loss_curve.png", "config.resolved.json"}) {
-    EXPECT_TRUE(std::filesystem::exists(t.out("full") + "/" + f)) << f;
-  }
-  const json last = json::parse(last_line(t.out("full") + "/train_log.jsonl"));
-  EXPECT_EQ(last.at("step"), 6);
-  for (const char* term : {"repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "joint_affinity", "total", "lr", "grad_norm"}) {
-    EXPECT_TRUE(last.contains(term)) << term;
-  }
-  const json resolved = read_json_file(t.out("full") + "/config.resolved.json");
-  EXPECT_EQ(resolved.at("training").at("learning_rate"), 1e-4);  // defaults filled in
-  EXPECT_EQ(resolved.at("model").at("denoiser").at("dropout"), 0.1);
-
-  // Three steps, then --resume to six: the same as six in one go.
   ASSERT_EQ(run_cli({"train", t.experiment, "--output-dir", t.out("split"), "--set", "training.steps=3"}).code, 0);
-  const CliResult resumed = run_cli({"train", t.experiment, "--output-dir", t.out("split"), "--resume"});
-  ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(last_line(t.out("split") + "/train_log.jsonl"), last_line(t.out("full") + "/train_log.jsonl"));
-
-  // Divergence: an absurd learning rate makes the loss infinite; the last good checkpoint stays.
   const std::string before = read_text_file(t.out("split") + "/checkpoint.pt");
   const CliResult diverged = run_cli({"--log-level", "warn", "train", t.experiment, "--output-dir", t.out("split"), "--resume", "--set", "training.steps=12",
                                       "--set", "training.learning_rate=1e12", "--set", "training.warmup_steps=0",
                                       "--set", "training.checkpoint_every=100"});
   expect_one_line_error(diverged, 5, "training diverged");
   EXPECT_EQ(read_text_file(t.out("split") + "/checkpoint.pt"), before);
-
   expect_one_line_error(run_cli({"--log-level", "warn", "train", t.experiment, "--output-dir", t.out("none"), "--resume"}), 6, "no checkpoint");
 
-  // Generation from the trained checkpoint (EMA weights): every file, and the same seed gives
-  // the same motion.
   const std::string ckpt = t.out("full") + "/checkpoint.pt";
   const CliResult g = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples",
                                "2", "--steps", "3", "--seed", "5", "--out", t.out("gen")});
@@ -495,232 +535,65 @@ TEST(Cli, RefineWritesTheMotionAndABeforeAfterReport) {
   expect_one_line_error(run_cli({"refine", root + "/motions/" + id, "--out", out, "--postprocess", "{oops"}), 2, "neither a JSON file");
 }
 
-// parallel_shards: two slices of the batch on two threads give the loss of the whole batch
-// (up to masked means weighted per slice), and without dropout the same run twice is identical.
-TEST(Cli, TrainInParallelShardsMatchesTheWholeBatch) {
-  TinyTraining t;
-  const std::vector<std::string> no_dropout = {"--set", "model.denoiser.dropout=0", "--set", "model.text_encoder.dropout=0", "--set", "training.steps=2"};
-  auto train = [&](const std::string& out, const std::string& shards) {
-    std::vector<std::string> args = {"train", t.experiment, "--output-dir", t.out(out), "--set", "training.parallel_shards=" + shards};
-    args.insert(args.end(), no_dropout.begin(), no_dropout.end());
-    const CliResult r = run_cli(args);
-    EXPECT_EQ(r.code, 0) << r.err;
-    std::istringstream in(read_text_file(t.out(out) + "/train_log.jsonl"));
-    std::string first;
-    std::getline(in, first);
-    return json::parse(first);
-  };
-  const json one = train("one", "1"), two = train("two", "2"), again = train("again", "2");
-  EXPECT_NEAR(two.at("total").get<double>(), one.at("total").get<double>(), 0.1 * one.at("total").get<double>());
-  EXPECT_NEAR(two.at("repr").get<double>(), one.at("repr").get<double>(), 1e-4 * one.at("repr").get<double>());  // a plain mean: exact
-  EXPECT_EQ(again.dump(), two.dump());
-}
-
-// training.epochs: the length in passes over the training split, floor(sequences / batch) steps
-// each (the log line says how many); every log line carries its epoch; a run of one epoch resumed
-// to two ends where two in one go end (each epoch's shuffle comes from the seed and the epoch, not
-// from state); steps and epochs together, or an epoch shorter than one batch, are config errors.
-TEST(Cli, TrainForEpochs) {
+// training.epochs' config errors (its semantics: tests/training).
+TEST(Cli, TrainEpochErrorsNameTheirKey) {
   TinyTraining t;
   json e = read_json_file(t.experiment);
   e["training"].erase("steps");
   e["training"]["epochs"] = 2;
-  e["training"]["batch_size"] = 8;
   const std::string file = t.dir.write("epochs.json", e.dump(2)).string();
-  const CliResult full = run_cli({"train", file, "--output-dir", t.out("full")});
-  ASSERT_EQ(full.code, 0) << full.err;
-  const std::smatch m = [&] {
-    std::smatch found;
-    std::regex_search(full.err, found, std::regex("2 epochs of (\\d+) steps \\((\\d+) training sequences, batch 8, (\\d+) left out"));
-    return found;
-  }();
-  ASSERT_EQ(m.size(), 4u) << full.err;
-  const int64_t per_epoch = std::stoll(m[1]), sequences = std::stoll(m[2]);
-  EXPECT_EQ(per_epoch, sequences / 8);
-  EXPECT_EQ(std::stoll(m[3]), sequences % 8);
-  std::vector<json> lines;
-  {
-    std::istringstream in(read_text_file(t.out("full") + "/train_log.jsonl"));
-    std::string line;
-    while (std::getline(in, line)) lines.push_back(json::parse(line));
-  }
-  ASSERT_EQ(static_cast<int64_t>(lines.size()), 2 * per_epoch);  // log_every 1
-  for (const json& l : lines) EXPECT_EQ(l.at("epoch"), (l.at("step").get<int64_t>() - 1) / per_epoch + 1) << l.dump();
-  EXPECT_FALSE(read_json_file(t.out("full") + "/config.resolved.json").at("training").contains("steps"));
-
-  ASSERT_EQ(run_cli({"train", file, "--output-dir", t.out("split"), "--set", "training.epochs=1"}).code, 0);
-  const CliResult resumed = run_cli({"train", file, "--output-dir", t.out("split"), "--resume"});
-  ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(last_line(t.out("split") + "/train_log.jsonl"), last_line(t.out("full") + "/train_log.jsonl"));
-
   expect_one_line_error(run_cli({"train", file, "--dry-run", "--set", "training.steps=5"}), 3, "give either steps or epochs");
   expect_one_line_error(run_cli({"--log-level", "warn", "train", file, "--output-dir", t.out("big"), "--set", "training.batch_size=1000"}), 3,
                         "/training/epochs: an epoch needs at least batch_size (1000) training sequences");
 }
 
-// training.threads fixes the torch threads of the whole job, so the model does not depend on the
-// process's thread count (--threads, all cores by default). The tiny run is sensitive to it:
-// its distance map is a reduction large enough to be split among threads, and trained on 1
-// thread against 2 its logged losses differ in the last bits from the first step. Left at 0 the
-// option resolves to the process's count, so config.resolved.json says what ran.
-TEST(Cli, TrainOnFixedThreadsIsTheSameModelWhateverTheProcessThreads) {
+// A training logs the threads and BLAS kernels it ran on (the model depends on both; its
+// semantics: tests/training), and a bad thread count is a config error.
+TEST(Cli, TrainLogsItsThreadsAndBlasKernels) {
   TinyTraining t;
-  // The BLAS kernels are pinned as scripts/cpu_kernels.sh pins them (the set-up installs
-  // OpenBLAS), and the log names them: the other thing besides the threads a model depends on.
-  auto train = [&](const std::string& out, const std::string& process_threads, const std::vector<std::string>& extra) {
-    std::vector<std::string> args = {"--threads", process_threads, "train", t.experiment, "--output-dir", t.out(out), "--set", "training.steps=3"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    const CliResult r = run_cli(args, "OPENBLAS_CORETYPE=Haswell");
-    EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.err.find("BLAS kernels: OpenBLAS Haswell"), std::string::npos) << r.err;
-    return read_json_file(t.out(out) + "/config.resolved.json").at("training").at("threads").get<int64_t>();
-  };
-  EXPECT_EQ(train("one", "1", {"--set", "training.threads=2"}), 2);
-  EXPECT_EQ(train("three", "3", {"--set", "training.threads=2"}), 2);
-  EXPECT_EQ(read_text_file(t.out("one") + "/train_log.jsonl"), read_text_file(t.out("three") + "/train_log.jsonl"));
-  EXPECT_EQ(train("default", "3", {}), 3);
+  const CliResult r = run_cli({"--threads", "1", "train", t.experiment, "--output-dir", t.out("one"), "--set", "training.steps=1", "--set",
+                               "training.threads=2"},
+                              "OPENBLAS_CORETYPE=Haswell");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("train: 2 torch thread(s), BLAS kernels: OpenBLAS Haswell"), std::string::npos) << r.err;
   expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.threads=-1"}), 3, "/training/threads");
 }
 
-// The cosine schedule: linear warm-up, then a decay that ends at final_lr_fraction on the last
-// step; the logged rate follows it step by step. Unknown schedules are errors.
-TEST(Cli, TrainCosineScheduleDecaysToTheFinalFraction) {
+TEST(Cli, TrainRejectsAnUnknownLearningRateSchedule) {
   TinyTraining t;
-  const std::vector<std::string> cosine = {"--set", "training.lr_schedule=cosine", "--set", "training.warmup_steps=2", "--set",
-                                           "training.learning_rate=0.001", "--set", "training.final_lr_fraction=0.2"};
-  auto train = [&](const std::string& out, std::vector<std::string> extra) {
-    std::vector<std::string> args = {"train", t.experiment, "--output-dir", t.out(out)};
-    args.insert(args.end(), cosine.begin(), cosine.end());
-    args.insert(args.end(), extra.begin(), extra.end());
-    const CliResult r = run_cli(args);
-    EXPECT_EQ(r.code, 0) << r.err;
-  };
-  train("cos", {});
-  std::vector<double> lr;
-  std::istringstream in(read_text_file(t.out("cos") + "/train_log.jsonl"));
-  for (std::string line; std::getline(in, line);) lr.push_back(json::parse(line).at("lr").get<double>());
-  ASSERT_EQ(lr.size(), 6u);
-  EXPECT_DOUBLE_EQ(lr[0], 0.0005);  // warm-up: step 1 of 2
-  EXPECT_DOUBLE_EQ(lr[1], 0.001);   // the peak, where the decay starts
-  // Steps 3..6 of a 4-step decay: lr = 0.001 × (0.2 + 0.8 × (1 + cos(πk/4)) / 2).
-  for (int k = 1; k <= 4; ++k) EXPECT_NEAR(lr[static_cast<size_t>(k + 1)], 0.001 * (0.2 + 0.4 * (1 + std::cos(M_PI * k / 4))), 1e-12) << k;
-  EXPECT_DOUBLE_EQ(lr[5], 0.0002);
-  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.lr_schedule=step"}), 3,
-                        "lr_schedule");
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.lr_schedule=step"}), 3, "lr_schedule");
 }
 
-// bf16 training: the denoiser's forward under autocast gives a first gradient close to fp32's but
-// not equal (so the switch reaches the worker threads). The first loss itself is equal: the
-// zero-initialised output layers predict exactly 0 in both.
-TEST(Cli, TrainInBf16IsCloseToFp32) {
+// The crop options' config errors (their semantics: tests/training).
+TEST(Cli, ClosestApproachCropErrorsNameTheirKey) {
   TinyTraining t;
-  auto first_grad_norm = [&](const std::string& out, const std::string& precision) {
-    const CliResult r = run_cli({"train", t.experiment, "--output-dir", t.out(out), "--set", "training.steps=2", "--set",
-                                 "training.parallel_shards=2", "--set", "training.precision=" + precision, "--set",
-                                 "model.denoiser.dropout=0", "--set", "model.text_encoder.dropout=0"});  // no dropout: only the arithmetic differs
-    EXPECT_EQ(r.code, 0) << r.err;
-    std::istringstream in(read_text_file(t.out(out) + "/train_log.jsonl"));
-    std::string first;
-    std::getline(in, first);
-    return json::parse(first).at("grad_norm").get<double>();
-  };
-  const double fp32 = first_grad_norm("fp32", "fp32"), bf16 = first_grad_norm("bf16", "bf16");
-  EXPECT_TRUE(std::isfinite(bf16));
-  EXPECT_NE(bf16, fp32);
-  EXPECT_NEAR(bf16, fp32, 0.05 * fp32);
-}
-
-// Crops around the closest approach train, and the fitted normalisation follows the ground frame:
-// its root translation spreads less than the stored frame's (where people stand all over the room).
-TEST(Cli, TrainWithClosestApproachCropsInTheGroundFrame) {
-  TinyTraining t;
-  const CliResult r = run_cli({"train", t.experiment, "--output-dir", t.out("closest"), "--set", "training.closest_approach_crops=1", "--set",
-                               "training.steps=2"});
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(read_json_file(t.out("closest") + "/config.resolved.json").at("training").at("closest_approach_crops"), 1.0);
-  const CliResult stored = run_cli({"train", t.experiment, "--output-dir", t.out("stored"), "--set", "training.canonical_crops=false", "--set",
-                                    "training.steps=2"});
-  ASSERT_EQ(stored.code, 0) << stored.err;
-  PluginRegistry registry;
-  registry.load_directory(PLUGIN_DIR);
-  const TrainedModel ground = load_trained_model(t.out("closest") + "/checkpoint.pt", registry);
-  const TrainedModel as_stored = load_trained_model(t.out("stored") + "/checkpoint.pt", registry);
-  EXPECT_TRUE(ground.canonical_crops);
-  EXPECT_FALSE(as_stored.canonical_crops);
-  // x and z of the root: spread over a crop's own walk, not over the room.
-  EXPECT_LT(ground.std[0].item<double>() + ground.std[2].item<double>(), as_stored.std[0].item<double>() + as_stored.std[2].item<double>());
-  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_crops=2"}), 3,
-                        "closest_approach_crops");
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.closest_approach_crops=2"}), 3, "closest_approach_crops");
   // A margin needs closest-approach crops, and must leave room in the crop.
-  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_margin=5"}), 3,
-                        "closest_approach_margin");
-  expect_one_line_error(run_cli({"train", t.experiment, "--output-dir", t.out("bad"), "--set", "training.closest_approach_crops=1", "--set",
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.closest_approach_margin=5"}), 3, "closest_approach_margin");
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.closest_approach_crops=1", "--set",
                                  "training.closest_approach_margin=1000"}),
                         3, "closest_approach_margin");
 }
 
-// Contrastive text pretraining before the diffusion training, then a frozen encoder: logged,
-// the encoder's weights untouched by the diffusion steps (raw weights equal their moving average,
-// while the denoiser's do not), resumable, and measured again by `text separation`.
-TEST(Cli, TrainWithAPretrainedFrozenTextEncoder) {
+// The text pretraining's log line, and `text separation` on the pretrained encoder: the same
+// figures the training logged (the pretraining's semantics: tests/training).
+TEST(Cli, TextSeparationOfAPretrainedEncoder) {
   TinyTraining t;
-  const std::vector<std::string> pretrain = {"--set", "training.text_pretraining.steps=12", "--set", "training.text_pretraining.batch_size=8",
-                                             "--set", "training.text_pretraining.log_every=4"};
-  auto train = [&](const std::string& out, std::vector<std::string> extra) {
-    std::vector<std::string> args = {"train", t.experiment, "--output-dir", t.out(out)};
-    args.insert(args.end(), pretrain.begin(), pretrain.end());
-    args.insert(args.end(), extra.begin(), extra.end());
-    return run_cli(args);
-  };
-  const CliResult r = train("frozen", {});
+  const CliResult r = run_cli({"train", t.experiment, "--output-dir", t.out("frozen"), "--set", "training.text_pretraining.steps=12", "--set",
+                               "training.text_pretraining.batch_size=8", "--set", "training.text_pretraining.log_every=4"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("text pretraining (12 steps"), std::string::npos) << r.err;
-  std::vector<json> text_lines;
   json separation;
   {
     std::istringstream in(read_text_file(t.out("frozen") + "/train_log.jsonl"));
-    std::string line;
-    while (std::getline(in, line)) {
+    for (std::string line; std::getline(in, line);) {
       const json j = json::parse(line);
-      if (j.contains("text_step")) text_lines.push_back(j);
       if (j.contains("text_separation_after")) separation = j;
     }
   }
-  ASSERT_EQ(text_lines.size(), 3u);
-  EXPECT_EQ(text_lines.back().at("text_step"), 12);
   ASSERT_FALSE(separation.is_null());
   EXPECT_EQ(separation.at("text_separation_after").at("actions"), separation.at("text_separation_before").at("actions"));
   EXPECT_GT(separation.at("text_separation_after").at("texts").get<int64_t>(), 0);
-  EXPECT_EQ(json::parse(last_line(t.out("frozen") + "/train_log.jsonl")).at("step"), 6);
-
-  PluginRegistry registry;
-  registry.load_directory(PLUGIN_DIR);
-  auto same = [](torch::nn::Module& a, torch::nn::Module& b) {
-    const auto pa = a.parameters(), pb = b.parameters();
-    for (size_t i = 0; i < pa.size(); ++i)
-      if (!pa[i].equal(pb[i])) return false;
-    return true;
-  };
-  {
-    const TrainedModel raw = load_trained_model(t.out("frozen") + "/checkpoint.pt", registry, false);
-    const TrainedModel ema = load_trained_model(t.out("frozen") + "/checkpoint.pt", registry, true);
-    EXPECT_TRUE(same(raw.text->module(), ema.text->module()));
-    EXPECT_FALSE(same(raw.denoiser->module(), ema.denoiser->module()));
-  }
-  // Fine-tuned instead (freeze false): the encoder moves with the denoiser.
-  ASSERT_EQ(train("tuned", {"--set", "training.text_pretraining.freeze=false"}).code, 0);
-  {
-    const TrainedModel raw = load_trained_model(t.out("tuned") + "/checkpoint.pt", registry, false);
-    const TrainedModel ema = load_trained_model(t.out("tuned") + "/checkpoint.pt", registry, true);
-    EXPECT_FALSE(same(raw.text->module(), ema.text->module()));
-  }
-  // Three steps, then --resume to six: the same as six in one go, and no second pretraining.
-  ASSERT_EQ(train("split", {"--set", "training.steps=3"}).code, 0);
-  const CliResult resumed = train("split", {"--resume"});
-  ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(resumed.err.find("text pretraining"), std::string::npos) << resumed.err;
-  EXPECT_EQ(last_line(t.out("split") + "/train_log.jsonl"), last_line(t.out("frozen") + "/train_log.jsonl"));
-
   // The separation of the trained encoder, and where prompts lie.
   const std::string report = t.out("separation.json");
   const CliResult s = run_cli({"text", "separation", t.out("frozen") + "/checkpoint.pt", "--prompt", "two people", "--prompt", "an", "--json", report});
@@ -735,14 +608,16 @@ TEST(Cli, TrainWithAPretrainedFrozenTextEncoder) {
   expect_one_line_error(run_cli({"text", "separation"}), 2, "which checkpoint");
   expect_one_line_error(run_cli({"text", "separation", t.out("nope.pt")}), 6, "checkpoint not found");
 
-  expect_one_line_error(train("bad", {"--set", "training.text_pretraining.positives=label"}), 3, "/training/text_pretraining/positives");
-  expect_one_line_error(train("bad", {"--set", "training.text_pretraining.temprature=0.1"}), 3, "did you mean 'temperature'");
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.text_pretraining.positives=label"}), 3,
+                        "/training/text_pretraining/positives");
+  expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.text_pretraining.temprature=0.1"}), 3,
+                        "did you mean 'temperature'");
 }
 
 // Seam blending (generate's default) on a trained tiny model: the velocity jump at each window
 // start is no larger than inside windows, with a margin, and what it spreads over the next frames
 // stays below the raw windows' jump. The small model's figures are asserted by
-// scripts/scenarios.sh and recorded in the README.
+// scripts/scenarios.sh and recorded in docs/results.md.
 TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
   TinyTraining t;
   const CliResult trained = run_cli({"train", t.experiment, "--output-dir", t.out("ar"), "--set", "training.window_frames=10", "--set",

@@ -131,7 +131,7 @@ TEST(BrokenPlugins, LibraryThatIsNoPlugin) {
 
 TEST(BrokenPlugins, EachDescriptorMismatchNamesTheField) {
   EXPECT_NE(load_error(bad("bad_wrong_magic")).find("descriptor magic 0xdeadbeef"), std::string::npos);
-  EXPECT_NE(load_error(bad("bad_abi_version")).find("plugin ABI version 2, host 1"), std::string::npos);
+  EXPECT_NE(load_error(bad("bad_abi_version")).find("plugin ABI version 3, host 2"), std::string::npos);
   EXPECT_NE(load_error(bad("bad_cxx11_abi")).find("_GLIBCXX_USE_CXX11_ABI=0, host 1"), std::string::npos);
   EXPECT_NE(load_error(bad("bad_torch_version")).find("libtorch 1.14.0, host 1.13.0"), std::string::npos)
       << load_error(bad("bad_torch_version"));

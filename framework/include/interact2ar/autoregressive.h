@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "interact2ar/export.h"
+#include "interact2ar/sampling.h"
 
 namespace interact2ar {
 
@@ -44,10 +45,10 @@ struct INTERACT2AR_API DisturbanceEvent {
 };
 
 struct INTERACT2AR_API AutoregressiveOptions {
-  int64_t window_frames = 30;   // n
-  int64_t steps = 10;           // DDIM steps per window
-  double guidance = 2.5;
-  double eta = 0.0;  // DDIM stochasticity per window (0: deterministic)
+  int64_t window_frames = SamplerSettings::kWindowFrames;  // n
+  int64_t steps = SamplerSettings::kWindowSteps;           // DDIM steps per window
+  double guidance = SamplerSettings::kGuidance;
+  double eta = SamplerSettings::kEta;  // DDIM stochasticity per window (0: deterministic)
   int64_t samples = 1;
   uint64_t seed = 0;
   // Seam blending (inertialization, as game animation blends between clips): the offset of a
@@ -79,7 +80,7 @@ struct INTERACT2AR_API AutoregressiveModel {
   Denoiser* denoiser = nullptr;
   std::function<at::Tensor(const std::string&)> encode;  // prompt -> pooled condition [1, C]
   at::Tensor mean, std;                                   // [D] normalisation
-  int64_t persons = 2;
+  int64_t persons = 2;  // people per motion (TrainedModel::persons)
   // Trained on windows in the ground frame of the frame before them (TrainedModel's flag): the
   // memory is then given in the frame of the last frame made, and each window turned back.
   bool canonical_crops = false;

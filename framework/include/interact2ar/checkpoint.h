@@ -1,21 +1,31 @@
-// Trained models on disk: the checkpoints the "train" job writes, read back for generation.
+// Trained diffusion models on disk: the checkpoints the "train" job writes, read back to resume
+// a training or to generate.
 //
 // A checkpoint (checkpoint.pt, a torch archive) holds the text encoder's and the denoiser's
 // parameters, their exponential moving averages, the optimizer state, the step, the random
 // generators' states, the dataset's normalisation statistics and frame rate, and the resolved
-// experiment configuration (which says which plugins, with which options, to rebuild).
+// experiment configuration (which says which plugins, with which options, to rebuild). The
+// moving averages are stored by index in the order of checkpoint_parameters(): a text encoder or
+// denoiser must list its parameters in the same order every time it is built from the same
+// options (torch::nn::Module::parameters() does, registration order).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <vector>
 
+#include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
 #include <nlohmann/json.hpp>
 
 #include "interact2ar/denoiser.h"
 #include "interact2ar/export.h"
 #include "interact2ar/text_encoder.h"
+
+namespace torch::optim {
+class Optimizer;
+}
 
 namespace interact2ar {
 
@@ -24,14 +34,41 @@ class PluginRegistry;
 struct INTERACT2AR_API TrainedModel {
   std::unique_ptr<TextEncoder> text;
   std::unique_ptr<Denoiser> denoiser;
-  at::Tensor mean, std;    // [315] normalisation of the representation
+  at::Tensor mean, std;    // [D] normalisation of the representation
   double fps = 30.0;       // the frame rate it was trained at
   // Trained on crops in the ground frame of their first frame, windows in that of the frame
   // before them (motion/ground_frame.h): sampling must feed memory and known frames the same way.
   bool canonical_crops = false;
+  int64_t persons = 2;     // people per motion it was trained on (older checkpoints: Inter-X's two)
   int64_t step = 0;
   nlohmann::json config;   // the resolved experiment configuration
 };
+
+// The text encoder's parameters, then the denoiser's: the order of the moving averages.
+INTERACT2AR_API std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, Denoiser& denoiser);
+
+// What a training checkpoint holds besides the modules.
+struct INTERACT2AR_API TrainingCheckpoint {
+  const std::vector<at::Tensor>* averages = nullptr;  // in checkpoint_parameters() order
+  torch::optim::Optimizer* optimizer = nullptr;
+  at::Generator* generator = nullptr;  // the job's batch generator (the global one is saved too)
+  int64_t step = 0;
+  nlohmann::json config;               // the resolved experiment configuration
+  at::Tensor mean, std;                // [D]
+  double fps = 30.0;
+  int64_t persons = 2;
+};
+
+// Writes the checkpoint to a temporary file and renames it over `file`: a reader (or a crash)
+// sees the old checkpoint or the new one, never a partial one. IoError naming the file.
+INTERACT2AR_API void save_training_checkpoint(const std::filesystem::path& file, TextEncoder& text, Denoiser& denoiser,
+                                              const TrainingCheckpoint& state);
+
+// Restores modules, averages, optimizer and both generators from `file`; returns its step.
+// IoError naming the file when it does not belong to this experiment.
+INTERACT2AR_API int64_t load_training_checkpoint(const std::filesystem::path& file, TextEncoder& text, Denoiser& denoiser,
+                                                 std::vector<at::Tensor>& averages, torch::optim::Optimizer& optimizer,
+                                                 at::Generator& generator);
 
 // Rebuilds the model of `checkpoint` through its plugins and loads its weights: the moving
 // averages when `ema` (what generation should use), else the raw weights. Modules are in eval

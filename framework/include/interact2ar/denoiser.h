@@ -1,11 +1,24 @@
 // Denoisers: networks that predict the clean motion x0 from a noised one (diffusion/diffusion.h).
 //
 // A denoiser sees a batch of windows of P >= 2 people, each person a stream of frames of the
-// 315-value representation (normalised with the dataset's statistics), the diffusion step, a
+// D-value representation (motion/representation.h) (normalised with the dataset's statistics), the diffusion step, a
 // condition vector (the pooled text features) that is dropped where keep_condition is false
 // (classifier-free guidance), padding masks for variable lengths, and optionally a prefix of
 // clean memory frames with their time offsets before the window (autoregressive generation,
 // memory_strategy.h). It returns the predicted x0 of the window frames.
+//
+// Contract, for implementers:
+// - forward() is called from several threads at once on one denoiser: the training splits a batch
+//   into shards, each on its own thread (training/shards.h). It must not mutate the object's
+//   state (no caches, no per-call members); parameters are only read, gradients accumulate
+//   through autograd, which is thread-safe.
+// - Grad mode, train/eval mode and autocast are the caller's: forward() runs under whatever
+//   scope the calling thread has opened (training may open a bf16 autocast scope, autocast.h, so
+//   the output may come back in bf16; callers convert). It must not open or close them itself.
+// - module().parameters() must list the same parameters in the same order every time the
+//   plugin is built from the same options: a checkpoint stores the moving averages by index in
+//   that order (checkpoint.h), and the optimizer state is matched to it.
+// - Shapes are checked at the boundary (check_denoiser_input) with a DataError naming the tensor.
 //
 // The interface keeps torch out of this header: the network itself is reached through module()
 // (a torch::nn::Module, for parameters, train/eval and saving), which only code that trains or

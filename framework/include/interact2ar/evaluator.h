@@ -2,12 +2,17 @@
 // (evaluation/metrics.h). A trained evaluator maps a motion and a description to two vectors in
 // one embedding space, close when they match.
 //
-// An evaluator sees motions in world units ([B, T, P, 315], the representation de-normalised,
+// An evaluator sees motions in world units ([B, T, P, D], the representation de-normalised,
 // people in one shared world frame so that where they stand relative to each other counts) with
 // a padding mask, and raw description strings; what it looks at (global joint positions of some
 // joints, or the rotations themselves) is the plugin's business. It normalises its own input
 // features with statistics fitted once on training motions (fit_normalisation), which are part
 // of its saved state.
+//
+// Contract: embed_motion() and embed_text() are called from one thread at a time; grad and
+// train/eval mode are the caller's (training calls them in train mode with gradients, evaluation
+// in eval mode under NoGradGuard). module() holds everything a checkpoint must restore: weights
+// and the fitted normalisation (as buffers), in one order for the same options.
 //
 // Like denoiser.h this header keeps torch out; the network is reached through module().
 #pragma once
@@ -37,7 +42,7 @@ class INTERACT2AR_API Evaluator : public Component {
   static constexpr PluginKind kind = PluginKind::kEvaluator;
   ~Evaluator() override;
 
-  // [B, E] embeddings of motions [B, T, P, 315] (world units); frame_valid [B, T] bool marks the
+  // [B, E] embeddings of motions [B, T, P, D] (world units); frame_valid [B, T] bool marks the
   // real frames, a prefix of each row (undefined: all). DataError for other shapes.
   virtual at::Tensor embed_motion(const at::Tensor& motion, const at::Tensor& frame_valid) = 0;
   // [B, E] embeddings of descriptions.
@@ -46,20 +51,8 @@ class INTERACT2AR_API Evaluator : public Component {
   virtual void fit_normalisation(const at::Tensor& motion, const at::Tensor& frame_valid) = 0;
   virtual torch::nn::Module& module() = 0;
   virtual int64_t embedding_dims() const = 0;
-  // What it looks at, for tables: "positions_full", "positions_body", "positions_hands", "rotations".
+  // What it looks at, as a short name for tables and logs (e.g. which joints or features).
   virtual std::string input_name() const = 0;
 };
-
-// A trained evaluator (the "train_evaluator" job's evaluator.pt), rebuilt through its plugin.
-struct INTERACT2AR_API TrainedEvaluator {
-  std::unique_ptr<Evaluator> evaluator;
-  double fps = 30;
-  int64_t frames = 0;      // the crop length it was trained on (evaluate motions of this length)
-  int64_t step = 0;
-  nlohmann::json config;   // the resolved experiment configuration it was trained with
-};
-
-// IoError naming the file when it is not an evaluator checkpoint; the module is in eval mode.
-INTERACT2AR_API TrainedEvaluator load_trained_evaluator(const std::filesystem::path& checkpoint, const PluginRegistry& registry);
 
 }  // namespace interact2ar

@@ -19,6 +19,7 @@
 
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/export.h"
+#include "interact2ar/sampling.h"
 
 namespace interact2ar {
 
@@ -28,16 +29,17 @@ struct INTERACT2AR_API SamplingOptions {
   int64_t frames = 120;   // at the model's frame rate
   int64_t samples = 1;
   uint64_t seed = 0;
-  double guidance = 2.5;  // classifier-free guidance scale; 1 = none
-  int64_t steps = 50;     // DDIM steps
-  double eta = 0.0;       // DDIM stochasticity: 0 deterministic, 1 DDPM-like (fresh noise each step)
+  double guidance = SamplerSettings::kGuidance;         // classifier-free guidance scale; 1 = none
+  int64_t steps = SamplerSettings::kWholeSequenceSteps;  // DDIM steps
+  double eta = SamplerSettings::kEta;                   // DDIM stochasticity: 0 deterministic, 1 DDPM-like
 };
 
-// [samples, frames, 2, 315] float32 motions in world units (de-normalised) for `prompt`.
+// [samples, frames, P, D] float32 motions in world units (de-normalised) for `prompt`; P is the
+// model's people (TrainedModel::persons), D the representation's width.
 INTERACT2AR_API at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const SamplingOptions& options);
 
-// One motion per prompt, [B, frames, 2, 315] world units, every prompt in one batched DDIM run
-// (options.samples is ignored). `known`, when defined, is [B, K, 2, 315] world-unit frames
+// One motion per prompt, [B, frames, P, D] world units, every prompt in one batched DDIM run
+// (options.samples is ignored). `known`, when defined, is [B, K, P, D] world-unit frames
 // (K < frames) imposed as the first K frames of every x0 prediction: inpainting, the way a model
 // without memory continues a motion (evaluation's multi-action sequences).
 INTERACT2AR_API at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std::string>& prompts,

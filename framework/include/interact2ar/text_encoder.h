@@ -2,6 +2,10 @@
 //
 // An encoder returns per-token features with their mask and one pooled sentence vector per
 // text. Like denoiser.h, this header keeps torch out: the network is reached through module().
+//
+// Contract: encode() may be called from several threads at once (training shards) and must not
+// mutate the object; grad, train/eval mode and autocast are the caller's. module().parameters()
+// keeps one order for the same options (checkpoint.h stores averages by index).
 #pragma once
 
 #include <cstdint>

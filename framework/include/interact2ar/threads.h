@@ -20,7 +20,7 @@ INTERACT2AR_API int configured_threads();
 // The kernels OpenBLAS chose when it was loaded ("Haswell", "Cooperlake", ...; the environment
 // variable OPENBLAS_CORETYPE overrides its choice), or "" when the BLAS in use is not OpenBLAS.
 // A training run depends on them as it does on the thread count (their sums round differently),
-// so the training jobs record them; scripts/cpu_kernels.sh pins them for the README's numbers.
+// so the training jobs record them; scripts/cpu_kernels.sh pins them for the documented numbers.
 INTERACT2AR_API std::string blas_kernels();
 
 // Sets torch's intra-op thread count for the current thread's scope and restores it after.

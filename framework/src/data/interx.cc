@@ -625,4 +625,18 @@ int64_t crop_start_holding(int64_t frame, int64_t length, int64_t frames, int64_
   return lo + at::randint(0, hi - lo + 1, {1}, gen, at::TensorOptions().dtype(at::kLong)).item<int64_t>();
 }
 
+PaddedCrops padded_crops(const std::vector<const MotionSequence*>& sequences, int64_t frames, at::Generator* generator) {
+  const auto N = static_cast<int64_t>(sequences.size());
+  const int64_t P = sequences.empty() ? kInterXPersons : sequences.front()->motion.size(1);
+  PaddedCrops out{at::zeros({N, frames, P, motion::kFeatures}), at::zeros({N, frames}, at::kBool)};
+  for (int64_t i = 0; i < N; ++i) {
+    const MotionSequence& s = *sequences[static_cast<size_t>(i)];
+    if (s.motion.size(1) != P) throw DataError("padded_crops: sequence " + s.id + " has " + std::to_string(s.motion.size(1)) + " people, the first " + std::to_string(P));
+    const at::Tensor crop = generator ? random_crop(s, frames, *generator) : s.motion.narrow(0, 0, std::min(frames, s.motion.size(0)));
+    out.motion[i].narrow(0, 0, crop.size(0)).copy_(crop);
+    out.valid[i].narrow(0, 0, crop.size(0)).fill_(true);
+  }
+  return out;
+}
+
 }  // namespace interact2ar::data

@@ -62,7 +62,7 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
     throw DataError("losses: timesteps must be [B], one per sample");
   }
   if (pred.sizes() != target.sizes() || pred.dim() != 4 || pred.size(3) != motion::kFeatures) {
-    throw DataError("losses: prediction and target must both be [B, T, P, 315]");
+    throw DataError("losses: prediction and target must both be [B, T, P, " + std::to_string(motion::kFeatures) + "]");
   }
   const int64_t B = pred.size(0), T = pred.size(1), P = pred.size(2);
   const at::Tensor valid = frame_valid.defined() ? frame_valid : at::ones({B, T}, at::kBool);

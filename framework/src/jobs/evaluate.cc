@@ -40,6 +40,7 @@
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/evaluation/evaluator_checkpoint.h"
 #include "interact2ar/evaluation/metrics.h"
 #include "interact2ar/evaluator.h"
 #include "interact2ar/files.h"
@@ -53,8 +54,9 @@
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/progress.h"
+#include "interact2ar/sampling.h"
 #include "interact2ar/seed.h"
-#include "train_job.h"
+#include "sections.h"
 
 namespace interact2ar {
 
@@ -77,10 +79,14 @@ struct MethodSpec {
   double scale = 0.1;
   std::string checkpoint;
   std::string sampler = "auto";     // auto | whole | autoregressive
-  nlohmann::json memory;            // null: the trained one
-  int64_t window = 0, steps = 0, seam_blend_frames = 0;
-  double guidance = 2.5;
+  SamplerSettings sampling = compared_as_made();
   bool postprocess = true;
+  // Methods are compared on the windows their models make: no seam blending unless asked for.
+  static SamplerSettings compared_as_made() {
+    SamplerSettings s;
+    s.seam_blend_frames = 0;
+    return s;
+  }
   bool reference() const { return type == "ground_truth" && perturbation == "none"; }
 };
 
@@ -94,11 +100,11 @@ struct Transitions {
   int64_t sequences = 8, segments = 3, segment_frames = 60, window = 30, inpaint_frames = 10;
 };
 
-// Motions of one method: [N, T, 2, 315] world units with their [N, T] valid-frame masks.
-using Motions = PaddedCrops;
+// Motions of one method: [N, T, P, D] world units with their [N, T] valid-frame masks.
+using Motions = data::PaddedCrops;
 
 // A random crop of `frames` of each sequence, padded, with its mask.
-Motions crops(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator& gen) { return padded_crops(seqs, frames, &gen); }
+Motions crops(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator& gen) { return data::padded_crops(seqs, frames, &gen); }
 
 void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std, at::Generator& gen) {
   if (method.perturbation == "noise" || method.perturbation == "trajectory_noise") {
@@ -118,7 +124,7 @@ void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std
 // plugin (BaselineSource).
 struct MotionSource {
   virtual ~MotionSource() = default;
-  // One motion per prompt, [B, frames, 2, 315] world units.
+  // One motion per prompt, [B, frames, P, D] world units.
   virtual at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) = 0;
   // Multi-action sequences (schedules[i]: the texts of sequence i, `segment` frames each);
   // undefined when the method cannot continue a motion.
@@ -132,8 +138,27 @@ struct CheckpointSource : MotionSource {
   TrainedModel model;
   bool autoregressive = false;
   std::unique_ptr<MemoryStrategy> memory;
-  int64_t window = 0, steps = 50, seam_blend_frames = 0;
-  double guidance = 2.5;
+  SamplerSettings sampling;  // steps and window resolved for the model
+
+  AutoregressiveOptions window_options(uint64_t seed) const {
+    AutoregressiveOptions o;
+    o.window_frames = sampling.window;
+    o.steps = sampling.steps;
+    o.guidance = sampling.guidance;
+    o.eta = sampling.eta;
+    o.seam_blend_frames = sampling.seam_blend_frames;
+    o.seed = seed;
+    return o;
+  }
+  SamplingOptions whole_options(int64_t frames, uint64_t seed) const {
+    SamplingOptions o;
+    o.frames = frames;
+    o.steps = sampling.steps;
+    o.guidance = sampling.guidance;
+    o.eta = sampling.eta;
+    o.seed = seed;
+    return o;
+  }
 
   // One motion per prompt (autoregressive: one schedule per prompt; whole: batched).
   at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) override {
@@ -141,12 +166,7 @@ struct CheckpointSource : MotionSource {
     if (autoregressive) {
       const AutoregressiveModel m = autoregressive_model(model);
       for (size_t i = 0; i < prompts.size(); ++i) {
-        AutoregressiveOptions o;
-        o.window_frames = window;
-        o.steps = steps;
-        o.guidance = guidance;
-        o.seam_blend_frames = seam_blend_frames;
-        o.seed = derive_seed(seed, "prompt-" + std::to_string(i));
+        const AutoregressiveOptions o = window_options(derive_seed(seed, "prompt-" + std::to_string(i)));
         out.push_back(sample_autoregressive(m, *memory, {{prompts[i], frames}}, {}, o)[0]);
         if (bar) bar->advance();
       }
@@ -154,11 +174,7 @@ struct CheckpointSource : MotionSource {
     }
     for (size_t b0 = 0; b0 < prompts.size(); b0 += static_cast<size_t>(batch)) {
       const size_t b1 = std::min(prompts.size(), b0 + static_cast<size_t>(batch));
-      SamplingOptions o;
-      o.frames = frames;
-      o.steps = steps;
-      o.guidance = guidance;
-      o.seed = derive_seed(seed, "batch-" + std::to_string(b0));
+      const SamplingOptions o = whole_options(frames, derive_seed(seed, "batch-" + std::to_string(b0)));
       const at::Tensor x = sample_motions_for_prompts(model, std::vector<std::string>(prompts.begin() + static_cast<long>(b0), prompts.begin() + static_cast<long>(b1)), o);
       for (int64_t k = 0; k < x.size(0); ++k) out.push_back(x[k]);
       if (bar) bar->advance(static_cast<int64_t>(b1 - b0));
@@ -175,12 +191,7 @@ struct CheckpointSource : MotionSource {
       for (size_t i = 0; i < schedules.size(); ++i) {
         std::vector<PromptSegment> s;
         for (const std::string& t : schedules[i]) s.push_back({t, segment});
-        AutoregressiveOptions o;
-        o.window_frames = window;
-        o.steps = steps;
-        o.guidance = guidance;
-        o.seam_blend_frames = seam_blend_frames;
-        o.seed = derive_seed(seed, "schedule-" + std::to_string(i));
+        const AutoregressiveOptions o = window_options(derive_seed(seed, "schedule-" + std::to_string(i)));
         out.push_back(sample_autoregressive(m, *memory, s, {}, o)[0]);
       }
       return at::stack(out);
@@ -193,15 +204,11 @@ struct CheckpointSource : MotionSource {
       for (size_t k = 0; k < schedules[b0].size(); ++k) {
         std::vector<std::string> prompts;
         for (size_t i = b0; i < b1; ++i) prompts.push_back(schedules[i][k]);
-        SamplingOptions o;
-        o.steps = steps;
-        o.guidance = guidance;
-        o.seed = derive_seed(seed, "segment-" + std::to_string(b0) + "-" + std::to_string(k));
+        const uint64_t segment_seed = derive_seed(seed, "segment-" + std::to_string(b0) + "-" + std::to_string(k));
         if (k == 0) {
-          o.frames = segment;
-          so_far = sample_motions_for_prompts(model, prompts, o);
+          so_far = sample_motions_for_prompts(model, prompts, whole_options(segment, segment_seed));
         } else {
-          o.frames = segment + inpaint;
+          const SamplingOptions o = whole_options(segment + inpaint, segment_seed);
           const at::Tensor known = so_far.narrow(1, so_far.size(1) - inpaint, inpaint);
           const at::Tensor next = sample_motions_for_prompts(model, prompts, o, known);
           so_far = at::cat({so_far, next.narrow(1, inpaint, segment)}, 1);
@@ -218,9 +225,10 @@ struct BaselineSource : MotionSource {
   std::unique_ptr<Baseline> baseline;
   at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t, ProgressBar* bar) override {
     const at::Tensor x = baseline->generate(prompts, frames, seed);
-    if (x.dim() != 4 || x.size(0) != static_cast<int64_t>(prompts.size()) || x.size(1) != frames || x.size(2) != 2 || x.size(3) != motion::kFeatures) {
+    if (x.dim() != 4 || x.size(0) != static_cast<int64_t>(prompts.size()) || x.size(1) != frames || x.size(2) != data::kInterXPersons || x.size(3) != motion::kFeatures) {
       throw DataError("baseline " + baseline->config().value("type", std::string("?")) + " returned motions of the wrong shape (expected [" +
-                      std::to_string(prompts.size()) + ", " + std::to_string(frames) + ", 2, 315])");
+                      std::to_string(prompts.size()) + ", " + std::to_string(frames) + ", " + std::to_string(data::kInterXPersons) + ", " +
+                      std::to_string(motion::kFeatures) + "])");
     }
     if (bar) bar->advance(static_cast<int64_t>(prompts.size()));
     return x.to(at::kFloat);
@@ -259,21 +267,18 @@ std::unique_ptr<MotionSource> make_baseline(const MethodSpec& m, const PluginReg
 std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer) {
   auto s = std::make_unique<CheckpointSource>();
   s->model = load_trained_model(m.checkpoint, registry);
-  const nlohmann::json training = s->model.config.value("training", nlohmann::json::object());
-  const int64_t trained_window = training.value("window_frames", int64_t{0});
-  s->autoregressive = m.sampler == "autoregressive" || (m.sampler == "auto" && trained_window > 0);
-  s->window = m.window > 0 ? m.window : (trained_window > 0 ? trained_window : 30);
-  s->steps = m.steps > 0 ? m.steps : (s->autoregressive ? 10 : 50);
-  s->guidance = m.guidance;
-  s->seam_blend_frames = m.seam_blend_frames;
-  nlohmann::json memory = m.memory;
-  if (memory.is_null()) memory = trained_window > 0 ? training.value("memory", nlohmann::json("memory.none")) : nlohmann::json("memory.none");
+  const TrainedWindows trained = trained_windows(s->model);
+  s->autoregressive = m.sampler == "autoregressive" || (m.sampler == "auto" && trained.window_frames > 0);
+  s->sampling = m.sampling;
+  s->sampling.window = m.sampling.resolved_window(trained);
+  s->sampling.steps = m.sampling.resolved_steps(s->autoregressive);
   if (s->autoregressive) {
-    s->memory = registry.create_as<MemoryStrategy>(memory, pointer + "/memory");
+    s->memory = registry.create_as<MemoryStrategy>(m.sampling.resolved_memory(trained), pointer + "/memory");
   }
-  s->resolved = {{"sampler", s->autoregressive ? "autoregressive" : "whole"}, {"window", s->window}, {"steps", s->steps},
-                 {"guidance", s->guidance}, {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
-                 {"seam_blend_frames", s->autoregressive ? s->seam_blend_frames : 0},
+  s->resolved = {{"sampler", s->autoregressive ? "autoregressive" : "whole"}, {"window", s->sampling.window}, {"steps", s->sampling.steps},
+                 {"guidance", s->sampling.guidance}, {"eta", s->sampling.eta},
+                 {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
+                 {"seam_blend_frames", s->autoregressive ? s->sampling.seam_blend_frames : 0},
                  {"checkpoint_step", s->model.step}};
   return s;
 }
@@ -372,11 +377,67 @@ class EvaluateJob : public Job {
       : data_(std::move(data)), evaluators_(std::move(evaluators)), methods_(std::move(methods)), p_(protocol), tr_(transitions),
         postprocess_(std::move(postprocess)), title_(std::move(title)) {}
 
+  // The phases: the test set and the evaluators, the reference (texts, real crops, their
+  // embeddings), the transition schedules, then per method its motions and metrics, then tables.
   nlohmann::json run(const RunContext& context) override {
     const auto t_start = Clock::now();
     c10::NoGradGuard no_grad;
-    const PluginRegistry& registry = *context.registry;
     const data::InterXDataset ds = data::load_interx(data_);
+    Evaluation ev{context, ds, test_sequences(ds)};
+    ev.evaluators = load_evaluators(*context.registry);
+    ev.frames = p_.frames > 0 ? p_.frames : ev.evaluators.front().frames;
+    check_evaluators(ev);
+    ev.fps = static_cast<double>(data_.target_fps);
+    embed_reference(ev);
+    ev.chain = PostprocessChain::build(*context.registry, postprocess_, "/postprocess");
+    if (tr_.enabled) plan_transitions(ev);
+    nlohmann::json results = nlohmann::json::object(), timings = nlohmann::json::object(), samplers = nlohmann::json::object();
+    for (size_t mi = 0; mi < methods_.size(); ++mi) {
+      const MethodSpec& method = methods_[mi];
+      const auto t_method = Clock::now();
+      const MethodMotions motions = sample_method(ev, method, "/methods/" + std::to_string(mi));
+      if (!motions.sampler.is_null()) samplers[method.name] = motions.sampler;
+      const double generation_seconds = seconds_since(t_method);
+      const auto t_eval = Clock::now();
+      results[method.name] = method_metrics(ev, mi, motions);
+      timings[method.name] = {{"generation_s", generation_seconds}, {"evaluation_s", seconds_since(t_eval)}};
+      log_info("evaluate: ", method.name, " done (generation ", generation_seconds, " s)");
+    }
+    const double total = seconds_since(t_start);
+    write_json_atomic(context.output_dir / "results.json",
+                      {{"title", title_}, {"sequences", ev.N()}, {"frames", ev.frames}, {"fps", ev.fps}, {"results", results}, {"timings_s", timings},
+                       {"samplers", samplers}, {"reference_jerk", ev.reference_jerk}, {"total_s", total}});
+    write_file_atomic(context.output_dir / "table.md", markdown_report(ev, results, timings));
+    write_file_atomic(context.output_dir / "table.csv", csv_report(results));
+    return summary_row(ev, results, total);
+  }
+
+ private:
+  // What the phases share.
+  struct Evaluation {
+    const RunContext& context;
+    const data::InterXDataset& ds;
+    std::vector<const data::MotionSequence*> seqs;  // the test sequences used
+    std::vector<TrainedEvaluator> evaluators;
+    int64_t frames = 0;
+    double fps = 30;
+    std::vector<std::string> texts, mm_texts;   // one description per sequence; the MultiModality ones
+    std::vector<at::Tensor> text_emb, real_emb;  // per evaluator
+    PostprocessChain chain;
+    std::vector<std::vector<std::string>> schedules;  // transitions: the texts of each sequence
+    double reference_jerk = 0;
+    int64_t N() const { return static_cast<int64_t>(seqs.size()); }
+  };
+
+  // One method's motions: its generated sets, the MultiModality samples, the transition sequences.
+  struct MethodMotions {
+    std::vector<Motions> sets;
+    at::Tensor mm_motion;          // [K * S, T, P, D], undefined without MultiModality
+    at::Tensor transition_motion;  // undefined without transitions (or a method that cannot continue)
+    nlohmann::json sampler;        // the sampler's resolved settings (null for the ground truth)
+  };
+
+  std::vector<const data::MotionSequence*> test_sequences(const data::InterXDataset& ds) const {
     const auto split = ds.splits.find("test");
     if (split == ds.splits.end() || split->second.sequences.empty()) {
       DataError e("the dataset has no test sequences to evaluate on");
@@ -388,150 +449,158 @@ class EvaluateJob : public Job {
       if (p_.sequences > 0 && static_cast<int64_t>(seqs.size()) >= p_.sequences) break;
       seqs.push_back(&s);
     }
-    const auto N = static_cast<int64_t>(seqs.size());
-    if (N < p_.batch_size) {
-      DataError e("the test split has " + std::to_string(N) + " sequences, R-Precision needs at least protocol.batch_size = " +
+    if (static_cast<int64_t>(seqs.size()) < p_.batch_size) {
+      DataError e("the test split has " + std::to_string(seqs.size()) + " sequences, R-Precision needs at least protocol.batch_size = " +
                   std::to_string(p_.batch_size));
       e.set_file(data_.root);
       throw e;
     }
-    // Evaluators.
+    return seqs;
+  }
+
+  std::vector<TrainedEvaluator> load_evaluators(const PluginRegistry& registry) const {
     std::vector<TrainedEvaluator> evaluators;
     for (const EvaluatorRef& r : evaluators_) evaluators.push_back(load_trained_evaluator(r.checkpoint, registry));
-    const int64_t frames = p_.frames > 0 ? p_.frames : evaluators.front().frames;
-    for (size_t e = 0; e < evaluators.size(); ++e) {
-      if (evaluators[e].frames != frames) {
-        log_warn("evaluate: evaluator ", evaluators_[e].name, " was trained on ", evaluators[e].frames, "-frame crops, motions here have ", frames);
+    return evaluators;
+  }
+
+  void check_evaluators(const Evaluation& ev) const {
+    for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+      if (ev.evaluators[e].frames != ev.frames) {
+        log_warn("evaluate: evaluator ", evaluators_[e].name, " was trained on ", ev.evaluators[e].frames, "-frame crops, motions here have ", ev.frames);
       }
-      if (std::abs(evaluators[e].fps - static_cast<double>(data_.target_fps)) > 1e-9) {
-        ConfigError err("evaluator " + evaluators_[e].name + " was trained at " + std::to_string(evaluators[e].fps) + " fps, the data is at " +
+      if (std::abs(ev.evaluators[e].fps - static_cast<double>(data_.target_fps)) > 1e-9) {
+        ConfigError err("evaluator " + evaluators_[e].name + " was trained at " + std::to_string(ev.evaluators[e].fps) + " fps, the data is at " +
                         std::to_string(data_.target_fps));
         err.set_pointer("/evaluators");
         throw err;
       }
     }
-    at::Generator text_gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/texts"));
-    std::vector<std::string> texts;
-    for (const auto* s : seqs) texts.push_back(s->texts[static_cast<size_t>(at::randint(0, static_cast<int64_t>(s->texts.size()), {1}, text_gen).item<int64_t>())]);
-    const std::vector<std::string> mm_texts(texts.begin(), texts.begin() + std::min<int64_t>(N, p_.multimodality_texts));
-    at::Generator ref_gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/reference"));
-    const Motions reference = crops(seqs, frames, ref_gen);
+  }
 
-    // Embeddings of the texts and the real reference, per evaluator.
-    std::vector<at::Tensor> text_emb, real_emb;
-    for (size_t e = 0; e < evaluators.size(); ++e) {
-      text_emb.push_back(embed_texts(*evaluators[e].evaluator, texts));
-      real_emb.push_back(embed_motions(*evaluators[e].evaluator, reference));
-      write_features(context.output_dir, evaluators_[e].name, "real", real_emb.back());
-      write_features(context.output_dir, evaluators_[e].name, "text", text_emb.back());
+  // The texts (one description per test sequence, drawn with the seed), the real reference (a
+  // random crop of every sequence) and their embeddings, written as features.
+  void embed_reference(Evaluation& ev) const {
+    at::Generator text_gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/texts"));
+    for (const auto* s : ev.seqs) {
+      ev.texts.push_back(s->texts[static_cast<size_t>(at::randint(0, static_cast<int64_t>(s->texts.size()), {1}, text_gen).item<int64_t>())]);
     }
-    const double fps = static_cast<double>(data_.target_fps);
-    const PostprocessChain chain = PostprocessChain::build(registry, postprocess_, "/postprocess");
+    ev.mm_texts.assign(ev.texts.begin(), ev.texts.begin() + std::min<int64_t>(ev.N(), p_.multimodality_texts));
+    at::Generator ref_gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/reference"));
+    const Motions reference = crops(ev.seqs, ev.frames, ref_gen);
+    for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+      ev.text_emb.push_back(embed_texts(*ev.evaluators[e].evaluator, ev.texts));
+      ev.real_emb.push_back(embed_motions(*ev.evaluators[e].evaluator, reference));
+      write_features(ev.context.output_dir, evaluators_[e].name, "real", ev.real_emb.back());
+      write_features(ev.context.output_dir, evaluators_[e].name, "text", ev.text_emb.back());
+    }
+  }
 
-    // Transition schedules and the jerk reference.
-    std::vector<std::vector<std::string>> schedules;
-    double reference_jerk = 0;
+  // Sequences of `segments` test descriptions of different actions, and the ground truth's mean
+  // jerk over the whole test split (the AUJ reference).
+  void plan_transitions(Evaluation& ev) const {
+    at::Generator g = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/transitions"));
+    for (int64_t i = 0; i < tr_.sequences; ++i) {
+      std::vector<std::string> s;
+      int64_t previous_action = -1;
+      for (int64_t k = 0; k < tr_.segments; ++k) {
+        int64_t pick = 0;
+        for (int tries = 0; tries < 64; ++tries) {  // a different action from the one before, when there is one
+          pick = at::randint(0, ev.N(), {1}, g).item<int64_t>();
+          if (data::parse_action(ev.seqs[static_cast<size_t>(pick)]->id) != previous_action) break;
+        }
+        previous_action = data::parse_action(ev.seqs[static_cast<size_t>(pick)]->id);
+        s.push_back(ev.texts[static_cast<size_t>(pick)]);
+      }
+      ev.schedules.push_back(s);
+    }
+    double sum = 0;
+    int64_t count = 0;
+    for (const auto& s : ev.ds.splits.at("test").sequences) {
+      const at::Tensor c = evaluation::jerk_curve(positions_of(s.motion), ev.fps);
+      if (c.numel() == 0) continue;
+      sum += c.mean().item<double>();
+      ++count;
+    }
+    ev.reference_jerk = count > 0 ? sum / static_cast<double>(count) : 0.0;
+  }
+
+  MethodMotions sample_method(const Evaluation& ev, const MethodSpec& method, const std::string& pointer) const {
+    MethodMotions out;
+    const uint64_t seed = ev.context.seed;
+    if (method.type == "ground_truth") {
+      for (int64_t g = 0; g < p_.generated_sets; ++g) {
+        at::Generator gen = at::detail::createCPUGenerator(derive_seed(seed, "evaluate/ground_truth/set-" + std::to_string(g)));
+        Motions m = crops(ev.seqs, ev.frames, gen);
+        perturb(m, method, ev.ds.std, gen);
+        out.sets.push_back(std::move(m));
+      }
+      return out;
+    }
+    const PluginRegistry& registry = *ev.context.registry;
+    const std::unique_ptr<MotionSource> sampler =
+        method.type == "baseline" ? make_baseline(method, registry, pointer, ev.ds) : make_sampler(method, registry, pointer);
+    out.sampler = sampler->resolved;
+    const bool multimodality = p_.multimodality_samples >= 2 && !ev.mm_texts.empty();
+    const int64_t items = p_.generated_sets * ev.N() + (p_.multimodality_samples >= 2 ? static_cast<int64_t>(ev.mm_texts.size()) * p_.multimodality_samples : 0);
+    ProgressOptions po;
+    po.unit = "motion";
+    ProgressBar bar("evaluate " + method.name, items, po);
+    auto postprocessed = [&](const at::Tensor& x) { return method.postprocess ? refine(ev.chain, x, ev.fps) : x; };
+    for (int64_t g = 0; g < p_.generated_sets; ++g) {
+      const uint64_t set_seed = derive_seed(seed, "evaluate/" + method.name + "/set-" + std::to_string(g));
+      Motions m{sampler->sample(ev.texts, ev.frames, set_seed, p_.sampling_batch, &bar), at::ones({ev.N(), ev.frames}, at::kBool)};
+      m.motion = postprocessed(m.motion);
+      out.sets.push_back(std::move(m));
+    }
+    if (multimodality) {
+      std::vector<std::string> repeated;
+      for (const std::string& t : ev.mm_texts)
+        for (int64_t s = 0; s < p_.multimodality_samples; ++s) repeated.push_back(t);
+      out.mm_motion = postprocessed(sampler->sample(repeated, ev.frames, derive_seed(seed, "evaluate/" + method.name + "/multimodality"), p_.sampling_batch, &bar));
+    }
+    bar.finish();
     if (tr_.enabled) {
-      at::Generator g = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/transitions"));
-      for (int64_t i = 0; i < tr_.sequences; ++i) {
-        std::vector<std::string> s;
-        int64_t previous_action = -1;
-        for (int64_t k = 0; k < tr_.segments; ++k) {
-          int64_t pick = 0;
-          for (int tries = 0; tries < 64; ++tries) {  // a different action from the one before, when there is one
-            pick = at::randint(0, N, {1}, g).item<int64_t>();
-            if (data::parse_action(seqs[static_cast<size_t>(pick)]->id) != previous_action) break;
-          }
-          previous_action = data::parse_action(seqs[static_cast<size_t>(pick)]->id);
-          s.push_back(texts[static_cast<size_t>(pick)]);
-        }
-        schedules.push_back(s);
-      }
-      double sum = 0;
-      int64_t count = 0;
-      for (const auto& s : split->second.sequences) {
-        const at::Tensor c = evaluation::jerk_curve(positions_of(s.motion.narrow(1, 0, 2)), fps);
-        if (c.numel() == 0) continue;
-        sum += c.mean().item<double>();
-        ++count;
-      }
-      reference_jerk = count > 0 ? sum / static_cast<double>(count) : 0.0;
+      out.transition_motion = sampler->sample_schedule(ev.schedules, tr_.segment_frames, tr_.inpaint_frames,
+                                                       derive_seed(seed, "evaluate/" + method.name + "/transitions"), p_.sampling_batch);
+      if (out.transition_motion.defined()) out.transition_motion = postprocessed(out.transition_motion);
     }
+    return out;
+  }
 
-    nlohmann::json results = nlohmann::json::object(), timings = nlohmann::json::object(), samplers = nlohmann::json::object();
-    for (size_t mi = 0; mi < methods_.size(); ++mi) {
-      const MethodSpec& method = methods_[mi];
-      const std::string pointer = "/methods/" + std::to_string(mi);
-      const auto t_method = Clock::now();
-      std::vector<Motions> sets;
-      at::Tensor mm_motion;  // [K * S, T, 2, 315]
-      at::Tensor transition_motion;
-      std::unique_ptr<MotionSource> sampler;
-      if (method.type == "ground_truth") {
-        for (int64_t g = 0; g < p_.generated_sets; ++g) {
-          at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "evaluate/ground_truth/set-" + std::to_string(g)));
-          Motions m = crops(seqs, frames, gen);
-          perturb(m, method, ds.std, gen);
-          sets.push_back(std::move(m));
-        }
-      } else {
-        sampler = method.type == "baseline" ? make_baseline(method, registry, pointer, ds) : make_sampler(method, registry, pointer);
-        samplers[method.name] = sampler->resolved;
-        const int64_t items = p_.generated_sets * N + (p_.multimodality_samples >= 2 ? static_cast<int64_t>(mm_texts.size()) * p_.multimodality_samples : 0);
-        ProgressOptions po;
-        po.unit = "motion";
-        ProgressBar bar("evaluate " + method.name, items, po);
-        for (int64_t g = 0; g < p_.generated_sets; ++g) {
-          const uint64_t seed = derive_seed(context.seed, "evaluate/" + method.name + "/set-" + std::to_string(g));
-          Motions m{sampler->sample(texts, frames, seed, p_.sampling_batch, &bar), at::ones({N, frames}, at::kBool)};
-          if (method.postprocess) m.motion = refine(chain, m.motion, fps);
-          sets.push_back(std::move(m));
-        }
-        if (p_.multimodality_samples >= 2 && !mm_texts.empty()) {
-          std::vector<std::string> repeated;
-          for (const std::string& t : mm_texts)
-            for (int64_t s = 0; s < p_.multimodality_samples; ++s) repeated.push_back(t);
-          mm_motion = sampler->sample(repeated, frames, derive_seed(context.seed, "evaluate/" + method.name + "/multimodality"), p_.sampling_batch, &bar);
-          if (method.postprocess) mm_motion = refine(chain, mm_motion, fps);
-        }
-        bar.finish();
-        if (tr_.enabled) {
-          transition_motion = sampler->sample_schedule(schedules, tr_.segment_frames, tr_.inpaint_frames,
-                                                       derive_seed(context.seed, "evaluate/" + method.name + "/transitions"), p_.sampling_batch);
-          if (transition_motion.defined() && method.postprocess) transition_motion = refine(chain, transition_motion, fps);
-        }
+  // Per evaluator the distribution metrics of the method's sets (features written), and the jerk
+  // metrics of its transitions.
+  nlohmann::json method_metrics(const Evaluation& ev, size_t method_index, const MethodMotions& motions) const {
+    const MethodSpec& method = methods_[method_index];
+    nlohmann::json row = nlohmann::json::object();
+    for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+      Evaluator& evaluator = *ev.evaluators[e].evaluator;
+      std::vector<at::Tensor> gen_emb, txt;
+      for (const Motions& m : motions.sets) {
+        gen_emb.push_back(embed_motions(evaluator, m));
+        txt.push_back(ev.text_emb[e]);
       }
-      const double generation_seconds = seconds_since(t_method);
-      const auto t_eval = Clock::now();
-      nlohmann::json row = nlohmann::json::object();
-      for (size_t e = 0; e < evaluators.size(); ++e) {
-        std::vector<at::Tensor> gen_emb, txt;
-        for (const Motions& m : sets) {
-          gen_emb.push_back(embed_motions(*evaluators[e].evaluator, m));
-          txt.push_back(text_emb[e]);
-        }
-        write_features(context.output_dir, evaluators_[e].name, "methods/" + std::to_string(mi) + "_" + file_name_slug(method.name), gen_emb.front());
-        at::Tensor mm;
-        if (mm_motion.defined()) {
-          const Motions m{mm_motion, at::ones({mm_motion.size(0), frames}, at::kBool)};
-          mm = embed_motions(*evaluators[e].evaluator, m).view({static_cast<int64_t>(mm_texts.size()), p_.multimodality_samples, -1});
-        }
-        evaluation::MetricOptions mo;
-        mo.repeats = p_.repeats;
-        mo.batch_size = p_.batch_size;
-        mo.top_k = p_.top_k;
-        mo.diversity_pairs = p_.diversity_pairs;
-        mo.multimodality_pairs = p_.multimodality_pairs;
-        mo.seed = derive_seed(context.seed, "evaluate/metrics/" + evaluators_[e].name);
-        row[evaluators_[e].name] = evaluation::distribution_metrics(gen_emb, txt, real_emb[e], mm, mo).to_json();
+      write_features(ev.context.output_dir, evaluators_[e].name, "methods/" + std::to_string(method_index) + "_" + file_name_slug(method.name),
+                     gen_emb.front());
+      at::Tensor mm;
+      if (motions.mm_motion.defined()) {
+        const Motions m{motions.mm_motion, at::ones({motions.mm_motion.size(0), ev.frames}, at::kBool)};
+        mm = embed_motions(evaluator, m).view({static_cast<int64_t>(ev.mm_texts.size()), p_.multimodality_samples, -1});
       }
-      if (transition_motion.defined()) row["jerk"] = jerk_results(transition_motion, fps, reference_jerk, context.seed);
-      results[method.name] = row;
-      timings[method.name] = {{"generation_s", generation_seconds}, {"evaluation_s", seconds_since(t_eval)}};
-      log_info("evaluate: ", method.name, " done (generation ", generation_seconds, " s)");
+      evaluation::MetricOptions mo;
+      mo.repeats = p_.repeats;
+      mo.batch_size = p_.batch_size;
+      mo.top_k = p_.top_k;
+      mo.diversity_pairs = p_.diversity_pairs;
+      mo.multimodality_pairs = p_.multimodality_pairs;
+      mo.seed = derive_seed(ev.context.seed, "evaluate/metrics/" + evaluators_[e].name);
+      row[evaluators_[e].name] = evaluation::distribution_metrics(gen_emb, txt, ev.real_emb[e], mm, mo).to_json();
     }
+    if (motions.transition_motion.defined()) row["jerk"] = jerk_results(motions.transition_motion, ev.fps, ev.reference_jerk, ev.context.seed);
+    return row;
+  }
 
-    // Tables.
+  std::string markdown_report(const Evaluation& ev, const nlohmann::json& results, const nlohmann::json& timings) const {
     std::ostringstream md;
     md << "# " << title_ << "\n\n";
     std::string actions = "all actions";
@@ -540,16 +609,16 @@ class EvaluateJob : public Job {
       for (size_t i = 0; i < data_.actions.size(); ++i) actions += (i ? ", " : "") + data_.actions[i];
       actions += ")";
     }
-    md << N << " test sequences of " << data_.root << ", " << actions << ", " << frames << " frames at " << data_.target_fps << " fps; " << p_.repeats
-       << " repeats, mean ± 1.96 std/√R; best non-reference value in bold (Diversity: closest to the ground truth).\n\n";
-    for (size_t e = 0; e < evaluators.size(); ++e) {
-      md << "## Evaluator " << evaluators_[e].name << " (" << evaluators[e].evaluator->input_name() << ", " << evaluators_[e].checkpoint << ")\n\n";
+    md << ev.N() << " test sequences of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps << " fps; "
+       << p_.repeats << " repeats, mean ± 1.96 std/√R; best non-reference value in bold (Diversity: closest to the ground truth).\n\n";
+    for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+      md << "## Evaluator " << evaluators_[e].name << " (" << ev.evaluators[e].evaluator->input_name() << ", " << evaluators_[e].checkpoint << ")\n\n";
       md << markdown_table(methods_, results, evaluators_[e].name, distribution_columns()) << "\n";
     }
     if (tr_.enabled) {
       md << "## Transitions: Peak Jerk and Area Under Jerk\n\n" << tr_.sequences << " sequences of " << tr_.segments << " actions × "
          << tr_.segment_frames << " frames; windows of " << tr_.window << " frames centred on each action change; ground-truth mean jerk "
-         << reference_jerk << " m/s³ (the AUJ reference).\n\n";
+         << ev.reference_jerk << " m/s³ (the AUJ reference).\n\n";
       md << markdown_table(methods_, results, "jerk", {{"pj", "PJ ↓", "low"}, {"auj", "AUJ ↓", "low"}}) << "\n";
     }
     md << "Timings (s):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
@@ -559,6 +628,10 @@ class EvaluateJob : public Job {
                     timings[m.name]["evaluation_s"].get<double>());
       md << line;
     }
+    return md.str();
+  }
+
+  std::string csv_report(const nlohmann::json& results) const {
     std::ostringstream csv;
     csv << "method,evaluator,metric,mean,ci95,repeats\n";
     for (const MethodSpec& m : methods_) {
@@ -569,15 +642,12 @@ class EvaluateJob : public Job {
         }
       }
     }
-    const double total = seconds_since(t_start);
-    write_json_atomic(context.output_dir / "results.json",
-                      {{"title", title_}, {"sequences", N}, {"frames", frames}, {"fps", fps}, {"results", results}, {"timings_s", timings},
-                       {"samplers", samplers}, {"reference_jerk", reference_jerk}, {"total_s", total}});
-    write_file_atomic(context.output_dir / "table.md", md.str());
-    write_file_atomic(context.output_dir / "table.csv", csv.str());
+    return csv.str();
+  }
 
-    nlohmann::json summary = {{"methods", static_cast<int64_t>(methods_.size())}, {"evaluators", static_cast<int64_t>(evaluators.size())},
-                              {"sequences", N}, {"seconds", total}, {"table", (context.output_dir / "table.md").string()}};
+  nlohmann::json summary_row(const Evaluation& ev, const nlohmann::json& results, double total) const {
+    nlohmann::json summary = {{"methods", static_cast<int64_t>(methods_.size())}, {"evaluators", static_cast<int64_t>(ev.evaluators.size())},
+                              {"sequences", ev.N()}, {"seconds", total}, {"table", (ev.context.output_dir / "table.md").string()}};
     // The headline numbers flat, so a sweep's summary.md is itself a table (Table 3).
     for (const MethodSpec& m : methods_) {
       for (const auto& [group, metrics] : results[m.name].items()) {
@@ -589,7 +659,6 @@ class EvaluateJob : public Job {
     return summary;
   }
 
- private:
   static at::Tensor embed_texts(Evaluator& e, const std::vector<std::string>& texts) {
     std::vector<at::Tensor> out;
     for (size_t b = 0; b < texts.size(); b += 64) {
@@ -662,17 +731,11 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
     m.checkpoint = r.require<std::string>("checkpoint", "checkpoint.pt of a trained model (interact2ar train)");
     m.sampler = r.choice("sampler", m.sampler, {"auto", "whole", "autoregressive"},
                          "whole sequences, window by window with memory, or auto (autoregressive for models trained in windows)");
-    m.memory = r.raw("memory", nullptr, "memory plugin for autoregressive sampling (null: the one it was trained with)");
-    if (!m.memory.is_null()) {
-      m.memory = registry.resolve(m.memory, pointer + "/memory", PluginKind::kMemory);
-      r.set_resolved("memory", m.memory);
+    m.sampling = SamplerSettings::read(r, SamplerSettings::Keys::kAll, m.sampling);
+    if (!m.sampling.memory.is_null()) {
+      m.sampling.memory = registry.resolve(m.sampling.memory, pointer + "/memory", PluginKind::kMemory);
+      r.set_resolved("memory", m.sampling.memory);
     }
-    m.window = r.get<int64_t>("window", m.window, "frames per window (0: as trained, else 30)", Bounds::at_least(0));
-    m.steps = r.get<int64_t>("steps", m.steps, "DDIM steps (0: 10 per window, 50 for whole sequences)", Bounds::at_least(0));
-    m.guidance = r.get<double>("guidance", m.guidance, "classifier-free guidance scale", Bounds::at_least(0));
-    m.seam_blend_frames = r.get<int64_t>("seam_blend_frames", m.seam_blend_frames,
-                                         "autoregressive: frames over which each window's jump from the history fades (0: raw windows, as the model makes them)",
-                                         Bounds::at_least(0));
     m.postprocess = r.get<bool>("postprocess", m.postprocess, "apply the experiment's postprocess chain to this method's samples");
     std::error_code ec;
     if (!fs::exists(m.checkpoint, ec)) r.fail("checkpoint", "no checkpoint at " + m.checkpoint + " (train it first; see the experiment's description)");

@@ -9,7 +9,7 @@
 
 #include <ATen/ATen.h>
 
-#include "../memory_plot.h"
+#include "interact2ar/render/memory_plot.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/job.h"

@@ -26,6 +26,7 @@
 #include "interact2ar/postprocess.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/synth/dataset.h"
+#include "interact2ar/sampling.h"
 #include "train_job.h"
 
 namespace interact2ar {
@@ -78,9 +79,12 @@ GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& r
   g.set_resolved("prompts", resolved_prompts);
   spec.sampling.frames = g.get<int64_t>("frames", 60, "frames per sample (at the model's frame rate)", Bounds::in_range(2, 10000));
   spec.sampling.samples = g.get<int64_t>("samples", 2, "samples per prompt", Bounds::in_range(1, 1000));
-  spec.sampling.guidance = g.get<double>("guidance", 2.5, "classifier-free guidance scale (1: none)", Bounds::at_least(0));
-  spec.sampling.steps = g.get<int64_t>("steps", 50, "DDIM steps", Bounds::in_range(1, 1000));
-  spec.sampling.eta = g.get<double>("eta", 0.0, "DDIM stochasticity (0: deterministic, 1: DDPM-like)", Bounds::in_range(0, 1));
+  SamplerSettings whole;
+  whole.steps = SamplerSettings::kWholeSequenceSteps;
+  whole = SamplerSettings::read(g, SamplerSettings::Keys::kWholeSequence, whole);
+  spec.sampling.guidance = whole.guidance;
+  spec.sampling.steps = whole.steps;
+  spec.sampling.eta = whole.eta;
   spec.render = g.get<bool>("render", true, "write render.mp4 and sheet.png per sample");
   spec.min_pelvis_distance = g.get<double>("min_pelvis_distance_m", spec.min_pelvis_distance,
                                            "a wrist check passes only where the two pelvises also stay this far apart (m, ground plane): merged people touch trivially",
@@ -97,28 +101,12 @@ class QuickstartJob : public Job {
   QuickstartJob(synth::SynthDatasetOptions dataset, TrainSpec train, GenerationSpec generation)
       : dataset_(std::move(dataset)), train_(std::move(train)), generation_(std::move(generation)) {}
 
+  // The stages: dataset, training, then each prompt sampled, written and checked.
   nlohmann::json run(const RunContext& context) override {
     const auto start = std::chrono::steady_clock::now();
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-
-    // 1. Dataset: deterministic from its options, so an existing one with the same options is it.
-    const fs::path synth_json = dataset_.out / "synth.json";
-    std::error_code ec;
-    bool up_to_date = false;
-    if (fs::exists(synth_json, ec)) {
-      const nlohmann::json existing = nlohmann::json::parse(std::ifstream(synth_json), nullptr, false);
-      up_to_date = existing.is_object() && existing.contains("options") && existing["options"] == dataset_.to_json() &&
-                   existing.value("generator_version", 1) == synth::kSynthGeneratorVersion;
-    }
-    if (up_to_date) {
-      log_info("quickstart: dataset ", dataset_.out.string(), " is up to date");
-    } else {
-      const synth::SynthDatasetReport r = synth::write_synthetic_interx(dataset_);
-      log_info("quickstart: wrote ", r.sequences, " sequences to ", dataset_.out.string(), " in ", r.seconds, " s");
-    }
+    ensure_dataset();
     const double dataset_seconds = elapsed();
-
-    // 2. Training.
     const nlohmann::json train_row = make_train_job(train_)->run(context);
     if (train_row.value("interrupted", false)) {
       log_warn("quickstart: training was interrupted; continue with --resume");
@@ -126,68 +114,23 @@ class QuickstartJob : public Job {
     }
     const double train_seconds = elapsed() - dataset_seconds;
 
-    // 3. Generation.
     TrainedModel model = load_trained_model(context.output_dir / "checkpoint.pt", *context.registry);
     const PostprocessChain chain = PostprocessChain::build(*context.registry, generation_.postprocess, "/generation/postprocess");
     SampleWriteOptions write;
     write.render = generation_.render;
     write.postprocess = &chain;
+    std::ostringstream md;
+    md << report_header(model, train_row);
+    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
     nlohmann::json prompts = nlohmann::json::array();
     int checks = 0, passed = 0;
-    std::ostringstream md;
-    md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
-       << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps (eta "
-       << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
-       << generation_.min_pelvis_distance << " m.\n\n";
-    // The model depends on these as well as on the configuration (README, "Job train": threads).
-    const std::string kernels = train_row.value("blas_kernels", std::string());
-    md << "Trained on " << train_row.value("threads", int64_t{0}) << " torch thread(s) with "
-       << (kernels.empty() ? std::string("a BLAS other than OpenBLAS") : "OpenBLAS's " + kernels + " kernels") << ".\n\n";
-    if (train_row.contains("text_pretraining")) {
-      // The text pretraining of this run (absent when the training had already finished).
-      const nlohmann::json& tp = train_row["text_pretraining"];
-      char line[256];
-      std::snprintf(line, sizeof line, "Text encoder: %lld contrastive steps (positives \"%s\")%s; training descriptions nearest their own action's mean: %.0f%% before, %.0f%% after.\n\n",
-                    static_cast<long long>(tp.at("steps").get<int64_t>()), tp.at("positives").get<std::string>().c_str(),
-                    tp.at("frozen").get<bool>() ? ", then frozen" : ", then fine-tuned",
-                    100 * tp.at("separation_before").at("nearest_own_action_mean").get<double>(),
-                    100 * tp.at("separation_after").at("nearest_own_action_mean").get<double>());
-      md << line;
-    }
-    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
     for (size_t i = 0; i < generation_.prompts.size(); ++i) {
-      const PromptSpec& p = generation_.prompts[i];
-      SamplingOptions sampling = generation_.sampling;
-      sampling.seed = derive_seed(context.seed, "quickstart/generation/" + std::to_string(i));
-      const at::Tensor x = sample_motions(model, p.text, sampling);
-      const fs::path dir = context.output_dir / "samples" / file_name_slug(p.text);
-      const nlohmann::json samples = write_samples(x, model.fps, p.text, dir, write);
-      std::string distances, pelvises, verdict = "-";
-      bool all_close = true;
-      for (const auto& s : samples) {
-        const double d = s.at("min_right_wrist_distance_m").get<double>();
-        const double apart = s.at("min_pelvis_distance_m").get<double>();
-        char buffer[32];
-        std::snprintf(buffer, sizeof buffer, "%s%.3f", distances.empty() ? "" : ", ", d);
-        distances += buffer;
-        std::snprintf(buffer, sizeof buffer, "%s%.2f", pelvises.empty() ? "" : ", ", apart);
-        pelvises += buffer;
-        all_close = all_close && d <= p.max_right_wrist_distance && apart >= generation_.min_pelvis_distance;
-      }
-      if (p.max_right_wrist_distance > 0) {
+      const nlohmann::json prompt = sample_and_check(context, model, i, write, md);
+      if (prompt.at("check_max_right_wrist_distance_m").get<double>() > 0) {
         ++checks;
-        passed += all_close ? 1 : 0;
-        char buffer[64];
-        std::snprintf(buffer, sizeof buffer, "%s (<= %.2f m)", all_close ? "pass" : "FAIL", p.max_right_wrist_distance);
-        verdict = buffer;
-        if (!all_close) {
-          log_warn("quickstart: check failed for \"", p.text, "\": right wrists not within ", p.max_right_wrist_distance,
-                   " m (with the pelvises at least ", generation_.min_pelvis_distance, " m apart) in every sample");
-        }
+        passed += prompt.at("check_passed").get<bool>() ? 1 : 0;
       }
-      md << "| " << p.text << " | `samples/" << file_name_slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " |\n";
-      prompts.push_back({{"text", p.text}, {"folder", "samples/" + file_name_slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
-                         {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}});
+      prompts.push_back(prompt);
     }
     const double total = elapsed();
     md << "\nTimes: dataset " << static_cast<int>(dataset_seconds) << " s, training " << static_cast<int>(train_seconds) << " s, generation "
@@ -203,6 +146,84 @@ class QuickstartJob : public Job {
   }
 
  private:
+  // The generator is deterministic, so an existing dataset with the same options and generator
+  // version is the one these options write.
+  void ensure_dataset() const {
+    const fs::path synth_json = dataset_.out / "synth.json";
+    std::error_code ec;
+    bool up_to_date = false;
+    if (fs::exists(synth_json, ec)) {
+      const nlohmann::json existing = nlohmann::json::parse(std::ifstream(synth_json), nullptr, false);
+      up_to_date = existing.is_object() && existing.contains("options") && existing["options"] == dataset_.to_json() &&
+                   existing.value("generator_version", 1) == synth::kSynthGeneratorVersion;
+    }
+    if (up_to_date) {
+      log_info("quickstart: dataset ", dataset_.out.string(), " is up to date");
+      return;
+    }
+    const synth::SynthDatasetReport r = synth::write_synthetic_interx(dataset_);
+    log_info("quickstart: wrote ", r.sequences, " sequences to ", dataset_.out.string(), " in ", r.seconds, " s");
+  }
+
+  // quickstart.md's opening: the sampling, the check, and what the model depends on besides its
+  // configuration (its threads and BLAS kernels, docs/jobs/train.md).
+  std::string report_header(const TrainedModel& model, const nlohmann::json& train_row) const {
+    std::ostringstream md;
+    md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
+       << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps (eta "
+       << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
+       << generation_.min_pelvis_distance << " m.\n\n";
+    const std::string kernels = train_row.value("blas_kernels", std::string());
+    md << "Trained on " << train_row.value("threads", int64_t{0}) << " torch thread(s) with "
+       << (kernels.empty() ? std::string("a BLAS other than OpenBLAS") : "OpenBLAS's " + kernels + " kernels") << ".\n\n";
+    if (train_row.contains("text_pretraining")) {
+      // The text pretraining of this run (absent when the training had already finished).
+      const nlohmann::json& tp = train_row["text_pretraining"];
+      char line[256];
+      std::snprintf(line, sizeof line, "Text encoder: %lld contrastive steps (positives \"%s\")%s; training descriptions nearest their own action's mean: %.0f%% before, %.0f%% after.\n\n",
+                    static_cast<long long>(tp.at("steps").get<int64_t>()), tp.at("positives").get<std::string>().c_str(),
+                    tp.at("frozen").get<bool>() ? ", then frozen" : ", then fine-tuned",
+                    100 * tp.at("separation_before").at("nearest_own_action_mean").get<double>(),
+                    100 * tp.at("separation_after").at("nearest_own_action_mean").get<double>());
+      md << line;
+    }
+    return md.str();
+  }
+
+  // Samples prompt `i`, writes its samples, adds its row to `md` and returns its summary.
+  nlohmann::json sample_and_check(const RunContext& context, TrainedModel& model, size_t i, const SampleWriteOptions& write, std::ostringstream& md) const {
+    const PromptSpec& p = generation_.prompts[i];
+    SamplingOptions sampling = generation_.sampling;
+    sampling.seed = derive_seed(context.seed, "quickstart/generation/" + std::to_string(i));
+    const at::Tensor x = sample_motions(model, p.text, sampling);
+    const fs::path dir = context.output_dir / "samples" / file_name_slug(p.text);
+    const nlohmann::json samples = write_samples(x, model.fps, p.text, dir, write);
+    std::string distances, pelvises, verdict = "-";
+    bool all_close = true;
+    for (const auto& s : samples) {
+      const double d = s.at("min_right_wrist_distance_m").get<double>();
+      const double apart = s.at("min_pelvis_distance_m").get<double>();
+      char buffer[32];
+      std::snprintf(buffer, sizeof buffer, "%s%.3f", distances.empty() ? "" : ", ", d);
+      distances += buffer;
+      std::snprintf(buffer, sizeof buffer, "%s%.2f", pelvises.empty() ? "" : ", ", apart);
+      pelvises += buffer;
+      all_close = all_close && d <= p.max_right_wrist_distance && apart >= generation_.min_pelvis_distance;
+    }
+    if (p.max_right_wrist_distance > 0) {
+      char buffer[64];
+      std::snprintf(buffer, sizeof buffer, "%s (<= %.2f m)", all_close ? "pass" : "FAIL", p.max_right_wrist_distance);
+      verdict = buffer;
+      if (!all_close) {
+        log_warn("quickstart: check failed for \"", p.text, "\": right wrists not within ", p.max_right_wrist_distance,
+                 " m (with the pelvises at least ", generation_.min_pelvis_distance, " m apart) in every sample");
+      }
+    }
+    md << "| " << p.text << " | `samples/" << file_name_slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " |\n";
+    return {{"text", p.text}, {"folder", "samples/" + file_name_slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
+            {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}};
+  }
+
   synth::SynthDatasetOptions dataset_;
   TrainSpec train_;
   GenerationSpec generation_;

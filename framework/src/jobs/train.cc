@@ -1,31 +1,25 @@
 // Job "train": trains a text encoder and a denoiser (plugins) as a diffusion model on an
 // Inter-X-layout dataset.
 //
-// Each step draws a batch of training sequences, a random crop of `crop_frames` frames of each
-// (shorter ones padded and masked), one of its descriptions, a diffusion step t uniformly, and
-// drops the condition with probability `condition_dropout` (classifier-free guidance); the
-// denoiser predicts x0 from the noised crop and diffusion/losses.h scores it. AdamW with linear
-// warm-up, gradient clipping by norm, and an exponential moving average of the weights (EMA,
-// what generation uses).
+// The loop is made of the training pieces (training/*.h): a SequencePicker says which sequences a
+// step trains on, a DiffusionBatchSampler draws their crops (or windows with memory), texts,
+// diffusion steps and noise, diffusion_forward_backward() computes the loss on slices of the
+// batch at once, AdamW steps with warm-up and the learning-rate schedule, a MovingAverage follows
+// the weights (what generation uses), and save_training_checkpoint() writes checkpoint.pt
+// atomically. An InterruptGuard turns Ctrl-C into a checkpoint and a clean stop.
 //
-// Outputs in the run folder: checkpoint.pt (written to a temporary file, then renamed: model,
-// EMA, optimizer, step, random-generator states and the resolved configuration), train_log.jsonl
-// (every `log_every` steps: each loss term, the total, the learning rate, the gradient norm),
-// loss_curve.png (refreshed at every checkpoint). `--resume` continues from checkpoint.pt where
-// it stopped, bit for bit. A NaN or infinite loss stops training with an error and leaves the
-// last good checkpoint untouched; Ctrl-C saves a checkpoint and stops.
+// Outputs in the run folder: checkpoint.pt, train_log.jsonl (every `log_every` steps: each loss
+// term, the total, the learning rate, the gradient norm), loss_curve.png (refreshed at every
+// checkpoint). `--resume` continues from checkpoint.pt where it stopped, bit for bit. A NaN or
+// infinite loss stops training with an error and leaves the last good checkpoint untouched.
 #include <torch/torch.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <fstream>
-#include <thread>
 #include <tuple>
 #include <unordered_map>
 
-#include "interact2ar/autocast.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/denoiser.h"
@@ -34,17 +28,21 @@
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/job.h"
-#include "train_job.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/memory_strategy.h"
-#include "interact2ar/motion/ground_frame.h"
-#include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/text_encoder.h"
 #include "interact2ar/threads.h"
+#include "interact2ar/training/diffusion_batch.h"
+#include "interact2ar/training/diffusion_step.h"
+#include "interact2ar/training/interrupt_guard.h"
+#include "interact2ar/training/loss_curves.h"
+#include "interact2ar/training/moving_average.h"
+#include "sections.h"
+#include "train_job.h"
 
 namespace interact2ar {
 
@@ -115,15 +113,6 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   return s;
 }
 
-int64_t read_threads(OptionReader& r) {
-  int64_t threads = r.get<int64_t>("threads", 0,
-                                   "torch threads of the training outside the shards (0: --threads, all cores by default); the model depends on it",
-                                   Bounds::in_range(0, 1024));
-  if (threads == 0) threads = configured_threads();
-  r.set_resolved("threads", threads);
-  return threads;
-}
-
 double TrainSettings::learning_rate_at(int64_t step) const {
   const int64_t warmup = std::max<int64_t>(1, warmup_steps);
   if (step + 1 < warmup) return learning_rate * static_cast<double>(step + 1) / static_cast<double>(warmup);
@@ -136,138 +125,6 @@ double TrainSettings::learning_rate_at(int64_t step) const {
 }
 
 namespace {
-
-// `people` [L, P, 315] in the ground frame of its frame `reference` (motion/ground_frame.h).
-torch::Tensor in_ground_frame_of(const torch::Tensor& people, int64_t reference) {
-  return motion::to_ground_frame(people.unsqueeze(0), motion::ground_frame_of(people.narrow(0, reference, 1))).squeeze(0);
-}
-
-// The first two people of a sequence, in the ground frame a window starting at `start` is trained
-// in (P1's frame before the window; the window's own first frame when it starts the sequence),
-// or as stored when `canonical` is off. [L, 2, 315].
-torch::Tensor window_world(const data::MotionSequence& seq, int64_t start, bool canonical) {
-  const torch::Tensor people = seq.motion.narrow(1, 0, 2);
-  if (!canonical) return people;
-  return in_ground_frame_of(people, std::max<int64_t>(start - 1, 0));
-}
-
-// Mean and std [315] of the representation as training sees it with canonical crops: crops of
-// `frames` frames (windows, when `windows`) every `frames / 4` frames of every sequence, each in
-// its ground frame. The dataset's own statistics are over the stored frame, where positions and
-// headings spread over the whole room.
-std::pair<torch::Tensor, torch::Tensor> ground_frame_statistics(const std::vector<data::MotionSequence>& train, int64_t frames,
-                                                                bool windows) {
-  torch::NoGradGuard no_grad;
-  torch::Tensor sum = torch::zeros({motion::kFeatures}, torch::kDouble), sum_sq = sum.clone();
-  int64_t count = 0;
-  const int64_t stride = std::max<int64_t>(1, frames / 4);
-  for (const auto& seq : train) {
-    const int64_t L = seq.motion.size(0);
-    for (int64_t start = 0; start == 0 || start + frames <= L; start += stride) {
-      const int64_t n = std::min(frames, L - start);
-      const torch::Tensor crop = windows ? window_world(seq, start, true).narrow(0, start, n)
-                                         : in_ground_frame_of(seq.motion.narrow(1, 0, 2).narrow(0, start, n), 0);
-      const torch::Tensor rows = crop.reshape({-1, motion::kFeatures}).to(torch::kDouble);
-      sum += rows.sum(0);
-      sum_sq += rows.square().sum(0);
-      count += rows.size(0);
-    }
-  }
-  const torch::Tensor mean = sum / static_cast<double>(count);
-  const torch::Tensor var = (sum_sq / static_cast<double>(count) - mean.square()).clamp_min(0) *
-                            (static_cast<double>(count) / std::max<double>(1.0, static_cast<double>(count - 1)));
-  return {mean.to(torch::kFloat), var.sqrt().clamp_min(1e-4).to(torch::kFloat)};
-}
-
-// Per sequence, the frame where its first two people come closest: the smallest distance between
-// any joint of one and any joint of the other.
-std::vector<int64_t> closest_approach_frames(const std::vector<data::MotionSequence>& sequences) {
-  torch::NoGradGuard no_grad;
-  std::vector<int64_t> out;
-  out.reserve(sequences.size());
-  for (const auto& seq : sequences) {
-    const torch::Tensor p = motion::forward_kinematics(seq.motion.narrow(1, 0, 2)).positions;  // [T, 2, 55, 3]
-    const torch::Tensor d = torch::cdist(p.select(1, 0), p.select(1, 1));                      // [T, 55, 55]
-    out.push_back(d.flatten(1).amin(1).argmin().item<int64_t>());
-  }
-  return out;
-}
-
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_interrupt(int) { g_interrupted = true; }
-
-// The two trained modules; parameters() lists the text encoder's first, then the denoiser's (the
-// order of the EMA copies in a checkpoint).
-struct Model {
-  std::unique_ptr<TextEncoder> text;
-  std::unique_ptr<Denoiser> denoiser;
-  std::vector<torch::Tensor> parameters() {
-    std::vector<torch::Tensor> p = text->module().parameters();
-    const auto d = denoiser->module().parameters();
-    p.insert(p.end(), d.begin(), d.end());
-    return p;
-  }
-};
-
-struct Normalisation {
-  torch::Tensor mean, std;
-  double fps;
-};
-
-void save_checkpoint(const fs::path& file, Model& m, const std::vector<torch::Tensor>& ema, torch::optim::AdamW& optimizer,
-                     int64_t step, at::Generator& generator, const nlohmann::json& config, const Normalisation& norm) {
-  torch::serialize::OutputArchive archive, text, denoiser, opt, averages;
-  m.text->module().save(text);
-  m.denoiser->module().save(denoiser);
-  optimizer.save(opt);
-  for (size_t i = 0; i < ema.size(); ++i) averages.write(std::to_string(i), ema[i]);
-  archive.write("text_encoder", text);
-  archive.write("denoiser", denoiser);
-  archive.write("optimizer", opt);
-  archive.write("ema", averages);
-  archive.write("step", torch::tensor(step, torch::kLong));
-  archive.write("generator", generator.get_state());
-  archive.write("default_generator", at::detail::getDefaultCPUGenerator().get_state());
-  archive.write("config", c10::IValue(config.dump()));
-  archive.write("mean", norm.mean);
-  archive.write("std", norm.std);
-  archive.write("fps", torch::tensor(norm.fps, torch::kDouble));
-  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid());
-  archive.save_to(tmp.string());
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot write checkpoint: " + ec.message(), file.string());
-  }
-}
-
-int64_t load_checkpoint(const fs::path& file, Model& m, std::vector<torch::Tensor>& ema, torch::optim::AdamW& optimizer,
-                        at::Generator& generator) {
-  torch::serialize::InputArchive archive, text, denoiser, opt, averages;
-  try {
-    archive.load_from(file.string());
-    archive.read("text_encoder", text);
-    archive.read("denoiser", denoiser);
-    archive.read("optimizer", opt);
-    archive.read("ema", averages);
-    m.text->module().load(text);
-    m.denoiser->module().load(denoiser);
-    optimizer.load(opt);
-    for (size_t i = 0; i < ema.size(); ++i) averages.read(std::to_string(i), ema[i]);
-    torch::Tensor step, state, default_state;
-    archive.read("step", step);
-    archive.read("generator", state);
-    archive.read("default_generator", default_state);
-    generator.set_state(state);
-    at::Generator global = at::detail::getDefaultCPUGenerator();  // a handle: shares the global state
-    global.set_state(default_state);
-    return step.item<int64_t>();
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("cannot resume from checkpoint (does it belong to this experiment?): ") + e.what_without_backtrace(),
-                  file.string());
-  }
-}
 
 // Every description of the training sequences with its action: what the text pretraining trains
 // on and its separation is measured on.
@@ -322,13 +179,24 @@ std::unordered_map<std::string, torch::Tensor> pooled_vectors_of(TextEncoder& en
   return out;
 }
 
+// The trained modules, built through their plugins from the experiment's seed.
+struct Modules {
+  std::unique_ptr<TextEncoder> text;
+  std::unique_ptr<Denoiser> denoiser;
+};
+
+// What the batches are expressed in: the representation's mean and std [D], and the frame rate.
+struct Normalisation {
+  torch::Tensor mean, std;
+};
+
 class TrainJob : public Job {
  public:
   TrainJob(data::InterXOptions data, nlohmann::json text, nlohmann::json denoiser, diffusion::LossOptions losses, TrainSettings s)
       : data_(std::move(data)), text_config_(std::move(text)), denoiser_config_(std::move(denoiser)), losses_(losses), s_(s) {}
 
   nlohmann::json run(const RunContext& context) override {
-    // The whole job on s_.threads (the shards on one each, below): not on the machine's count.
+    // The whole job on s_.threads (the shards on one each): not on the machine's count.
     ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
     const std::string kernels = blas_kernels();
     log_info("train: ", s_.threads, " torch thread(s), BLAS kernels: ", kernels.empty() ? "not OpenBLAS" : "OpenBLAS " + kernels);
@@ -339,43 +207,13 @@ class TrainJob : public Job {
       e.set_file(data_.root);
       throw e;
     }
-    // Epochs: the step count follows from the split's size.
-    const int64_t steps_per_epoch = s_.epochs > 0 ? static_cast<int64_t>(train.size()) / s_.batch_size : 0;
-    if (s_.epochs > 0) {
-      if (steps_per_epoch == 0) {
-        throw ConfigError("an epoch needs at least batch_size (" + std::to_string(s_.batch_size) + ") training sequences; the train split of " +
-                              data_.root + " has " + std::to_string(train.size()),
-                          "/training/epochs");
-      }
-      s_.steps = s_.epochs * steps_per_epoch;
-      log_info("train: ", s_.epochs, " epochs of ", steps_per_epoch, " steps (", train.size(), " training sequences, batch ", s_.batch_size, ", ",
-               static_cast<int64_t>(train.size()) % s_.batch_size, " left out of each shuffle) = ", s_.steps, " steps");
-    }
-    torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat);
-    if (s_.canonical_crops) std::tie(mean, std) = ground_frame_statistics(train, s_.window_frames > 0 ? s_.window_frames : s_.crop_frames,
-                                                                           s_.window_frames > 0);
-    std = std.clamp_min(1e-2);
-    if (!s_.normalise_rotations) {
-      const int64_t rotations = motion::kFeatures - motion::kTranslationSize;
-      mean.narrow(0, motion::kTranslationSize, rotations).zero_();
-      std.narrow(0, motion::kTranslationSize, rotations).fill_(1.0f);
-    }
+    const int64_t steps_per_epoch = resolve_epochs(static_cast<int64_t>(train.size()));
+    const Normalisation norm = fit_normalisation(ds, train);
     losses_.fps = static_cast<double>(data_.target_fps);
-
-    torch::manual_seed(derive_seed(context.seed, "train/init"));
-    Model m;
-    m.text = context.registry->create_as<TextEncoder>(text_config_, "/model/text_encoder");
-    m.denoiser = context.registry->create_as<Denoiser>(denoiser_config_, "/model/denoiser");
-    if (m.text->pooled_dims() != m.denoiser->condition_dims()) {
-      ConfigError e("the text encoder's pooled_dims (" + std::to_string(m.text->pooled_dims()) + ") must equal the denoiser's condition_dims (" +
-                    std::to_string(m.denoiser->condition_dims()) + ")");
-      e.set_pointer("/model/denoiser/condition_dims");
-      throw e;
-    }
-    std::vector<torch::Tensor> params = m.parameters();
+    Modules m = build_modules(context);
+    std::vector<torch::Tensor> params = checkpoint_parameters(*m.text, *m.denoiser);
     torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(s_.learning_rate).weight_decay(s_.weight_decay));
     at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/batches"));
-    const diffusion::CosineSchedule schedule;
 
     const fs::path checkpoint = context.output_dir / "checkpoint.pt", log_file = context.output_dir / "train_log.jsonl";
     if (!context.resume) std::ofstream(log_file, std::ios::trunc);
@@ -385,233 +223,25 @@ class TrainJob : public Job {
     if (pretraining.steps > 0 && !context.resume) text_report = pretrain_text(*m.text, train, pretraining, context, log_file);
     // The averages start from the weights the diffusion training starts from (the pretrained
     // encoder's, when there is one); a resumed run reads them from the checkpoint.
-    std::vector<torch::Tensor> ema;
-    for (const auto& p : params) ema.push_back(p.detach().clone());
+    training::MovingAverage ema(params, s_.ema_decay);
     int64_t step = 0;
     if (context.resume) {
       std::error_code ec;
       if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no checkpoint in the run folder", checkpoint.string());
-      step = load_checkpoint(checkpoint, m, ema, optimizer, gen);
+      step = load_training_checkpoint(checkpoint, *m.text, *m.denoiser, ema.averages(), optimizer, gen);
       log_info("train: resuming ", context.name, " at step ", step);
     }
     // A frozen encoder gets no gradients, so AdamW skips its weights (and their decay) and the
-    // EMA keeps them; each training text's pooled vector is computed once.
+    // average keeps them; each training text's pooled vector is computed once.
     std::unordered_map<std::string, torch::Tensor> frozen_condition;
     if (text_frozen) {
       for (auto& p : m.text->module().parameters()) p.set_requires_grad(false);
       frozen_condition = pooled_vectors_of(*m.text, train);
     }
-    const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
-    // Every logged loss term gets a curve, the total first; a term with weight 0 is logged but
-    // is not part of the total, so it is not drawn as if it were.
-    std::set<std::string> not_curves = {"lr", "grad_norm", "epoch"};
-    if (losses_.joint_affinity == 0) not_curves.insert("joint_affinity");
-    LossCurves curves("total", not_curves);
-    curves.read(log_file, step);
-    std::ofstream log(log_file, std::ios::app);
-    g_interrupted = false;
-    const auto previous = std::signal(SIGINT, on_interrupt);
-    ProgressOptions po;
-    po.unit = "step";
-    ProgressBar bar("train " + context.name, s_.steps, po);
-    bar.advance(step);
-    if (text_frozen) m.text->module().eval();
-    else m.text->module().train();
-    m.denoiser->module().train();
-    double last_total = 0;
-    bool interrupted = false;
-    const bool autoregressive = s_.window_frames > 0;
-    std::unique_ptr<MemoryStrategy> memory;
-    if (autoregressive) memory = context.registry->create_as<MemoryStrategy>(s_.memory, "/training/memory");
-    const int64_t M = autoregressive ? memory->size() : 0;
-    const std::vector<int64_t> closest = s_.closest_approach_crops > 0 ? closest_approach_frames(train) : std::vector<int64_t>();
-    torch::Tensor order;  // epochs: this epoch's shuffle of the training sequences
-    int64_t order_epoch = -1;
-    while (step < s_.steps) {
-      const auto B = s_.batch_size, T = autoregressive ? s_.window_frames : s_.crop_frames;
-      // Batch: sequences, crops (or windows and their memory) and texts, all from the job's own
-      // generator.
-      torch::Tensor pick;
-      if (steps_per_epoch > 0) {
-        const int64_t epoch = step / steps_per_epoch;
-        if (epoch != order_epoch) {
-          at::Generator shuffle = at::detail::createCPUGenerator(derive_seed(context.seed, "train/epoch/" + std::to_string(epoch)));
-          order = torch::randperm(static_cast<int64_t>(train.size()), shuffle, torch::kLong);
-          order_epoch = epoch;
-        }
-        pick = order.narrow(0, (step % steps_per_epoch) * B, B);
-      } else {
-        pick = torch::randint(0, static_cast<int64_t>(train.size()), {B}, gen, torch::kLong);
-      }
-      torch::Tensor x0 = torch::zeros({B, T, 2, 315}), valid = torch::zeros({B, T}, torch::kBool);
-      torch::Tensor memory_frames, memory_offsets, memory_valid, seam_frame, seam_valid;
-      if (M > 0) {
-        memory_frames = torch::zeros({B, M, 2, 315});
-        memory_offsets = torch::zeros({B, M}, torch::kLong);
-        memory_valid = torch::zeros({B, M}, torch::kBool);
-      }
-      if (autoregressive) {
-        seam_frame = torch::zeros({B, 2, 315});  // the ground-truth frame before each window
-        seam_valid = torch::zeros({B}, torch::kBool);
-      }
-      std::vector<std::string> texts;
-      for (int64_t b = 0; b < B; ++b) {
-        const data::MotionSequence& seq = train[static_cast<size_t>(pick[b].item<int64_t>())];
-        if (!autoregressive) {
-          int64_t start = 0;
-          torch::Tensor crop;
-          if (s_.closest_approach_crops > 0 && torch::rand({1}, gen).item<double>() < s_.closest_approach_crops) {
-            const int64_t L = seq.motion.size(0);
-            start = data::crop_start_holding(closest[static_cast<size_t>(pick[b].item<int64_t>())], L, T, s_.closest_approach_margin, gen);
-            crop = seq.motion.narrow(0, start, std::min(T, L));
-          } else {
-            crop = data::random_crop(seq, T, gen, &start);
-          }
-          if (s_.canonical_crops) crop = in_ground_frame_of(crop, 0);
-          const int64_t n = crop.size(0);
-          x0[b].narrow(0, 0, n).copy_((crop.narrow(1, 0, 2) - mean) / std);
-          valid[b].narrow(0, 0, n).fill_(true);
-        } else {
-          // A window at a uniformly random start (0 included: the first window has no memory).
-          const int64_t L = seq.motion.size(0);
-          const int64_t start = torch::randint(0, std::max<int64_t>(1, L - T + 1), {1}, gen, torch::kLong).item<int64_t>();
-          const torch::Tensor full = (window_world(seq, start, s_.canonical_crops) - mean) / std;  // [L, 2, D]
-          const int64_t n = std::min(T, L - start);
-          x0[b].narrow(0, 0, n).copy_(full.narrow(0, start, n));
-          valid[b].narrow(0, 0, n).fill_(true);
-          const bool dropped = torch::rand({1}, gen).item<double>() < s_.memory_dropout;
-          if (M > 0 && !dropped) {
-            const MemorySelection sel = memory->select(full.narrow(0, 0, start).unsqueeze(0), torch::full({1}, start, torch::kLong));
-            memory_frames[b].copy_(sel.frames[0]);
-            memory_offsets[b].copy_(sel.offsets[0]);
-            memory_valid[b].copy_(sel.valid[0]);
-          } else if (M > 0) {
-            memory_offsets[b].copy_(torch::tensor(memory->offsets(), torch::kLong));  // all invalid: no memory
-          }
-          if (start >= 1 && M > 0 && !dropped) {
-            seam_frame[b].copy_(full[start - 1]);
-            seam_valid[b] = true;
-          }
-        }
-        texts.push_back(seq.texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq.texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
-      }
-      const torch::Tensor t = torch::randint(0, schedule.steps(), {B}, gen, torch::kLong);
-      const torch::Tensor noise = torch::randn({B, T, 2, 315}, gen);
-      const torch::Tensor x_t = schedule.add_noise(x0, t, noise);
-      const torch::Tensor keep = torch::rand({B}, gen) >= s_.condition_dropout;
-      // Forward and backward, on `shards` slices of the batch at once (each on one torch
-      // thread; gradients accumulate into the shared parameters). Each slice's loss is weighted
-      // by its share of the batch, so the gradient is that of the batch mean.
-      optimizer.zero_grad();
-      const int64_t shards = std::min<int64_t>(s_.parallel_shards, B);
-      std::vector<diffusion::LossTerms> shard_loss(static_cast<size_t>(shards));
-      std::vector<std::exception_ptr> shard_error(static_cast<size_t>(shards));
-      auto run_shard = [&](int64_t k) {
-        const int64_t b0 = k * B / shards, n = (k + 1) * B / shards - b0;
-        DenoiserInput in;
-        in.x_t = x_t.narrow(0, b0, n);
-        in.timesteps = t.narrow(0, b0, n);
-        in.keep_condition = keep.narrow(0, b0, n);
-        in.frame_valid = valid.narrow(0, b0, n);
-        if (M > 0) {
-          in.memory = memory_frames.narrow(0, b0, n);
-          in.memory_offsets = memory_offsets.narrow(0, b0, n);
-          in.memory_valid = memory_valid.narrow(0, b0, n);
-        }
-        if (text_frozen) {
-          std::vector<torch::Tensor> rows;
-          for (int64_t i = b0; i < b0 + n; ++i) rows.push_back(frozen_condition.at(texts[static_cast<size_t>(i)]));
-          in.condition = torch::stack(rows);
-        } else {
-          in.condition = m.text->encode(std::vector<std::string>(texts.begin() + b0, texts.begin() + b0 + n)).pooled;
-        }
-        torch::Tensor predicted;
-        {
-          // Per thread, like the shard itself: each worker opens its own autocast scope. The text
-          // encoder stays in fp32 (libtorch 1.13's transformer masks padding with a masked_fill
-          // that has no bf16 kernel; it is a small part of the step).
-          ScopedBf16Autocast bf16(s_.precision == "bf16");
-          predicted = m.denoiser->forward(in).to(torch::kFloat);
-        }
-        diffusion::LossTerms l = diffusion::diffusion_losses(predicted, x0.narrow(0, b0, n), mean, std, in.frame_valid, losses_, in.timesteps);
-        if (autoregressive) {
-          diffusion::add_seam_velocity_loss(l, predicted, x0.narrow(0, b0, n), seam_frame.narrow(0, b0, n), seam_valid.narrow(0, b0, n),
-                                            in.frame_valid.select(1, 0), mean, std, losses_, in.timesteps);
-        }
-        const double share = static_cast<double>(n) / static_cast<double>(B);
-        (l.total * share).backward();
-        l.total = l.total.detach() * share;
-        for (auto& [name, value] : l.terms) value = value.detach() * share;
-        shard_loss[static_cast<size_t>(k)] = std::move(l);
-      };
-      if (shards == 1) {
-        run_shard(0);
-      } else {
-        std::vector<std::thread> workers;
-        for (int64_t k = 0; k < shards; ++k) {
-          workers.emplace_back([&, k] {
-            try {
-              ScopedTorchThreads one(1);
-              run_shard(k);
-            } catch (...) {
-              shard_error[static_cast<size_t>(k)] = std::current_exception();
-            }
-          });
-        }
-        for (auto& w : workers) w.join();
-        for (const auto& e : shard_error)
-          if (e) std::rethrow_exception(e);
-      }
-      diffusion::LossTerms loss = shard_loss.front();
-      for (size_t k = 1; k < shard_loss.size(); ++k) {
-        loss.total = loss.total + shard_loss[k].total;
-        for (auto& [name, value] : loss.terms) value = value + shard_loss[k].terms.at(name);
-      }
-      last_total = loss.total.item<double>();
-      if (!std::isfinite(last_total)) {
-        std::signal(SIGINT, previous);
-        DataError e(std::string("training diverged: the loss is ") + (std::isnan(last_total) ? "NaN" : "infinite") + " at step " + std::to_string(step + 1) +
-                    "; the last good checkpoint is untouched (lower training.learning_rate or raise warmup_steps)");
-        e.set_file(checkpoint.string());
-        throw e;
-      }
-      const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(params, s_.grad_clip) : 0.0;
-      const double lr = s_.learning_rate_at(step);
-      for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-      optimizer.step();
-      {
-        torch::NoGradGuard no_grad;
-        // Frozen weights are skipped: averaging a constant would still move it by rounding.
-        for (size_t i = 0; i < params.size(); ++i)
-          if (params[i].requires_grad()) ema[i].mul_(s_.ema_decay).add_(params[i].detach(), 1 - s_.ema_decay);
-      }
-      ++step;
-      bar.set_field("loss", last_total);
-      bar.advance();
-      if (step % s_.log_every == 0 || step == s_.steps) {
-        nlohmann::json line = {{"step", step}, {"total", last_total}, {"lr", lr}, {"grad_norm", grad_norm}};
-        if (steps_per_epoch > 0) line["epoch"] = (step - 1) / steps_per_epoch + 1;  // the epoch this step belongs to, from 1
-        for (const auto& [name, value] : loss.terms) line[name] = value.item<double>();
-        log << line.dump() << "\n";
-        log.flush();
-        curves.add(line);
-      }
-      interrupted = g_interrupted.load();
-      if (step % s_.checkpoint_every == 0 || step == s_.steps || interrupted) {
-        save_checkpoint(checkpoint, m, ema, optimizer, step, gen, config, {mean, std, losses_.fps});
-        curves.plot(context.output_dir / "loss_curve.png", "training loss, " + context.name);
-      }
-      if (interrupted) {
-        log_warn("train: interrupted at step ", step, "; checkpoint saved, continue with --resume");
-        break;
-      }
-    }
-    bar.finish();
-    // Once more at the end, so a run resumed after it finished redraws the curves too (in the
-    // current style, from the whole log).
-    curves.plot(context.output_dir / "loss_curve.png", "training loss, " + context.name);
-    std::signal(SIGINT, previous);
-    nlohmann::json result = {{"steps", step}, {"final_loss", last_total}, {"interrupted", interrupted}, {"checkpoint", checkpoint.string()}};
+    Loop loop{context, m, params, optimizer, gen, ema, norm, steps_per_epoch, checkpoint, log_file, text_frozen ? &frozen_condition : nullptr,
+              train.front().motion.size(1)};
+    const LoopEnd end = train_loop(loop, train, step);
+    nlohmann::json result = {{"steps", end.step}, {"final_loss", end.last_total}, {"interrupted", end.interrupted}, {"checkpoint", checkpoint.string()}};
     if (s_.epochs > 0) result["epochs"] = s_.epochs;
     // What the model depends on besides the configuration (threads.h).
     result["threads"] = s_.threads;
@@ -621,6 +251,175 @@ class TrainJob : public Job {
   }
 
  private:
+  // Everything the loop works on, built by run().
+  struct Loop {
+    const RunContext& context;
+    Modules& modules;
+    std::vector<torch::Tensor>& params;
+    torch::optim::AdamW& optimizer;
+    at::Generator& gen;
+    training::MovingAverage& ema;
+    const Normalisation& norm;
+    int64_t steps_per_epoch;
+    fs::path checkpoint, log_file;
+    const std::unordered_map<std::string, torch::Tensor>* frozen_condition;
+    int64_t persons;  // people per training motion, recorded in the checkpoint
+  };
+  struct LoopEnd {
+    int64_t step = 0;
+    double last_total = 0;
+    bool interrupted = false;
+  };
+
+  // With epochs the step count follows from the split's size; returns the steps per epoch (0
+  // when the length is given in steps).
+  int64_t resolve_epochs(int64_t sequences) {
+    if (s_.epochs == 0) return 0;
+    const int64_t steps_per_epoch = sequences / s_.batch_size;
+    if (steps_per_epoch == 0) {
+      throw ConfigError("an epoch needs at least batch_size (" + std::to_string(s_.batch_size) + ") training sequences; the train split of " +
+                            data_.root + " has " + std::to_string(sequences),
+                        "/training/epochs");
+    }
+    s_.steps = s_.epochs * steps_per_epoch;
+    log_info("train: ", s_.epochs, " epochs of ", steps_per_epoch, " steps (", sequences, " training sequences, batch ", s_.batch_size, ", ",
+             sequences % s_.batch_size, " left out of each shuffle) = ", s_.steps, " steps");
+    return steps_per_epoch;
+  }
+
+  Normalisation fit_normalisation(const data::InterXDataset& ds, const std::vector<data::MotionSequence>& train) const {
+    torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat);
+    if (s_.canonical_crops) {
+      std::tie(mean, std) = training::ground_frame_statistics(train, s_.window_frames > 0 ? s_.window_frames : s_.crop_frames, s_.window_frames > 0);
+    }
+    std = std.clamp_min(1e-2);
+    if (!s_.normalise_rotations) {
+      const int64_t rotations = motion::kFeatures - motion::kTranslationSize;
+      mean.narrow(0, motion::kTranslationSize, rotations).zero_();
+      std.narrow(0, motion::kTranslationSize, rotations).fill_(1.0f);
+    }
+    return {mean, std};
+  }
+
+  Modules build_modules(const RunContext& context) const {
+    torch::manual_seed(derive_seed(context.seed, "train/init"));
+    Modules m;
+    m.text = context.registry->create_as<TextEncoder>(text_config_, "/model/text_encoder");
+    m.denoiser = context.registry->create_as<Denoiser>(denoiser_config_, "/model/denoiser");
+    if (m.text->pooled_dims() != m.denoiser->condition_dims()) {
+      ConfigError e("the text encoder's pooled_dims (" + std::to_string(m.text->pooled_dims()) + ") must equal the denoiser's condition_dims (" +
+                    std::to_string(m.denoiser->condition_dims()) + ")");
+      e.set_pointer("/model/denoiser/condition_dims");
+      throw e;
+    }
+    return m;
+  }
+
+  training::DiffusionBatchOptions batch_options() const {
+    training::DiffusionBatchOptions o;
+    o.batch_size = s_.batch_size;
+    o.crop_frames = s_.crop_frames;
+    o.window_frames = s_.window_frames;
+    o.canonical_crops = s_.canonical_crops;
+    o.closest_approach_crops = s_.closest_approach_crops;
+    o.closest_approach_margin = s_.closest_approach_margin;
+    o.memory_dropout = s_.memory_dropout;
+    o.condition_dropout = s_.condition_dropout;
+    return o;
+  }
+
+  // Steps from `step` to s_.steps (or to an interrupt), logging, checkpointing and plotting.
+  LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step) {
+    const nlohmann::json config = read_json_file(loop.context.output_dir / "config.resolved.json");
+    // Every logged loss term gets a curve, the total first; a term with weight 0 is logged but
+    // is not part of the total, so it is not drawn as if it were.
+    std::set<std::string> not_curves = {"lr", "grad_norm", "epoch"};
+    if (losses_.joint_affinity == 0) not_curves.insert("joint_affinity");
+    training::LossCurves curves("total", not_curves);
+    curves.read(loop.log_file, step);
+    std::ofstream log(loop.log_file, std::ios::app);
+    const training::InterruptGuard interrupt;
+    ProgressOptions po;
+    po.unit = "step";
+    ProgressBar bar("train " + loop.context.name, s_.steps, po);
+    bar.advance(step);
+    if (loop.frozen_condition) loop.modules.text->module().eval();
+    else loop.modules.text->module().train();
+    loop.modules.denoiser->module().train();
+    std::unique_ptr<MemoryStrategy> memory;
+    if (s_.window_frames > 0) memory = loop.context.registry->create_as<MemoryStrategy>(s_.memory, "/training/memory");
+    const diffusion::CosineSchedule schedule;
+    const training::DiffusionBatchSampler sampler(train, batch_options(), loop.norm.mean, loop.norm.std, schedule, memory.get());
+    training::SequencePicker picker(static_cast<int64_t>(train.size()), s_.batch_size, loop.steps_per_epoch, loop.context.seed, "train/epoch/");
+    const training::DiffusionStepModel step_model{loop.modules.text.get(), loop.modules.denoiser.get(), loop.frozen_condition};
+    const training::DiffusionStepOptions step_options{s_.parallel_shards, s_.precision == "bf16", losses_, loop.norm.mean, loop.norm.std};
+    const std::string title = "training loss, " + loop.context.name;
+    LoopEnd end{step, 0, false};
+    while (end.step < s_.steps) {
+      const training::DiffusionBatch batch = sampler.draw(picker.pick(end.step, loop.gen), loop.gen);
+      loop.optimizer.zero_grad();
+      const diffusion::LossTerms loss = training::diffusion_forward_backward(batch, step_model, step_options);
+      end.last_total = loss.total.item<double>();
+      throw_if_diverged(end.last_total, end.step + 1, loop.checkpoint);
+      const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(loop.params, s_.grad_clip) : 0.0;
+      const double lr = s_.learning_rate_at(end.step);
+      for (auto& group : loop.optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+      loop.optimizer.step();
+      loop.ema.update();
+      ++end.step;
+      bar.set_field("loss", end.last_total);
+      bar.advance();
+      if (end.step % s_.log_every == 0 || end.step == s_.steps) {
+        const nlohmann::json line = log_line(end.step, end.last_total, lr, grad_norm, loss, loop.steps_per_epoch);
+        log << line.dump() << "\n";
+        log.flush();
+        curves.add(line);
+      }
+      end.interrupted = interrupt.requested();
+      if (end.step % s_.checkpoint_every == 0 || end.step == s_.steps || end.interrupted) {
+        save(loop, end.step, config);
+        curves.plot(loop.context.output_dir / "loss_curve.png", title);
+      }
+      if (end.interrupted) {
+        log_warn("train: interrupted at step ", end.step, "; checkpoint saved, continue with --resume");
+        break;
+      }
+    }
+    bar.finish();
+    // Once more at the end, so a run resumed after it finished redraws the curves too.
+    curves.plot(loop.context.output_dir / "loss_curve.png", title);
+    return end;
+  }
+
+  static void throw_if_diverged(double total, int64_t step, const fs::path& checkpoint) {
+    if (std::isfinite(total)) return;
+    DataError e(std::string("training diverged: the loss is ") + (std::isnan(total) ? "NaN" : "infinite") + " at step " + std::to_string(step) +
+                "; the last good checkpoint is untouched (lower training.learning_rate or raise warmup_steps)");
+    e.set_file(checkpoint.string());
+    throw e;
+  }
+
+  static nlohmann::json log_line(int64_t step, double total, double lr, double grad_norm, const diffusion::LossTerms& loss, int64_t steps_per_epoch) {
+    nlohmann::json line = {{"step", step}, {"total", total}, {"lr", lr}, {"grad_norm", grad_norm}};
+    if (steps_per_epoch > 0) line["epoch"] = (step - 1) / steps_per_epoch + 1;  // the epoch this step belongs to, from 1
+    for (const auto& [name, value] : loss.terms) line[name] = value.item<double>();
+    return line;
+  }
+
+  void save(Loop& loop, int64_t step, const nlohmann::json& config) const {
+    TrainingCheckpoint state;
+    state.averages = &loop.ema.averages();
+    state.optimizer = &loop.optimizer;
+    state.generator = &loop.gen;
+    state.step = step;
+    state.config = config;
+    state.mean = loop.norm.mean;
+    state.std = loop.norm.std;
+    state.fps = losses_.fps;
+    state.persons = loop.persons;
+    save_training_checkpoint(loop.checkpoint, *loop.modules.text, *loop.modules.denoiser, state);
+  }
+
   data::InterXOptions data_;
   nlohmann::json text_config_, denoiser_config_;
   diffusion::LossOptions losses_;
@@ -628,110 +427,6 @@ class TrainJob : public Job {
 };
 
 }  // namespace
-
-LossCurves::LossCurves(std::string headline, std::set<std::string> excluded) : excluded_(std::move(excluded)) {
-  series_.push_back({std::move(headline), {}});
-}
-
-void LossCurves::add(const nlohmann::json& line) {
-  if (!line.is_object() || !line.contains("step") || !line["step"].is_number()) return;
-  const double step = line["step"].get<double>();
-  for (const auto& [key, value] : line.items()) {
-    if (key == "step" || excluded_.count(key) > 0 || !value.is_number()) continue;
-    auto it = std::find_if(series_.begin(), series_.end(), [&](const render::PlotSeries& s) { return s.name == key; });
-    if (it == series_.end()) it = series_.insert(series_.end(), render::PlotSeries{key, {}});
-    it->points.emplace_back(step, value.get<double>());
-  }
-}
-
-void LossCurves::read(const fs::path& log_file, int64_t last_step) {
-  std::ifstream in(log_file);
-  std::string text;
-  while (std::getline(in, text)) {
-    const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-    if (j.is_object() && j.contains("step") && j["step"].is_number() && j["step"].get<int64_t>() <= last_step) add(j);
-  }
-}
-
-void LossCurves::plot(const fs::path& png, const std::string& title) const {
-  render::LinePlotOptions o;
-  o.title = title;
-  render::write_log_line_plot(series_, o, png);
-}
-
-TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
-  TrainedModel out;
-  torch::serialize::InputArchive archive, text, denoiser, averages;
-  c10::IValue config;
-  try {
-    archive.load_from(file.string());
-    archive.read("config", config);
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("not a checkpoint of interact2ar train: ") + e.what_without_backtrace(), file.string());
-  }
-  out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
-  if (!out.config.is_object() || !out.config.contains("model")) throw IoError("checkpoint has no model configuration", file.string());
-  const nlohmann::json& model = out.config.at("model");
-  // Trained before canonical crops existed (no key): in the stored frame.
-  const nlohmann::json training = out.config.value("training", nlohmann::json::object());
-  out.canonical_crops = training.is_object() && training.value("canonical_crops", false);
-  out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
-  out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
-  try {
-    archive.read("text_encoder", text);
-    archive.read("denoiser", denoiser);
-    out.text->module().load(text);
-    out.denoiser->module().load(denoiser);
-    torch::Tensor step, fps;
-    archive.read("step", step);
-    archive.read("mean", out.mean);
-    archive.read("std", out.std);
-    archive.read("fps", fps);
-    out.step = step.item<int64_t>();
-    out.fps = fps.item<double>();
-    if (ema) {
-      archive.read("ema", averages);
-      std::vector<torch::Tensor> params = out.text->module().parameters();
-      const auto d = out.denoiser->module().parameters();
-      params.insert(params.end(), d.begin(), d.end());
-      torch::NoGradGuard no_grad;
-      for (size_t i = 0; i < params.size(); ++i) {
-        torch::Tensor average;
-        averages.read(std::to_string(i), average);
-        params[i].copy_(average);
-      }
-    }
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("checkpoint does not match its own configuration: ") + e.what_without_backtrace(), file.string());
-  }
-  out.text->module().eval();
-  out.denoiser->module().eval();
-  return out;
-}
-
-data::InterXOptions read_data_section(OptionReader& experiment, const std::string& doc, const std::string& default_root) {
-  nlohmann::json data_json = experiment.raw("data", nlohmann::json::object(), doc);
-  if (!default_root.empty() && data_json.is_object() && !data_json.contains("root")) data_json["root"] = default_root;
-  OptionReader d(data_json, "/data", "data");
-  data::InterXOptions data = data::InterXOptions::read(d);
-  d.finish();
-  experiment.set_resolved("data", d.resolved());
-  return data;
-}
-
-PaddedCrops padded_crops(const std::vector<const data::MotionSequence*>& sequences, int64_t frames, at::Generator* generator) {
-  const auto N = static_cast<int64_t>(sequences.size());
-  PaddedCrops out{torch::zeros({N, frames, 2, motion::kFeatures}), torch::zeros({N, frames}, torch::kBool)};
-  for (int64_t i = 0; i < N; ++i) {
-    const data::MotionSequence& s = *sequences[static_cast<size_t>(i)];
-    const torch::Tensor crop = generator ? data::random_crop(s, frames, *generator) : s.motion.narrow(0, 0, std::min(frames, s.motion.size(0)));
-    out.motion[i].narrow(0, 0, crop.size(0)).copy_(crop.narrow(1, 0, 2));
-    out.valid[i].narrow(0, 0, crop.size(0)).fill_(true);
-  }
-  return out;
-}
 
 TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root) {
   TrainSpec spec;

@@ -9,19 +9,20 @@
 // evaluator noise. Before the first step the evaluator fits its input normalisation on crops of
 // up to `normalisation_sequences` training sequences.
 //
-// Outputs in the run folder: evaluator.pt (temporary file, then renamed: the evaluator's state,
-// the optimizer, the step, the random-generator state, the crop length, the frame rate and the
-// resolved configuration), train_log.jsonl, loss_curve.png, and in the summary the R-Precision
+// It is made of the same training parts as the train job (training/*.h: the interrupt guard, the
+// loss curves) and writes evaluator.pt through evaluation/evaluator_checkpoint.h.
+//
+// Outputs in the run folder: evaluator.pt (written atomically), train_log.jsonl, loss_curve.png,
+// and in the summary the R-Precision
 // (top 1 and 3, batches of 32) and MM Dist of the test split's ground truth: an evaluator that
 // cannot tell the ground truth's texts apart measures nothing. `--resume` continues.
 #include <torch/torch.h>
 
-#include <atomic>
-#include <csignal>
 #include <fstream>
 
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/evaluation/evaluator_checkpoint.h"
 #include "interact2ar/evaluation/metrics.h"
 #include "interact2ar/evaluator.h"
 #include "interact2ar/files.h"
@@ -31,18 +32,15 @@
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/threads.h"
-#include "train_job.h"
+#include "interact2ar/training/interrupt_guard.h"
+#include "interact2ar/training/loss_curves.h"
+#include "sections.h"
 
 namespace interact2ar {
 
 namespace fs = std::filesystem;
 
-Evaluator::~Evaluator() = default;
-
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_evaluator_interrupt(int) { g_interrupted = true; }
 
 struct EvaluatorTraining {
   int64_t steps = 1000;
@@ -55,7 +53,7 @@ struct EvaluatorTraining {
   int64_t normalisation_sequences = 256;
   int64_t log_every = 10;
   int64_t checkpoint_every = 250;
-  int64_t threads = 0;  // torch threads of the whole job (train_job.h: read_threads)
+  int64_t threads = 0;  // torch threads of the whole job (sections.h: read_threads)
 
   static EvaluatorTraining read(OptionReader& r) {
     EvaluatorTraining s;
@@ -76,26 +74,28 @@ struct EvaluatorTraining {
   }
 };
 
-void save_evaluator(const fs::path& file, Evaluator& e, torch::optim::AdamW& optimizer, int64_t step, at::Generator& gen,
-                    const nlohmann::json& config, double fps, int64_t frames) {
-  torch::serialize::OutputArchive archive, net, opt;
-  e.module().save(net);
-  optimizer.save(opt);
-  archive.write("evaluator", net);
-  archive.write("optimizer", opt);
-  archive.write("step", torch::tensor(step, torch::kLong));
-  archive.write("generator", gen.get_state());
-  archive.write("config", c10::IValue(config.dump()));
-  archive.write("fps", torch::tensor(fps, torch::kDouble));
-  archive.write("frames", torch::tensor(frames, torch::kLong));
-  const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid());
-  archive.save_to(tmp.string());
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot write evaluator checkpoint: " + ec.message(), file.string());
+// One contrastive batch: crops of B training sequences, a description each, their actions.
+struct ContrastiveBatch {
+  data::PaddedCrops crops;
+  std::vector<std::string> texts;
+  torch::Tensor action;  // [B] int64
+};
+
+ContrastiveBatch draw_batch(const std::vector<data::MotionSequence>& train, int64_t batch_size, int64_t frames, at::Generator& gen) {
+  const torch::Tensor pick = torch::randint(0, static_cast<int64_t>(train.size()), {batch_size}, gen, torch::kLong);
+  std::vector<const data::MotionSequence*> seqs;
+  ContrastiveBatch batch;
+  batch.action = torch::zeros({batch_size}, torch::kLong);
+  for (int64_t b = 0; b < batch_size; ++b) {
+    const data::MotionSequence& seq = train[static_cast<size_t>(pick[b].item<int64_t>())];
+    seqs.push_back(&seq);
+    batch.action[b] = data::parse_action(seq.id);
   }
+  batch.crops = data::padded_crops(seqs, frames, &gen);
+  for (const auto* seq : seqs) {
+    batch.texts.push_back(seq->texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq->texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
+  }
+  return batch;
 }
 
 class TrainEvaluatorJob : public Job {
@@ -106,12 +106,11 @@ class TrainEvaluatorJob : public Job {
   nlohmann::json run(const RunContext& context) override {
     // On s_.threads, not the machine's count: the evaluator then depends on the seed alone.
     ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
-    data::InterXOptions data = data_;
-    const data::InterXDataset ds = data::load_interx(data);
+    const data::InterXDataset ds = data::load_interx(data_);
     const auto& train = ds.splits.at("train").sequences;
     if (train.size() < 2) {
       DataError e("the train split needs at least 2 sequences to train an evaluator");
-      e.set_file(data.root);
+      e.set_file(data_.root);
       throw e;
     }
     torch::manual_seed(derive_seed(context.seed, "train_evaluator/init"));
@@ -120,176 +119,136 @@ class TrainEvaluatorJob : public Job {
     torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(s_.learning_rate).weight_decay(s_.weight_decay));
     at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train_evaluator/batches"));
     const fs::path checkpoint = context.output_dir / "evaluator.pt", log_file = context.output_dir / "train_log.jsonl";
-    const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
-    const double fps = static_cast<double>(data.target_fps);
     int64_t step = 0;
     if (context.resume) {
       std::error_code ec;
       if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no evaluator checkpoint in the run folder", checkpoint.string());
-      try {
-        torch::serialize::InputArchive archive, net, opt;
-        archive.load_from(checkpoint.string());
-        archive.read("evaluator", net);
-        archive.read("optimizer", opt);
-        ev->module().load(net);
-        optimizer.load(opt);
-        torch::Tensor t, state;
-        archive.read("step", t);
-        archive.read("generator", state);
-        step = t.item<int64_t>();
-        gen.set_state(state);
-      } catch (const c10::Error& e) {
-        throw IoError(std::string("cannot resume from the evaluator checkpoint: ") + e.what_without_backtrace(), checkpoint.string());
-      }
+      step = load_evaluator_training_state(checkpoint, *ev, optimizer, gen);
       log_info("train_evaluator: resuming ", context.name, " at step ", step);
     } else {
       std::ofstream(log_file, std::ios::trunc);
       std::vector<const data::MotionSequence*> fit;
       for (size_t i = 0; i < train.size() && static_cast<int64_t>(fit.size()) < s_.normalisation_sequences; ++i) fit.push_back(&train[i]);
-      const PaddedCrops fitted = padded_crops(fit, s_.crop_frames, nullptr);
+      const data::PaddedCrops fitted = data::padded_crops(fit, s_.crop_frames, nullptr);
       ev->fit_normalisation(fitted.motion, fitted.valid);
     }
-    LossCurves curves("loss", {"batch_accuracy"});  // the accuracy is no loss: it rises
-    curves.read(log_file, step);
-    std::ofstream log(log_file, std::ios::app);
-    g_interrupted = false;
-    const auto previous = std::signal(SIGINT, on_evaluator_interrupt);
-    ProgressOptions po;
-    po.unit = "step";
-    ProgressBar bar("train evaluator " + context.name, s_.steps, po);
-    bar.advance(step);
-    ev->module().train();
-    double last = 0, last_accuracy = 0;
-    bool interrupted = false;
-    while (step < s_.steps) {
-      const int64_t B = s_.batch_size;
-      const torch::Tensor pick = torch::randint(0, static_cast<int64_t>(train.size()), {B}, gen, torch::kLong);
-      std::vector<const data::MotionSequence*> seqs;
-      std::vector<std::string> texts;
-      torch::Tensor action = torch::zeros({B}, torch::kLong);
-      for (int64_t b = 0; b < B; ++b) {
-        const data::MotionSequence& seq = train[static_cast<size_t>(pick[b].item<int64_t>())];
-        seqs.push_back(&seq);
-        action[b] = data::parse_action(seq.id);
-      }
-      const PaddedCrops crops = padded_crops(seqs, s_.crop_frames, &gen);
-      for (const auto* seq : seqs) {
-        texts.push_back(seq->texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq->texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
-      }
-      const torch::Tensor m = ev->embed_motion(crops.motion, crops.valid), t = ev->embed_text(texts);
-      torch::Tensor logits = m.matmul(t.t()) / s_.temperature;  // [motion, text]
-      if (s_.negatives == "other_actions") {
-        const torch::Tensor same = action.unsqueeze(1) == action.unsqueeze(0);
-        const torch::Tensor off_diagonal = torch::eye(B, torch::kBool).logical_not();
-        logits = logits.masked_fill(same & off_diagonal, -1e4);
-      }
-      const torch::Tensor target = torch::arange(B, torch::kLong);
-      const torch::Tensor loss = (torch::nn::functional::cross_entropy(logits, target) + torch::nn::functional::cross_entropy(logits.t(), target)) / 2;
-      last = loss.item<double>();
-      if (!std::isfinite(last)) {
-        std::signal(SIGINT, previous);
-        DataError e("evaluator training diverged at step " + std::to_string(step + 1) + "; the last good checkpoint is untouched (lower training.learning_rate)");
-        e.set_file(checkpoint.string());
-        throw e;
-      }
-      optimizer.zero_grad();
-      loss.backward();
-      torch::nn::utils::clip_grad_norm_(params, 1.0);
-      optimizer.step();
-      last_accuracy = (logits.argmax(1) == target).to(torch::kDouble).mean().item<double>();
-      ++step;
-      bar.set_field("loss", last);
-      bar.advance();
-      if (step % s_.log_every == 0 || step == s_.steps) {
-        const nlohmann::json line = {{"step", step}, {"loss", last}, {"batch_accuracy", last_accuracy}};
-        log << line.dump() << "\n";
-        log.flush();
-        curves.add(line);
-      }
-      interrupted = g_interrupted.load();
-      if (step % s_.checkpoint_every == 0 || step == s_.steps || interrupted) {
-        save_evaluator(checkpoint, *ev, optimizer, step, gen, config, fps, s_.crop_frames);
-        curves.plot(context.output_dir / "loss_curve.png", "evaluator loss, " + context.name);
-      }
-      if (interrupted) {
-        log_warn("train_evaluator: interrupted at step ", step, "; checkpoint saved, continue with --resume");
-        break;
-      }
-    }
-    bar.finish();
-    // Once more at the end, so a run resumed after it finished redraws the curves too (in the
-    // current style, from the whole log).
-    curves.plot(context.output_dir / "loss_curve.png", "evaluator loss, " + context.name);
-    std::signal(SIGINT, previous);
-    nlohmann::json summary = {{"steps", step}, {"final_loss", last}, {"batch_accuracy", last_accuracy}, {"checkpoint", checkpoint.string()},
-                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()},
-                              {"evaluator", ev->input_name()}};
-    // The ground truth's R-Precision on the test split: what this evaluator can tell apart.
-    const auto split = ds.splits.find("test");
-    if (split != ds.splits.end() && static_cast<int64_t>(split->second.sequences.size()) >= 32) {
-      torch::NoGradGuard no_grad;
-      ev->module().eval();
-      std::vector<const data::MotionSequence*> seqs;
-      std::vector<std::string> texts;
-      for (const auto& s : split->second.sequences) {
-        seqs.push_back(&s);
-        texts.push_back(s.texts.front());
-      }
-      const PaddedCrops crops = padded_crops(seqs, s_.crop_frames, nullptr);
-      const torch::Tensor m = ev->embed_motion(crops.motion, crops.valid), t = ev->embed_text(texts);
-      evaluation::MetricOptions mo;
-      mo.seed = derive_seed(context.seed, "train_evaluator/test");
-      const evaluation::DistributionMetrics metrics = evaluation::distribution_metrics({m}, {t}, torch::Tensor(), torch::Tensor(), mo);
-      summary["test_r_precision_top1"] = metrics.r_precision[0].mean;
-      summary["test_r_precision_top3"] = metrics.r_precision[2].mean;
-      summary["test_mm_dist"] = metrics.mm_dist->mean;
-      log_info("train_evaluator ", context.name, ": test ground truth R-Precision top-1 ", metrics.r_precision[0].mean, ", top-3 ",
-               metrics.r_precision[2].mean);
-    }
+    EvaluatorTrainingState state;
+    state.optimizer = &optimizer;
+    state.generator = &gen;
+    state.config = read_json_file(context.output_dir / "config.resolved.json");
+    state.fps = static_cast<double>(data_.target_fps);
+    state.frames = s_.crop_frames;
+    const LoopEnd end = train_loop(context, train, *ev, params, state, step, checkpoint, log_file);
+    nlohmann::json summary = {{"steps", end.step}, {"final_loss", end.loss}, {"batch_accuracy", end.accuracy}, {"checkpoint", checkpoint.string()},
+                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()}, {"evaluator", ev->input_name()}};
+    add_test_ground_truth(summary, ds, *ev, context.seed, context.name);
     return summary;
   }
 
  private:
+  struct LoopEnd {
+    int64_t step = 0;
+    double loss = 0, accuracy = 0;
+  };
+
+  LoopEnd train_loop(const RunContext& context, const std::vector<data::MotionSequence>& train, Evaluator& ev, std::vector<torch::Tensor>& params,
+                     EvaluatorTrainingState& state, int64_t step, const fs::path& checkpoint, const fs::path& log_file) {
+    training::LossCurves curves("loss", {"batch_accuracy"});  // the accuracy is no loss: it rises
+    curves.read(log_file, step);
+    std::ofstream log(log_file, std::ios::app);
+    const training::InterruptGuard interrupt;
+    ProgressOptions po;
+    po.unit = "step";
+    ProgressBar bar("train evaluator " + context.name, s_.steps, po);
+    bar.advance(step);
+    ev.module().train();
+    const std::string title = "evaluator loss, " + context.name;
+    LoopEnd end{step, 0, 0};
+    while (end.step < s_.steps) {
+      const ContrastiveBatch batch = draw_batch(train, s_.batch_size, s_.crop_frames, *state.generator);
+      const torch::Tensor logits = contrastive_logits(ev, batch);
+      const torch::Tensor target = torch::arange(s_.batch_size, torch::kLong);
+      const torch::Tensor loss = (torch::nn::functional::cross_entropy(logits, target) + torch::nn::functional::cross_entropy(logits.t(), target)) / 2;
+      end.loss = loss.item<double>();
+      if (!std::isfinite(end.loss)) {
+        DataError e("evaluator training diverged at step " + std::to_string(end.step + 1) + "; the last good checkpoint is untouched (lower training.learning_rate)");
+        e.set_file(checkpoint.string());
+        throw e;
+      }
+      state.optimizer->zero_grad();
+      loss.backward();
+      torch::nn::utils::clip_grad_norm_(params, 1.0);
+      state.optimizer->step();
+      end.accuracy = (logits.argmax(1) == target).to(torch::kDouble).mean().item<double>();
+      ++end.step;
+      bar.set_field("loss", end.loss);
+      bar.advance();
+      if (end.step % s_.log_every == 0 || end.step == s_.steps) {
+        const nlohmann::json line = {{"step", end.step}, {"loss", end.loss}, {"batch_accuracy", end.accuracy}};
+        log << line.dump() << "\n";
+        log.flush();
+        curves.add(line);
+      }
+      const bool interrupted = interrupt.requested();
+      if (end.step % s_.checkpoint_every == 0 || end.step == s_.steps || interrupted) {
+        state.step = end.step;
+        save_evaluator_checkpoint(checkpoint, ev, state);
+        curves.plot(context.output_dir / "loss_curve.png", title);
+      }
+      if (interrupted) {
+        log_warn("train_evaluator: interrupted at step ", end.step, "; checkpoint saved, continue with --resume");
+        break;
+      }
+    }
+    bar.finish();
+    // Once more at the end, so a run resumed after it finished redraws the curves too.
+    curves.plot(context.output_dir / "loss_curve.png", title);
+    return end;
+  }
+
+  // [motion, text] cosine similarities over the temperature; with "other_actions", pairs of the
+  // same action (other than a motion's own text) are no negatives.
+  torch::Tensor contrastive_logits(Evaluator& ev, const ContrastiveBatch& batch) const {
+    const torch::Tensor m = ev.embed_motion(batch.crops.motion, batch.crops.valid), t = ev.embed_text(batch.texts);
+    torch::Tensor logits = m.matmul(t.t()) / s_.temperature;
+    if (s_.negatives == "other_actions") {
+      const torch::Tensor same = batch.action.unsqueeze(1) == batch.action.unsqueeze(0);
+      const torch::Tensor off_diagonal = torch::eye(batch.action.size(0), torch::kBool).logical_not();
+      logits = logits.masked_fill(same & off_diagonal, -1e4);
+    }
+    return logits;
+  }
+
+  // The ground truth's R-Precision on the test split: what this evaluator can tell apart.
+  void add_test_ground_truth(nlohmann::json& summary, const data::InterXDataset& ds, Evaluator& ev, uint64_t seed, const std::string& name) const {
+    const auto split = ds.splits.find("test");
+    if (split == ds.splits.end() || static_cast<int64_t>(split->second.sequences.size()) < 32) return;
+    torch::NoGradGuard no_grad;
+    ev.module().eval();
+    std::vector<const data::MotionSequence*> seqs;
+    std::vector<std::string> texts;
+    for (const auto& s : split->second.sequences) {
+      seqs.push_back(&s);
+      texts.push_back(s.texts.front());
+    }
+    const data::PaddedCrops crops = data::padded_crops(seqs, s_.crop_frames, nullptr);
+    const torch::Tensor m = ev.embed_motion(crops.motion, crops.valid), t = ev.embed_text(texts);
+    evaluation::MetricOptions mo;
+    mo.seed = derive_seed(seed, "train_evaluator/test");
+    const evaluation::DistributionMetrics metrics = evaluation::distribution_metrics({m}, {t}, torch::Tensor(), torch::Tensor(), mo);
+    summary["test_r_precision_top1"] = metrics.r_precision[0].mean;
+    summary["test_r_precision_top3"] = metrics.r_precision[2].mean;
+    summary["test_mm_dist"] = metrics.mm_dist->mean;
+    log_info("train_evaluator ", name, ": test ground truth R-Precision top-1 ", metrics.r_precision[0].mean, ", top-3 ",
+             metrics.r_precision[2].mean);
+  }
+
   data::InterXOptions data_;
   nlohmann::json evaluator_;
   EvaluatorTraining s_;
 };
 
 }  // namespace
-
-TrainedEvaluator load_trained_evaluator(const fs::path& file, const PluginRegistry& registry) {
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw IoError("evaluator checkpoint not found", file.string());
-  TrainedEvaluator out;
-  torch::serialize::InputArchive archive, net;
-  c10::IValue config;
-  try {
-    archive.load_from(file.string());
-    archive.read("config", config);
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("not an evaluator checkpoint of interact2ar train-evaluator: ") + e.what_without_backtrace(), file.string());
-  }
-  out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
-  if (!out.config.is_object() || !out.config.contains("evaluator")) {
-    throw IoError("not an evaluator checkpoint (its configuration has no \"evaluator\"; a model checkpoint?)", file.string());
-  }
-  out.evaluator = registry.create_as<Evaluator>(out.config.at("evaluator"), "/evaluator");
-  try {
-    archive.read("evaluator", net);
-    out.evaluator->module().load(net);
-    torch::Tensor step, fps, frames;
-    archive.read("step", step);
-    archive.read("fps", fps);
-    archive.read("frames", frames);
-    out.step = step.item<int64_t>();
-    out.fps = fps.item<double>();
-    out.frames = frames.item<int64_t>();
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("evaluator checkpoint does not match its own configuration: ") + e.what_without_backtrace(), file.string());
-  }
-  out.evaluator->module().eval();
-  return out;
-}
 
 JobSpec train_evaluator_job_spec() {
   JobSpec spec;

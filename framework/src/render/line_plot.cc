@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "../cairo_text.h"
+#include "cairo_text.h"
 
 namespace interact2ar::render {
 

@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "../cairo_text.h"
+#include "cairo_text.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/motion/kinematics.h"

@@ -182,7 +182,7 @@ PlausibilityReport measure_plausibility(const Rig& rig, const std::vector<std::v
 }
 
 PlausibilityReport measure_plausibility(const at::Tensor& motion, double fps) {
-  if (motion.dim() != 3 || motion.size(-1) != motion::kFeatures) throw DataError("plausibility: expected a motion [T, P, 315]");
+  if (motion.dim() != 3 || motion.size(-1) != motion::kFeatures) throw DataError("plausibility: expected a motion [T, P, " + std::to_string(motion::kFeatures) + "]");
   const at::Tensor x = motion.to(at::kDouble);
   Measures m;
   m.T = x.size(0);

@@ -1,2 +1,3 @@
-interact2ar_add_plugin(interact2ar_baseline_retrieval SOURCES retrieval_baseline.cc register.cc)
+interact2ar_add_plugin(interact2ar_baseline_retrieval SOURCES retrieval_baseline.cc register.cc
+  LIBRARIES interact2ar::data interact2ar::text)
 add_dependencies(interact2ar_plugins interact2ar_baseline_retrieval)

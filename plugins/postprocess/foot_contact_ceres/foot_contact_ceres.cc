@@ -137,8 +137,8 @@ struct PersonSolution {
 };
 
 // The normal equations are banded (each frame couples to its neighbours only). Eigen's sparse
-// Cholesky factors them faster than SuiteSparse's on top of the system BLAS (measured on the
-// 300-frame bench: 0.16 s vs 0.36 s of linear solves per person), so it goes first.
+// Cholesky factors such small banded systems faster than SuiteSparse's on top of the system
+// BLAS (`bench refine`), so it goes first.
 void choose_sparse_solver(ceres::Solver::Options* options) {
   for (const ceres::SparseLinearAlgebraLibraryType library : {ceres::EIGEN_SPARSE, ceres::SUITE_SPARSE, ceres::CX_SPARSE}) {
     if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(library)) {

@@ -14,6 +14,7 @@
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/evaluation/metrics.h"
+#include "interact2ar/evaluation/evaluator_checkpoint.h"
 #include "interact2ar/evaluator.h"
 #include "interact2ar/files.h"
 #include "interact2ar/job.h"

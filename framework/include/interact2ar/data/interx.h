@@ -135,7 +135,18 @@ INTERACT2AR_API void write_texts(const std::filesystem::path& root, const std::s
 INTERACT2AR_API void write_split(const std::filesystem::path& root, const std::string& split,
                                  const std::vector<std::string>& ids);
 
-// A random window of `frames` frames ([frames, P, 315], or the whole sequence when shorter).
+// People per Inter-X sequence (P1.npz and P2.npz).
+inline constexpr int64_t kInterXPersons = 2;
+
+// Padded crops of `frames` frames of each sequence with their valid-frame masks: motion
+// [N, frames, P, D] (P: the sequences' people, all alike), valid [N, frames] (a prefix per row).
+// A random start drawn from `generator`, or the first frames when it is null.
+struct INTERACT2AR_API PaddedCrops {
+  at::Tensor motion, valid;
+};
+INTERACT2AR_API PaddedCrops padded_crops(const std::vector<const MotionSequence*>& sequences, int64_t frames, at::Generator* generator);
+
+// A random window of `frames` frames ([frames, P, D], or the whole sequence when shorter).
 INTERACT2AR_API at::Tensor random_crop(const MotionSequence& sequence, int64_t frames, at::Generator& generator,
                                        int64_t* start = nullptr);
 

@@ -3,11 +3,10 @@
 //
 // Why: the paper conditions on a frozen CLIP text encoder, trained on far more text than any
 // motion dataset holds. A text encoder learned from scratch inside the diffusion training has to
-// find what separates a few thousand paraphrases from the denoising loss alone, and in the
-// quickstart experiment whether it did depended on the training seed (README, "Job
-// quickstart"). Pretraining the encoder first with a contrastive loss, then freezing it, gives
-// the denoiser a condition that already separates the descriptions, as CLIP's would (measured:
-// it does separate them at every seed, but the handshake check still depends on the seed).
+// find what separates a few thousand paraphrases from the denoising loss alone, and whether it
+// does can depend on the training seed. Pretraining the encoder first with a contrastive loss,
+// then freezing it, gives the denoiser a condition that already separates the descriptions, as
+// CLIP's would.
 //
 // The loss is the supervised contrastive loss (Khosla et al., 2020) on L2-normalised pooled
 // vectors. Each batch holds batch_size / 2 dataset items (sequences) with two of their
@@ -38,9 +37,8 @@ struct INTERACT2AR_API ContrastivePretrainingOptions {
   double temperature = 0.1;          // of the softmax over cosine similarities
   // "sequence" (a sequence's own descriptions) or "action" (every description of the same
   // action). "action" pulls all of an action's descriptions to one point, so the denoiser no
-  // longer sees which variant (left or right hand, approach or not) a text asks for; in the
-  // quickstart experiment its models' handshakes stopped short more often (README, "Job
-  // quickstart"). "sequence" needs no labels.
+  // longer sees which variant (left or right hand, approach or not) a text asks for.
+  // "sequence" needs no labels.
   std::string positives = "sequence";
   // After pretraining the encoder is frozen for the diffusion training (as the paper's CLIP);
   // false: it goes on training with the denoiser from the pretrained weights.

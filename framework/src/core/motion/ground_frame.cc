@@ -34,7 +34,7 @@ at::Tensor rigid(const at::Tensor& motion, const at::Tensor& turn, const at::Ten
 
 void check(const at::Tensor& motion, const GroundFrame& f, const char* what) {
   if (!motion.defined() || motion.dim() != 4 || motion.size(3) != kFeatures) {
-    throw DataError(std::string(what) + ": expected motions [K, T, P, 315]");
+    throw DataError(std::string(what) + ": expected motions [K, T, P, " + std::to_string(kFeatures) + "]");
   }
   if (!f.yaw.defined() || f.yaw.dim() != 1 || f.yaw.size(0) != motion.size(0) || !f.origin.defined() ||
       f.origin.dim() != 2 || f.origin.size(0) != motion.size(0) || f.origin.size(1) != 2) {
@@ -50,7 +50,7 @@ at::Tensor on_floor(const at::Tensor& origin_xz) {  // [K, 2] -> [K, 3] with y =
 
 GroundFrame ground_frame_of(const at::Tensor& frames, int64_t person) {
   if (!frames.defined() || frames.dim() != 3 || frames.size(2) != kFeatures || person < 0 || person >= frames.size(1)) {
-    throw DataError("ground_frame_of: expected frames [K, P, 315] and a person among them");
+    throw DataError("ground_frame_of: expected frames [K, P, " + std::to_string(kFeatures) + "] and a person among them");
   }
   const at::Tensor x = frames.select(1, person);                               // [K, 315]
   const at::Tensor forward = rot6d_to_matrix(root_6d(x)).select(-1, 2);        // [K, 3]: R * (0, 0, 1)

@@ -1,4 +1,4 @@
-#include "memory_plot.h"
+#include "interact2ar/render/memory_plot.h"
 
 #include <cairo.h>
 

@@ -282,6 +282,7 @@ AutoregressiveModel autoregressive_model(TrainedModel& model) {
   m.mean = model.mean;
   m.std = model.std;
   m.canonical_crops = model.canonical_crops;
+  m.persons = model.persons;
   return m;
 }
 

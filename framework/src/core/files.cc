@@ -26,22 +26,18 @@ std::string read_text_file(const fs::path& path) {
   return buffer.str();
 }
 
-void write_file_atomic(const fs::path& path, const std::string& content) {
+void write_file_atomic_with(const fs::path& path, const std::function<void(const fs::path& temporary)>& write) {
   std::error_code ec;
   if (path.has_parent_path()) {
     fs::create_directories(path.parent_path(), ec);
     if (ec) throw IoError("cannot create folder: " + ec.message(), path.parent_path().string());
   }
   const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(std::string("cannot write: ") + std::strerror(errno), tmp.string());
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      fs::remove(tmp, ec);
-      throw IoError("write failed (disk full?)", tmp.string());
-    }
+  try {
+    write(tmp);
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
   }
   fs::rename(tmp, path, ec);
   if (ec) {
@@ -49,6 +45,16 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
     fs::remove(tmp, ignored);
     throw IoError("cannot rename temporary file into place: " + ec.message(), path.string());
   }
+}
+
+void write_file_atomic(const fs::path& path, const std::string& content) {
+  write_file_atomic_with(path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(std::string("cannot write: ") + std::strerror(errno), tmp.string());
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    out.flush();
+    if (!out) throw IoError("write failed (disk full?)", tmp.string());
+  });
 }
 
 nlohmann::json read_json_file(const fs::path& path) {

@@ -34,7 +34,7 @@ void check_representation(const at::Tensor& x, const char* what) {
   if (x.dim() != 4 || x.size(-1) != kFeatures || x.size(2) < 1) {
     std::string shape = "[";
     for (int64_t i = 0; i < x.dim(); ++i) shape += (i ? ", " : "") + std::to_string(x.size(i));
-    throw DataError(std::string(what) + ": expected a motion [B, T, P, 315], got " + shape + "]");
+    throw DataError(std::string(what) + ": expected a motion [B, T, P, " + std::to_string(kFeatures) + "], got " + shape + "]");
   }
 }
 

@@ -33,7 +33,7 @@ at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const 
   o.guidance = options.guidance;
   o.eta = options.eta;
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
-  const at::Tensor x = diffusion::ddim_sample(schedule, call, {options.samples, options.frames, 2, 315}, o, gen);
+  const at::Tensor x = diffusion::ddim_sample(schedule, call, {options.samples, options.frames, model.persons, model.denoiser->features()}, o, gen);
   return (x * model.std + model.mean).to(at::kFloat).contiguous();
 }
 
@@ -46,8 +46,10 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
   at::Tensor known_normalised;
   motion::GroundFrame frame;
   if (known.defined()) {
-    if (known.dim() != 4 || known.size(0) != B || known.size(1) >= options.frames || known.size(2) != 2 || known.size(3) != 315) {
-      throw DataError("sample_motions_for_prompts: known frames must be [" + std::to_string(B) + ", K < " + std::to_string(options.frames) + ", 2, 315]");
+    const int64_t P = model.persons, D = model.denoiser->features();
+    if (known.dim() != 4 || known.size(0) != B || known.size(1) >= options.frames || known.size(2) != P || known.size(3) != D) {
+      throw DataError("sample_motions_for_prompts: known frames must be [" + std::to_string(B) + ", K < " + std::to_string(options.frames) + ", " +
+                      std::to_string(P) + ", " + std::to_string(D) + "]");
     }
     at::Tensor k = known.to(at::kFloat);
     if (model.canonical_crops) {
@@ -76,7 +78,7 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
     o.constrain = [&](at::Tensor& x0, int64_t) { x0.narrow(1, 0, known_normalised.size(1)).copy_(known_normalised); };
   }
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
-  const at::Tensor x = diffusion::ddim_sample(schedule, call, {B, options.frames, 2, 315}, o, gen);
+  const at::Tensor x = diffusion::ddim_sample(schedule, call, {B, options.frames, model.persons, model.denoiser->features()}, o, gen);
   at::Tensor world = (x * model.std + model.mean).to(at::kFloat);
   if (frame.yaw.defined()) world = motion::from_ground_frame(world, frame);
   return world.contiguous();

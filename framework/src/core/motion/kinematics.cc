@@ -12,7 +12,7 @@
 namespace interact2ar::motion {
 
 at::Tensor local_rotations(const at::Tensor& x) {
-  if (x.size(-1) != kFeatures) throw DataError("forward kinematics: expected [..., 315]");
+  if (x.size(-1) != kFeatures) throw DataError("forward kinematics: expected [..., " + std::to_string(kFeatures) + "]");
   const at::Tensor root = rot6d_to_matrix(root_6d(x)).unsqueeze(-3);  // [..., 1, 3, 3]
   const at::Tensor body = rot6d_to_matrix(body_6d(x));                // [..., 21, 3, 3]
   const at::Tensor hands = rot6d_to_matrix(hands_6d(x));              // [..., 30, 3, 3]

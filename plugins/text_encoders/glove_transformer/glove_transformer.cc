@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-#include "../cooperative/cooperative.h"
+#include "../../denoisers/cooperative/cooperative.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/text/glove.h"
 #include "interact2ar/text/tokenizer.h"

@@ -1,0 +1,42 @@
+// The sampling options of `generate` and `stream` (sampling.h: the same settings and defaults as
+// the JSON sections of `evaluate` and the quickstart).
+#pragma once
+
+#include <string>
+
+#include <boost/program_options.hpp>
+
+#include "interact2ar/errors.h"
+#include "interact2ar/sampling.h"
+
+namespace interact2ar::cli {
+
+// --steps, --guidance, --eta, --memory, --window and --seam-blend into `s` (and --memory's raw
+// text into `memory_arg`: a plugin id, JSON text or a JSON file, see memory_argument()).
+inline void add_sampler_options(boost::program_options::options_description& options, SamplerSettings& s, std::string& memory_arg) {
+  namespace po = boost::program_options;
+  options.add_options()
+      ("steps", po::value<int64_t>(&s.steps),
+       ("DDIM steps (default " + std::to_string(SamplerSettings::kWholeSequenceSteps) + "; " + std::to_string(SamplerSettings::kWindowSteps) +
+        " per window when autoregressive)").c_str())
+      ("guidance", po::value<double>(&s.guidance)->default_value(s.guidance), "classifier-free guidance scale (1: none)")
+      ("eta", po::value<double>(&s.eta)->default_value(s.eta), "DDIM stochasticity, 0..1 (0: deterministic; 1: DDPM-like, fresh noise every step)")
+      ("memory", po::value<std::string>(&memory_arg), "autoregressive: memory plugin id or JSON (default: the checkpoint's, when trained in windows)")
+      ("window", po::value<int64_t>(&s.window),
+       ("autoregressive: frames per window (default: the checkpoint's window_frames, else " + std::to_string(SamplerSettings::kWindowFrames) + ")").c_str())
+      ("seam-blend", po::value<int64_t>(&s.seam_blend_frames)->default_value(s.seam_blend_frames),
+       "autoregressive: frames over which each window's jump from the history fades out (0: raw windows)");
+}
+
+// The bounds SamplerSettings::read checks in JSON, as usage errors of `command`.
+inline void check_sampler_options(const std::string& command, const boost::program_options::variables_map& vm, const SamplerSettings& s) {
+  if (vm.count("steps") && (s.steps < 1 || s.steps > SamplerSettings::kMaxSteps)) {
+    throw UsageError(command + ": --steps must be 1.." + std::to_string(SamplerSettings::kMaxSteps) + ", got " + std::to_string(s.steps));
+  }
+  if (s.guidance < 0) throw UsageError(command + ": --guidance must be >= 0, got " + std::to_string(s.guidance));
+  if (s.eta < 0 || s.eta > 1) throw UsageError(command + ": --eta must be in 0..1, got " + std::to_string(s.eta));
+  if (vm.count("window") && s.window < 1) throw UsageError(command + ": --window must be >= 1, got " + std::to_string(s.window));
+  if (s.seam_blend_frames < 0) throw UsageError(command + ": --seam-blend must be >= 0, got " + std::to_string(s.seam_blend_frames));
+}
+
+}  // namespace interact2ar::cli

@@ -1,0 +1,43 @@
+// The forward and backward pass of one diffusion training step, on slices of the batch at once.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+
+#include <ATen/core/Tensor.h>
+
+#include "interact2ar/diffusion/losses.h"
+#include "interact2ar/export.h"
+#include "interact2ar/training/diffusion_batch.h"
+
+namespace interact2ar {
+class Denoiser;
+class TextEncoder;
+}  // namespace interact2ar
+
+namespace interact2ar::training {
+
+struct INTERACT2AR_API DiffusionStepModel {
+  TextEncoder* text = nullptr;
+  Denoiser* denoiser = nullptr;
+  // A frozen text encoder's pooled vector of every training text, computed once; null: the
+  // encoder encodes each batch's texts (and learns).
+  const std::unordered_map<std::string, at::Tensor>* frozen_condition = nullptr;
+};
+
+struct INTERACT2AR_API DiffusionStepOptions {
+  int64_t shards = 1;   // slices of the batch computed at once, one torch thread each (training/shards.h)
+  bool bf16 = false;    // the denoiser's forward under CPU autocast (autocast.h); the rest in fp32
+  diffusion::LossOptions losses;
+  at::Tensor mean, std;  // [D]: the batch's normalisation, for the kinematic terms
+};
+
+// Predicts x0 for `batch`, scores it (diffusion/losses.h; the seam term too for windows) and
+// accumulates the gradients into the modules' parameters: each slice's loss is weighted by its
+// share of the batch, so the gradient is that of the batch mean. The caller zeroes the gradients
+// first. Returns the batch's loss terms, detached.
+INTERACT2AR_API diffusion::LossTerms diffusion_forward_backward(const DiffusionBatch& batch, const DiffusionStepModel& model,
+                                                                const DiffusionStepOptions& options);
+
+}  // namespace interact2ar::training

@@ -1,0 +1,129 @@
+#include "interact2ar/checkpoint.h"
+
+#include <torch/torch.h>
+
+#include "interact2ar/errors.h"
+#include "interact2ar/files.h"
+#include "interact2ar/plugin_registry.h"
+
+namespace interact2ar {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// An archive key older checkpoints may lack; `fallback` then.
+int64_t optional_integer(torch::serialize::InputArchive& archive, const std::string& key, int64_t fallback) {
+  torch::Tensor value;
+  return archive.try_read(key, value) ? value.item<int64_t>() : fallback;
+}
+
+}  // namespace
+
+std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, Denoiser& denoiser) {
+  std::vector<torch::Tensor> p = text.module().parameters();
+  const auto d = denoiser.module().parameters();
+  p.insert(p.end(), d.begin(), d.end());
+  return p;
+}
+
+void save_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, const TrainingCheckpoint& state) {
+  torch::serialize::OutputArchive archive, text_archive, denoiser_archive, optimizer, averages;
+  text.module().save(text_archive);
+  denoiser.module().save(denoiser_archive);
+  state.optimizer->save(optimizer);
+  for (size_t i = 0; i < state.averages->size(); ++i) averages.write(std::to_string(i), (*state.averages)[i]);
+  archive.write("text_encoder", text_archive);
+  archive.write("denoiser", denoiser_archive);
+  archive.write("optimizer", optimizer);
+  archive.write("ema", averages);
+  archive.write("step", torch::tensor(state.step, torch::kLong));
+  archive.write("generator", state.generator->get_state());
+  archive.write("default_generator", at::detail::getDefaultCPUGenerator().get_state());
+  archive.write("config", c10::IValue(state.config.dump()));
+  archive.write("mean", state.mean);
+  archive.write("std", state.std);
+  archive.write("fps", torch::tensor(state.fps, torch::kDouble));
+  archive.write("persons", torch::tensor(state.persons, torch::kLong));
+  write_file_atomic_with(file, [&](const fs::path& tmp) { archive.save_to(tmp.string()); });
+}
+
+int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, std::vector<at::Tensor>& averages,
+                                 torch::optim::Optimizer& optimizer, at::Generator& generator) {
+  torch::serialize::InputArchive archive, text_archive, denoiser_archive, optimizer_archive, averages_archive;
+  try {
+    archive.load_from(file.string());
+    archive.read("text_encoder", text_archive);
+    archive.read("denoiser", denoiser_archive);
+    archive.read("optimizer", optimizer_archive);
+    archive.read("ema", averages_archive);
+    text.module().load(text_archive);
+    denoiser.module().load(denoiser_archive);
+    optimizer.load(optimizer_archive);
+    for (size_t i = 0; i < averages.size(); ++i) averages_archive.read(std::to_string(i), averages[i]);
+    torch::Tensor step, state, default_state;
+    archive.read("step", step);
+    archive.read("generator", state);
+    archive.read("default_generator", default_state);
+    generator.set_state(state);
+    at::Generator global = at::detail::getDefaultCPUGenerator();  // a handle: shares the global state
+    global.set_state(default_state);
+    return step.item<int64_t>();
+  } catch (const c10::Error& e) {
+    throw IoError(std::string("cannot resume from checkpoint (does it belong to this experiment?): ") + e.what_without_backtrace(),
+                  file.string());
+  }
+}
+
+TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
+  TrainedModel out;
+  torch::serialize::InputArchive archive, text, denoiser, averages;
+  c10::IValue config;
+  try {
+    archive.load_from(file.string());
+    archive.read("config", config);
+  } catch (const c10::Error& e) {
+    throw IoError(std::string("not a checkpoint of interact2ar train: ") + e.what_without_backtrace(), file.string());
+  }
+  out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
+  if (!out.config.is_object() || !out.config.contains("model")) throw IoError("checkpoint has no model configuration", file.string());
+  const nlohmann::json& model = out.config.at("model");
+  // Trained before canonical crops existed (no key): in the stored frame.
+  const nlohmann::json training = out.config.value("training", nlohmann::json::object());
+  out.canonical_crops = training.is_object() && training.value("canonical_crops", false);
+  out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
+  out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
+  try {
+    archive.read("text_encoder", text);
+    archive.read("denoiser", denoiser);
+    out.text->module().load(text);
+    out.denoiser->module().load(denoiser);
+    torch::Tensor step, fps;
+    archive.read("step", step);
+    archive.read("mean", out.mean);
+    archive.read("std", out.std);
+    archive.read("fps", fps);
+    out.step = step.item<int64_t>();
+    out.fps = fps.item<double>();
+    out.persons = optional_integer(archive, "persons", out.persons);
+    if (ema) {
+      archive.read("ema", averages);
+      std::vector<torch::Tensor> params = checkpoint_parameters(*out.text, *out.denoiser);
+      torch::NoGradGuard no_grad;
+      for (size_t i = 0; i < params.size(); ++i) {
+        torch::Tensor average;
+        averages.read(std::to_string(i), average);
+        params[i].copy_(average);
+      }
+    }
+  } catch (const c10::Error& e) {
+    throw IoError(std::string("checkpoint does not match its own configuration: ") + e.what_without_backtrace(), file.string());
+  }
+  out.text->module().eval();
+  out.denoiser->module().eval();
+  return out;
+}
+
+}  // namespace interact2ar

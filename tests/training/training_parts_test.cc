@@ -1,0 +1,172 @@
+// The training loop's parts (training/*.h), each against what it must do.
+#include <gtest/gtest.h>
+
+#include <torch/torch.h>
+
+#include <atomic>
+#include <csignal>
+#include <set>
+
+#include "interact2ar/data/interx.h"
+#include "interact2ar/diffusion/diffusion.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/motion/representation.h"
+#include "interact2ar/training/diffusion_batch.h"
+#include "interact2ar/training/interrupt_guard.h"
+#include "interact2ar/training/moving_average.h"
+#include "interact2ar/training/shards.h"
+
+namespace interact2ar::training {
+namespace {
+
+extern "C" void marker_handler(int) {}
+
+void (*installed_handler())(int) {
+  void (*current)(int) = std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGINT, current);
+  return current;
+}
+
+TEST(InterruptGuard, CatchesSigintAndRestoresTheHandlerOnEveryWayOut) {
+  std::signal(SIGINT, marker_handler);
+  {
+    const InterruptGuard guard;
+    EXPECT_FALSE(guard.requested());
+    EXPECT_NE(installed_handler(), &marker_handler);
+    std::raise(SIGINT);  // would end the test process without the guard's handler
+    EXPECT_TRUE(guard.requested());
+  }
+  EXPECT_EQ(installed_handler(), &marker_handler);
+  try {
+    const InterruptGuard guard;
+    throw DataError("a shard failed");
+  } catch (const DataError&) {
+  }
+  EXPECT_EQ(installed_handler(), &marker_handler);
+  {
+    const InterruptGuard fresh;  // the flag is per guard: a new one starts clear
+    EXPECT_FALSE(fresh.requested());
+  }
+  std::signal(SIGINT, SIG_DFL);
+}
+
+TEST(MovingAverage, FollowsTrainableParametersAndKeepsFrozenOnes) {
+  torch::Tensor trained = torch::zeros({2}).set_requires_grad(true);
+  torch::Tensor frozen = torch::zeros({2});
+  MovingAverage ema({trained, frozen}, 0.9);
+  {
+    torch::NoGradGuard no_grad;
+    trained.fill_(1.0);
+    frozen.fill_(5.0);
+  }
+  ema.update();
+  EXPECT_TRUE(ema.averages()[0].allclose(torch::full({2}, 0.1)));  // 0.9 × 0 + 0.1 × 1
+  EXPECT_TRUE(ema.averages()[1].equal(torch::zeros({2})));
+  ema.update();
+  EXPECT_TRUE(ema.averages()[0].allclose(torch::full({2}, 0.19)));  // 0.9 × 0.1 + 0.1 × 1
+  EXPECT_THROW(MovingAverage({trained}, 1.5), ConfigError);
+}
+
+TEST(Shards, RowsCoverTheBatchInSlicesThatDifferByAtMostOne) {
+  const ShardRows expected[] = {{0, 2}, {2, 2}, {4, 3}};  // 7 rows in 3: k·7/3 = 0, 2, 4
+  for (int64_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(shard_rows(7, 3, k).begin, expected[k].begin) << k;
+    EXPECT_EQ(shard_rows(7, 3, k).count, expected[k].count) << k;
+  }
+  EXPECT_EQ(shard_rows(5, 1, 0).count, 5);
+  EXPECT_THROW(shard_rows(5, 2, 2), ConfigError);
+}
+
+TEST(Shards, EveryShardRunsOnceAndTheFirstErrorComesBackAfterAllJoined) {
+  std::atomic<int> ran{0};
+  std::set<int64_t> seen;
+  std::mutex m;
+  run_shards(3, [&](int64_t k) {
+    ++ran;
+    std::lock_guard<std::mutex> lock(m);
+    seen.insert(k);
+  });
+  EXPECT_EQ(ran.load(), 3);
+  EXPECT_EQ(seen, (std::set<int64_t>{0, 1, 2}));
+  ran = 0;
+  EXPECT_THROW(run_shards(3, [&](int64_t k) {
+                 ++ran;
+                 if (k == 1) throw DataError("shard 1");
+               }),
+               DataError);
+  EXPECT_EQ(ran.load(), 3);
+}
+
+TEST(SequencePicker, EpochsUseEverySequenceAtMostOnceAndAResumedPickerContinues) {
+  at::Generator gen = at::detail::createCPUGenerator(1);
+  SequencePicker picker(10, 3, 3, 42, "test/epoch/");  // 3 batches of 3: one sequence sits out
+  std::set<int64_t> epoch;
+  for (int64_t step = 0; step < 3; ++step) {
+    const at::Tensor pick = picker.pick(step, gen);
+    for (int64_t i = 0; i < 3; ++i) epoch.insert(pick[i].item<int64_t>());
+  }
+  EXPECT_EQ(epoch.size(), 9u);
+  const at::Tensor continued = picker.pick(4, gen);
+  SequencePicker resumed(10, 3, 3, 42, "test/epoch/");
+  EXPECT_TRUE(resumed.pick(4, gen).equal(continued));
+  SequencePicker other_seed(10, 3, 3, 43, "test/epoch/");
+  EXPECT_FALSE(other_seed.pick(4, gen).equal(continued));
+}
+
+// Sequences of known content: person p of sequence i at frame t has every feature equal to
+// 100 i + 10 p + t, so a crop shows where it came from.
+std::vector<data::MotionSequence> labelled_sequences(const std::vector<int64_t>& lengths) {
+  std::vector<data::MotionSequence> out;
+  for (size_t i = 0; i < lengths.size(); ++i) {
+    data::MotionSequence s;
+    s.id = "seq" + std::to_string(i);
+    s.texts = {"text a of " + s.id, "text b of " + s.id};
+    const at::Tensor t = torch::arange(lengths[i], torch::kFloat).view({-1, 1, 1});
+    const at::Tensor p = torch::tensor({0.0f, 10.0f}).view({1, 2, 1});
+    s.motion = (t + p + 100.0f * static_cast<float>(i)).expand({lengths[i], 2, motion::kFeatures}).contiguous();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+TEST(DiffusionBatchSampler, CropsArePaddedAndMaskedAndCarryTheirOwnTexts) {
+  const auto train = labelled_sequences({20, 8});
+  DiffusionBatchOptions o;
+  o.crop_frames = 12;
+  o.canonical_crops = false;  // keep the labels readable
+  o.condition_dropout = 0.5;
+  const diffusion::CosineSchedule schedule;
+  const DiffusionBatchSampler sampler(train, o, torch::zeros({motion::kFeatures}), torch::ones({motion::kFeatures}), schedule, nullptr);
+  at::Generator gen = at::detail::createCPUGenerator(3);
+  const DiffusionBatch batch = sampler.draw(torch::tensor({0, 1}, torch::kLong), gen);
+  ASSERT_EQ(batch.x0.sizes(), (at::IntArrayRef{2, 12, 2, motion::kFeatures}));
+  EXPECT_EQ(batch.valid[0].sum().item<int64_t>(), 12);
+  EXPECT_EQ(batch.valid[1].sum().item<int64_t>(), 8);  // the short sequence, padded
+  EXPECT_TRUE(batch.x0[1].narrow(0, 8, 4).eq(0).all().item<bool>());
+  // Row 0 is 12 consecutive frames of sequence 0; person 2 is 10 above person 1.
+  const at::Tensor first = batch.x0[0].select(1, 0).select(1, 0);
+  EXPECT_TRUE((first.narrow(0, 1, 11) - first.narrow(0, 0, 11)).eq(1).all().item<bool>());
+  EXPECT_LT(first[0].item<float>(), 100.0f);
+  EXPECT_TRUE((batch.x0[0].select(1, 1) - batch.x0[0].select(1, 0)).eq(10).all().item<bool>());
+  EXPECT_TRUE(batch.texts[0] == train[0].texts[0] || batch.texts[0] == train[0].texts[1]);
+  EXPECT_TRUE(batch.texts[1] == train[1].texts[0] || batch.texts[1] == train[1].texts[1]);
+  EXPECT_EQ(batch.timesteps.sizes(), (at::IntArrayRef{2}));
+  EXPECT_FALSE(batch.memory.defined());
+  EXPECT_FALSE(batch.seam_frame.defined());
+  // The same generator state draws the same batch.
+  at::Generator again = at::detail::createCPUGenerator(3);
+  const DiffusionBatch repeat = sampler.draw(torch::tensor({0, 1}, torch::kLong), again);
+  EXPECT_TRUE(repeat.x_t.equal(batch.x_t));
+  EXPECT_TRUE(repeat.keep_condition.equal(batch.keep_condition));
+}
+
+TEST(DiffusionBatchSampler, RefusesSequencesWithDifferentPeople) {
+  auto train = labelled_sequences({10, 10});
+  train[1].motion = train[1].motion.narrow(1, 0, 1).contiguous();
+  const diffusion::CosineSchedule schedule;
+  EXPECT_THROW(DiffusionBatchSampler(train, {}, torch::zeros({motion::kFeatures}), torch::ones({motion::kFeatures}), schedule, nullptr),
+               DataError);
+}
+
+}  // namespace
+}  // namespace interact2ar::training
