@@ -36,134 +36,156 @@ namespace interact2ar::cli {
 
 namespace fs = std::filesystem;
 
-int generate_command(const GlobalOptions& global, const Args& args) {
-  std::string checkpoint, prompt, out, memory_arg, schedule_arg, disturbances_arg, scene_arg;
+namespace {
+
+// The command line's values.
+struct GenerateArgs {
+  std::string checkpoint, prompt, out, memory, schedule, disturbances, scene, postprocess;
   int64_t frames = 120, samples = 1, seed = 0;
   SamplerSettings sampling;
   bool no_render = false;
-  std::string postprocess;
+  bool window_given = false;
+};
+
+// Parses and checks the arguments; false for --help.
+bool parse_generate_args(const Args& args, GenerateArgs& a) {
   po::options_description options("generate options");
   options.add_options()
-      ("checkpoint", po::value<std::string>(&checkpoint)->required(), "checkpoint.pt written by interact2ar train")
-      ("prompt", po::value<std::string>(&prompt), "what the people do (or --schedule)")
-      ("frames", po::value<int64_t>(&frames)->default_value(frames), "length, at the model's frame rate")
-      ("num-samples", po::value<int64_t>(&samples)->default_value(samples), "samples of the prompt")
-      ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed");
-  add_sampler_options(options, sampling, memory_arg);
+      ("checkpoint", po::value<std::string>(&a.checkpoint)->required(), "checkpoint.pt written by interact2ar train")
+      ("prompt", po::value<std::string>(&a.prompt), "what the people do (or --schedule)")
+      ("frames", po::value<int64_t>(&a.frames)->default_value(a.frames), "length, at the model's frame rate")
+      ("num-samples", po::value<int64_t>(&a.samples)->default_value(a.samples), "samples of the prompt")
+      ("seed", po::value<int64_t>(&a.seed)->default_value(a.seed), "random seed");
+  add_sampler_options(options, a.sampling, a.memory);
   options.add_options()
-      ("schedule", po::value<std::string>(&schedule_arg), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
-      ("disturbances", po::value<std::string>(&disturbances_arg), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
-      ("scene", po::value<std::string>(&scene_arg), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
-      ("out", po::value<std::string>(&out)->required(), "output folder")
-      ("no-render", po::bool_switch(&no_render), "skip the mp4 and png renders")
-      ("postprocess", po::value<std::string>(&postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
+      ("schedule", po::value<std::string>(&a.schedule), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
+      ("disturbances", po::value<std::string>(&a.disturbances), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
+      ("scene", po::value<std::string>(&a.scene), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
+      ("out", po::value<std::string>(&a.out)->required(), "output folder")
+      ("no-render", po::bool_switch(&a.no_render), "skip the mp4 and png renders")
+      ("postprocess", po::value<std::string>(&a.postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
   if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --disturbances E --postprocess P]",
                      args, options, {}, vm)) {
-    return 0;
+    return false;
   }
-  if (frames < 2 || frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(frames));
-  if (samples < 1 || samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(samples));
-  check_sampler_options("generate", vm, sampling);
-  if (seed < 0) throw UsageError("generate: --seed must be >= 0");
-  if (static_cast<int>(!prompt.empty()) + static_cast<int>(!schedule_arg.empty()) + static_cast<int>(!scene_arg.empty()) != 1) {
+  if (a.frames < 2 || a.frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(a.frames));
+  if (a.samples < 1 || a.samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(a.samples));
+  check_sampler_options("generate", vm, a.sampling);
+  if (a.seed < 0) throw UsageError("generate: --seed must be >= 0");
+  if (static_cast<int>(!a.prompt.empty()) + static_cast<int>(!a.schedule.empty()) + static_cast<int>(!a.scene.empty()) != 1) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
   }
+  a.window_given = vm.count("window") > 0;
+  return true;
+}
 
+// What is sampled: the schedule (one segment for a plain prompt), the disturbances, the scene.
+struct GenerateRequest {
+  std::vector<PromptSegment> schedule;
+  std::vector<DisturbanceEvent> events;
+  std::optional<FourPersonScene> scene;
+  int64_t total_frames() const {
+    int64_t total = 0;
+    for (const auto& segment : schedule) total += segment.frames;
+    return total;
+  }
+};
+
+GenerateRequest read_request(const GenerateArgs& a) {
+  GenerateRequest r;
+  if (!a.schedule.empty()) r.schedule = read_prompt_schedule(json_argument("schedule", a.schedule), "--schedule");
+  if (!a.disturbances.empty()) r.events = read_disturbances(json_argument("disturbances", a.disturbances), "--disturbances");
+  if (!a.scene.empty()) r.scene = read_four_person_scene(json_argument("scene", a.scene), "--scene");
+  if (r.scene && !r.events.empty()) throw UsageError("generate: --disturbances do not apply to a --scene");
+  return r;
+}
+
+// Window by window: the schedule (or scene) with its disturbances; records every window and the
+// autoregressive settings in `summary`.
+at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest& r, TrainedModel& model, const PluginRegistry& registry,
+                                   const nlohmann::json& memory_config, const TrainedWindows& trained, nlohmann::json& summary) {
+  const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
+  if (trained.window_frames == 0 && memory->size() > 0) {
+    log_warn("generate: this checkpoint was trained on whole crops, never with memory; --memory ", memory->config().dump(), " may not help");
+  }
+  const AutoregressiveOptions o = a.sampling.window_options(trained, a.samples, static_cast<uint64_t>(a.seed));
+  nlohmann::json windows = nlohmann::json::array();
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& w) {
+    windows.push_back({{"window", w.index}, {"start", w.start}, {"frames", w.frames}, {"text", w.text}, {"seconds", w.seconds}});
+    log_info("generate: window ", w.index, " (frames ", w.start, "..", w.start + w.frames - 1, ") in ", w.seconds, " s");
+  };
+  const at::Tensor x = r.scene ? sample_four_person_scene(autoregressive_model(model), *memory, *r.scene, o, hooks)
+                               : sample_autoregressive(autoregressive_model(model), *memory, r.schedule, r.events, o, hooks);
+  summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
+                               {"windows", windows}};
+  nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
+  for (const auto& segment : r.schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});
+  if (r.scene) {
+    summary["scene"] = {{"couples", {r.scene->first_text, r.scene->second_text}}, {"frames", r.scene->frames},
+                        {"then", {{"text", r.scene->then_text}, {"frames", r.scene->then_frames}}}, {"spacing_m", r.scene->spacing_m}, {"people", 4}};
+  }
+  for (const auto& e : r.events) events_json.push_back({{"person", e.person}, {"frame", e.frame}, {"dx", e.dx}, {"dz", e.dz}, {"yaw_deg", e.yaw_deg}});
+  summary["schedule"] = schedule_json;
+  summary["disturbances"] = events_json;
+  return x;
+}
+
+at::Tensor generate_whole(const GenerateArgs& a, const GenerateRequest& r, TrainedModel& model) {
+  return sample_motions(model, r.schedule[0].text, a.sampling.whole_options(r.total_frames(), a.samples, static_cast<uint64_t>(a.seed)));
+}
+
+}  // namespace
+
+int generate_command(const GlobalOptions& global, const Args& args) {
+  GenerateArgs a;
+  if (!parse_generate_args(args, a)) return 0;
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
   const PostprocessChain chain =
-      PostprocessChain::build(registry, postprocess.empty() ? nlohmann::json() : read_postprocess_argument(postprocess), "--postprocess");
-  std::vector<PromptSegment> schedule;
-  if (!schedule_arg.empty()) schedule = read_prompt_schedule(json_argument("schedule", schedule_arg), "--schedule");
-  std::vector<DisturbanceEvent> events;
-  if (!disturbances_arg.empty()) events = read_disturbances(json_argument("disturbances", disturbances_arg), "--disturbances");
-  std::optional<FourPersonScene> scene;
-  if (!scene_arg.empty()) scene = read_four_person_scene(json_argument("scene", scene_arg), "--scene");
-  if (scene && !events.empty()) throw UsageError("generate: --disturbances do not apply to a --scene");
-  TrainedModel model = load_trained_model(checkpoint, registry);
+      PostprocessChain::build(registry, a.postprocess.empty() ? nlohmann::json() : read_postprocess_argument(a.postprocess), "--postprocess");
+  GenerateRequest r = read_request(a);
+  TrainedModel model = load_trained_model(a.checkpoint, registry);
 
   // Autoregressive when asked for, or when the model was trained in windows.
   const TrainedWindows trained = trained_windows(model);
-  if (!memory_arg.empty()) sampling.memory = memory_argument(memory_arg);
+  if (!a.memory.empty()) a.sampling.memory = memory_argument(a.memory);
   nlohmann::json memory_config;
-  if (!memory_arg.empty() || trained.window_frames > 0 || !schedule.empty() || !events.empty() || scene || vm.count("window")) {
-    memory_config = sampling.resolved_memory(trained);
+  if (!a.memory.empty() || trained.window_frames > 0 || !r.schedule.empty() || !r.events.empty() || r.scene || a.window_given) {
+    memory_config = a.sampling.resolved_memory(trained);
   }
   const bool autoregressive = !memory_config.is_null();
-  if (!autoregressive && !events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");
-  if (scene) {
-    schedule = {{"A, B: " + scene->first_text, scene->frames}, {"C, D: " + scene->second_text, 0}, {"then B, C: " + scene->then_text, scene->then_frames}};
-  } else if (schedule.empty()) {
-    schedule = {{prompt, frames}};
+  if (!autoregressive && !r.events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");
+  if (r.scene) {
+    r.schedule = {{"A, B: " + r.scene->first_text, r.scene->frames}, {"C, D: " + r.scene->second_text, 0},
+                  {"then B, C: " + r.scene->then_text, r.scene->then_frames}};
+  } else if (r.schedule.empty()) {
+    r.schedule = {{a.prompt, a.frames}};
   }
-  int64_t total = 0;
-  for (const auto& segment : schedule) total += segment.frames;
-  const int64_t steps = sampling.resolved_steps(autoregressive), window = sampling.resolved_window(trained);
-  const double guidance = sampling.guidance, eta = sampling.eta;
-  const int64_t seam_blend = sampling.seam_blend_frames;
 
   const auto start = std::chrono::steady_clock::now();
-  at::Tensor x;
-  nlohmann::json windows = nlohmann::json::array();
-  nlohmann::json summary = {{"prompt", schedule.size() == 1 ? schedule[0].text : std::string()}, {"checkpoint", fs::absolute(checkpoint).string()},
-                            {"step", model.step}, {"frames", total}, {"fps", model.fps}, {"seed", seed}, {"guidance", guidance},
-                            {"steps", steps}, {"eta", eta}, {"postprocess", chain.config()}};
-  if (autoregressive) {
-    const auto memory = registry.create_as<MemoryStrategy>(memory_config, "--memory");
-    if (trained.window_frames == 0 && memory->size() > 0) {
-      log_warn("generate: this checkpoint was trained on whole crops, never with memory; --memory ", memory->config().dump(), " may not help");
-    }
-    AutoregressiveOptions o;
-    o.window_frames = window;
-    o.steps = steps;
-    o.seam_blend_frames = seam_blend;
-    o.guidance = guidance;
-    o.eta = eta;
-    o.samples = samples;
-    o.seed = static_cast<uint64_t>(seed);
-    AutoregressiveHooks hooks;
-    hooks.on_window = [&](const WindowRecord& r) {
-      windows.push_back({{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}});
-      log_info("generate: window ", r.index, " (frames ", r.start, "..", r.start + r.frames - 1, ") in ", r.seconds, " s");
-    };
-    x = scene ? sample_four_person_scene(autoregressive_model(model), *memory, *scene, o, hooks)
-              : sample_autoregressive(autoregressive_model(model), *memory, schedule, events, o, hooks);
-    summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", window}, {"seam_blend_frames", seam_blend}, {"windows", windows}};
-    nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
-    for (const auto& segment : schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});
-    if (scene) {
-      summary["scene"] = {{"couples", {scene->first_text, scene->second_text}}, {"frames", scene->frames},
-                          {"then", {{"text", scene->then_text}, {"frames", scene->then_frames}}}, {"spacing_m", scene->spacing_m}, {"people", 4}};
-    }
-    for (const auto& e : events) events_json.push_back({{"person", e.person}, {"frame", e.frame}, {"dx", e.dx}, {"dz", e.dz}, {"yaw_deg", e.yaw_deg}});
-    summary["schedule"] = schedule_json;
-    summary["disturbances"] = events_json;
-  } else {
-    SamplingOptions whole;
-    whole.frames = total;
-    whole.samples = samples;
-    whole.seed = static_cast<uint64_t>(seed);
-    whole.guidance = guidance;
-    whole.steps = steps;
-    whole.eta = eta;
-    x = sample_motions(model, schedule[0].text, whole);
-  }
+  nlohmann::json summary = {{"prompt", r.schedule.size() == 1 ? r.schedule[0].text : std::string()}, {"checkpoint", fs::absolute(a.checkpoint).string()},
+                            {"step", model.step}, {"frames", r.total_frames()}, {"fps", model.fps}, {"seed", a.seed},
+                            {"guidance", a.sampling.guidance}, {"steps", a.sampling.resolved_steps(autoregressive)}, {"eta", a.sampling.eta},
+                            {"postprocess", chain.config()}};
+  const at::Tensor x = autoregressive ? generate_autoregressive(a, r, model, registry, memory_config, trained, summary) : generate_whole(a, r, model);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary["seconds"] = seconds;
-  log_info("generate: ", samples, " sample(s) of ", total, " frames in ", seconds, " s");
+  log_info("generate: ", a.samples, " sample(s) of ", r.total_frames(), " frames in ", seconds, " s");
   SampleWriteOptions write;
-  write.render = !no_render;
+  write.render = !a.no_render;
   write.postprocess = &chain;
   std::string caption;
-  for (const auto& segment : schedule) caption += (caption.empty() ? "" : " | ") + segment.text;  // a scene: all three prompts
-  summary["samples"] = write_samples(x, model.fps, caption, out, write);
-  if (autoregressive && !scene) {
+  for (const auto& segment : r.schedule) caption += (caption.empty() ? "" : " | ") + segment.text;  // a scene: all three prompts
+  summary["samples"] = write_samples(x, model.fps, caption, a.out, write);
+  if (autoregressive && !r.scene) {
     // Seams between windows against the rest (1: as smooth), per sample, before any postprocess.
-    for (int64_t k = 0; k < samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window);
+    const int64_t window = a.sampling.resolved_window(trained);
+    for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window);
   }
-  write_json_atomic(fs::path(out) / "generate.json", summary);
-  std::cout << "wrote " << samples << " sample(s) to " << out << " (generate.json)\n";
+  write_json_atomic(fs::path(a.out) / "generate.json", summary);
+  std::cout << "wrote " << a.samples << " sample(s) to " << a.out << " (generate.json)\n";
   return 0;
 }
 

@@ -101,12 +101,90 @@ int64_t schedule_frames(const std::vector<PromptSegment>& schedule) {
   return n;
 }
 
+// Applies one stdin command line before the window starting at `start`; ConfigError for a bad one.
+void apply_stdin_command(const std::string& line, int64_t start, int64_t persons, std::vector<PromptSegment>& schedule,
+                         std::vector<DisturbanceEvent>& events, bool& stop) {
+  const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+  if (!j.is_object()) throw ConfigError("a command is a JSON object, got: " + line);
+  for (const auto& [key, value] : j.items()) {
+    if (key != "prompt" && key != "disturbance" && key != "frames" && key != "stop") {
+      throw ConfigError("unknown command key '" + key + "' (prompt, disturbance, frames, stop)");
+    }
+  }
+  if (j.contains("frames")) {
+    if (!j["frames"].is_number_integer() || j["frames"].get<int64_t>() < start) {
+      throw ConfigError("frames must be an integer >= the frames already generated (" + std::to_string(start) + ")");
+    }
+    const int64_t wanted = j["frames"].get<int64_t>();
+    if (wanted < schedule_frames(schedule)) truncate_schedule(schedule, wanted);
+    else if (!schedule.empty()) schedule.back().frames += wanted - schedule_frames(schedule);
+  }
+  if (j.contains("prompt")) {
+    if (!j["prompt"].is_string() || j["prompt"].get<std::string>().empty()) throw ConfigError("prompt must be a non-empty string");
+    const int64_t total = schedule_frames(schedule);
+    truncate_schedule(schedule, start);
+    if (total > start) schedule.push_back({j["prompt"].get<std::string>(), total - start});
+  }
+  if (j.contains("disturbance")) {
+    nlohmann::json d = j["disturbance"];
+    if (d.is_object()) d["frame"] = start;
+    std::vector<DisturbanceEvent> parsed = read_disturbances(nlohmann::json::array({d}), "stdin/disturbance");
+    if (parsed[0].person >= persons) {
+      throw ConfigError("disturbance person " + std::to_string(parsed[0].person) + " is not one of the " + std::to_string(persons) + " people");
+    }
+    events.push_back(parsed[0]);
+  }
+  if (j.contains("stop") && j["stop"] == true) stop = true;
+}
+
+// The stdout line of one window (and its window-<k>.npz under `out_dir` when given).
+nlohmann::json window_line(const WindowRecord& r, double fps, const std::string& emit_kind, const std::string& out_dir) {
+  const at::Tensor window_motion = r.window[0].to(at::kFloat).contiguous();  // [n, P, D]
+  nlohmann::json line = {{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}, {"fps", fps}};
+  if (emit_kind != "none") {
+    const at::Tensor data = emit_kind == "joints" ? motion::forward_kinematics(window_motion.to(at::kDouble)).positions.to(at::kFloat).contiguous()
+                                                  : window_motion;
+    const std::vector<float> flat(data.data_ptr<float>(), data.data_ptr<float>() + data.numel());
+    line[emit_kind] = nlohmann::json(flat);
+    line["shape"] = data.sizes().vec();
+  }
+  if (!out_dir.empty()) {
+    motion::MotionClip clip;
+    clip.motion = window_motion;
+    clip.fps = fps;
+    clip.texts = {r.text};
+    clip.world_offset = at::zeros({3});
+    const fs::path file = fs::path(out_dir) / ("window-" + std::to_string(r.index) + ".npz");
+    motion::write_motion(file, clip);
+    line["file"] = file.string();
+  }
+  return line;
+}
+
 void emit(const nlohmann::json& line) {
   std::cout << line.dump() << '\n';
   std::cout.flush();
 }
 
 }  // namespace
+
+// motion.npz of the whole stream (refined by `chain` when it has steps); returns the chain's report.
+nlohmann::json write_final_motion(const at::Tensor& motion, double fps, const std::string& prompt, const std::string& out_dir,
+                                  const PostprocessChain& chain) {
+  motion::MotionClip clip;
+  clip.motion = motion.to(at::kFloat).contiguous();
+  clip.fps = fps;
+  clip.texts = {prompt};
+  clip.world_offset = at::zeros({3});
+  nlohmann::json report;
+  if (!chain.empty()) {
+    PostprocessResult refined = chain.apply(clip.motion, clip.fps);
+    clip.motion = refined.motion;
+    report = refined.report;
+  }
+  motion::write_motion(fs::path(out_dir) / "motion.npz", clip);
+  return report;
+}
 
 int stream_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
@@ -143,19 +221,8 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const TrainedWindows trained = trained_windows(model);
   if (!memory_arg.empty()) sampling.memory = memory_argument(memory_arg);
   const auto memory = registry.create_as<MemoryStrategy>(sampling.resolved_memory(trained), "--memory");
-  const int64_t window = sampling.resolved_window(trained), steps = sampling.resolved_steps(true);
-  const int64_t seam_blend = sampling.seam_blend_frames;
-  const double guidance = sampling.guidance, eta = sampling.eta;
   if (!out_dir.empty()) fs::create_directories(out_dir);
-
-  AutoregressiveOptions o;
-  o.window_frames = window;
-  o.steps = steps;
-  o.seam_blend_frames = seam_blend;
-  o.guidance = guidance;
-  o.eta = eta;
-  o.samples = 1;
-  o.seed = static_cast<uint64_t>(seed);
+  const AutoregressiveOptions o = sampling.window_options(trained, 1, static_cast<uint64_t>(seed));
   StdinLines input;
   bool stop = false;
   std::vector<double> latencies;
@@ -164,35 +231,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
     for (const std::string& line : input.poll_lines()) {
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       try {
-        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-        if (!j.is_object()) throw ConfigError("a command is a JSON object, got: " + line);
-        for (const auto& [key, value] : j.items()) {
-          if (key != "prompt" && key != "disturbance" && key != "frames" && key != "stop") {
-            throw ConfigError("unknown command key '" + key + "' (prompt, disturbance, frames, stop)");
-          }
-        }
-        if (j.contains("frames")) {
-          if (!j["frames"].is_number_integer() || j["frames"].get<int64_t>() < start) {
-            throw ConfigError("frames must be an integer >= the frames already generated (" + std::to_string(start) + ")");
-          }
-          const int64_t wanted = j["frames"].get<int64_t>();
-          if (wanted < schedule_frames(schedule)) truncate_schedule(schedule, wanted);
-          else if (!schedule.empty()) schedule.back().frames += wanted - schedule_frames(schedule);
-        }
-        if (j.contains("prompt")) {
-          if (!j["prompt"].is_string() || j["prompt"].get<std::string>().empty()) throw ConfigError("prompt must be a non-empty string");
-          const int64_t total = schedule_frames(schedule);
-          truncate_schedule(schedule, start);
-          if (total > start) schedule.push_back({j["prompt"].get<std::string>(), total - start});
-        }
-        if (j.contains("disturbance")) {
-          nlohmann::json d = j["disturbance"];
-          if (d.is_object()) d["frame"] = start;
-          std::vector<DisturbanceEvent> parsed = read_disturbances(nlohmann::json::array({d}), "stdin/disturbance");
-          if (parsed[0].person >= 2) throw ConfigError("disturbance person " + std::to_string(parsed[0].person) + " is not one of the 2 people");
-          events.push_back(parsed[0]);
-        }
-        if (j.contains("stop") && j["stop"] == true) stop = true;
+        apply_stdin_command(line, start, model.persons, schedule, events, stop);
       } catch (const Error& e) {
         log_warn("stream: ignored stdin line: ", e.what());
         emit({{"error", e.what()}, {"line", line}});
@@ -202,27 +241,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   };
   hooks.on_window = [&](const WindowRecord& r) {
     latencies.push_back(r.seconds);
-    const at::Tensor window_motion = r.window[0].to(at::kFloat).contiguous();  // [n, P, 315]
-    nlohmann::json line = {{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds},
-                           {"fps", model.fps}};
-    if (emit_kind != "none") {
-      const at::Tensor data = emit_kind == "joints" ? motion::forward_kinematics(window_motion.to(at::kDouble)).positions.to(at::kFloat).contiguous()
-                                                    : window_motion;
-      const std::vector<float> flat(data.data_ptr<float>(), data.data_ptr<float>() + data.numel());
-      line[emit_kind] = nlohmann::json(flat);
-      line["shape"] = data.sizes().vec();
-    }
-    if (!out_dir.empty()) {
-      motion::MotionClip clip;
-      clip.motion = window_motion;
-      clip.fps = model.fps;
-      clip.texts = {r.text};
-      clip.world_offset = at::zeros({3});
-      const fs::path file = fs::path(out_dir) / ("window-" + std::to_string(r.index) + ".npz");
-      motion::write_motion(file, clip);
-      line["file"] = file.string();
-    }
-    emit(line);
+    emit(window_line(r, model.fps, emit_kind, out_dir));
   };
   const auto start = std::chrono::steady_clock::now();
   const at::Tensor x = sample_autoregressive(autoregressive_model(model), *memory, {{prompt, frames}}, {}, o, hooks);
@@ -232,25 +251,12 @@ int stream_command(const GlobalOptions& global, const Args& args) {
     mean += l / static_cast<double>(latencies.size());
     worst = std::max(worst, l);
   }
-  nlohmann::json postprocess_report;
-  if (!out_dir.empty() && x.size(1) > 0) {
-    motion::MotionClip clip;
-    clip.motion = x[0].to(at::kFloat).contiguous();
-    clip.fps = model.fps;
-    clip.texts = {prompt};
-    clip.world_offset = at::zeros({3});
-    if (!chain.empty()) {
-      PostprocessResult refined = chain.apply(clip.motion, clip.fps);
-      clip.motion = refined.motion;
-      postprocess_report = refined.report;
-    }
-    motion::write_motion(fs::path(out_dir) / "motion.npz", clip);
-  }
+  const nlohmann::json postprocess_report = out_dir.empty() || x.size(1) == 0 ? nlohmann::json() : write_final_motion(x[0], model.fps, prompt, out_dir, chain);
   const double frames_per_second = seconds > 0 ? static_cast<double>(x.size(1)) / seconds : 0.0;
   log_info("stream: ", latencies.size(), " windows, ", x.size(1), " frames in ", seconds, " s; latency per window mean ", mean, " s, max ",
            worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, ")");
   emit({{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
-        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", window}, {"seam_blend_frames", seam_blend},
+        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
         {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}});
   return 0;
 }

@@ -13,6 +13,8 @@
 namespace interact2ar {
 
 struct TrainedModel;
+struct AutoregressiveOptions;  // autoregressive.h
+struct SamplingOptions;        // generation.h
 
 // What a checkpoint was trained with: window_frames (0: whole crops, no memory) and its memory
 // plugin (memory.none for whole crops): the defaults of autoregressive sampling from it.
@@ -49,6 +51,11 @@ struct INTERACT2AR_API SamplerSettings {
   int64_t resolved_steps(bool autoregressive) const;
   int64_t resolved_window(const TrainedWindows& trained) const;
   nlohmann::json resolved_memory(const TrainedWindows& trained) const;
+
+  // The samplers' options from these settings: window by window for a model trained with
+  // `trained` (autoregressive.h), or whole sequences of `frames` frames (generation.h).
+  AutoregressiveOptions window_options(const TrainedWindows& trained, int64_t samples, uint64_t seed) const;
+  SamplingOptions whole_options(int64_t frames, int64_t samples, uint64_t seed) const;
 };
 
 }  // namespace interact2ar

@@ -18,6 +18,8 @@
 #include <fstream>
 #include <mutex>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
@@ -413,11 +415,9 @@ MotionSequence load_interx_sequence(const fs::path& root, const std::string& id,
   return seq;
 }
 
-InterXDataset load_interx(const InterXOptions& options) {
-  InterXDataset ds;
-  ds.options = options;
-  ds.actions = interx_actions();
-  const fs::path root = options.root;
+namespace {
+
+void check_interx_layout(const fs::path& root) {
   std::error_code ec;
   if (!fs::is_directory(root, ec)) throw IoError("dataset folder not found", root.string());
   for (const char* sub : {"motions", "texts", "splits"}) {
@@ -427,83 +427,156 @@ InterXDataset load_interx(const InterXOptions& options) {
       throw e;
     }
   }
+}
+
+// The ids of a split's list, kept to `options.actions` when given, and the name of its cache file
+// (a subset has its own, so it does not evict the whole split's).
+std::pair<std::vector<std::string>, std::string> split_ids(const InterXOptions& options, const std::vector<std::string>& actions,
+                                                           const std::string& name) {
+  const fs::path split_file = fs::path(options.root) / "splits" / (name + ".txt");
+  std::error_code ec;
+  if (!fs::exists(split_file, ec)) {
+    DataError e("split '" + name + "' has no list");
+    e.set_file(split_file.string());
+    throw e;
+  }
+  std::vector<std::string> ids = read_lines(split_file);
+  std::string cache_name = name;
+  if (!options.actions.empty()) {
+    // Keep the ids of the chosen classes (ids that do not parse stay: the load reports them).
+    std::set<int64_t> keep;
+    for (const std::string& a : options.actions) keep.insert(std::find(actions.begin(), actions.end(), a) - actions.begin());
+    ids.erase(std::remove_if(ids.begin(), ids.end(), [&](const std::string& id) {
+                const int64_t a = parse_action(id);
+                return a >= 0 && keep.count(a) == 0;
+              }), ids.end());
+    cache_name += "-" + std::to_string(fnv1a(nlohmann::json(options.actions).dump()) % 1000000007ULL);
+  }
+  return {ids, cache_name};
+}
+
+// Reads and preprocesses the sequences of `ids` in parallel (TBB, progress bar); problems stop
+// the load or are counted, as options.on_problem says.
+DatasetSplit load_split_files(const InterXOptions& options, const std::string& name, const std::vector<std::string>& ids, size_t actions) {
+  DatasetSplit split;
+  split.name = name;
+  std::vector<MotionSequence> loaded(ids.size());
+  std::vector<std::unique_ptr<SequenceProblem>> problems(ids.size());
+  ProgressBar bar("load " + name, static_cast<int64_t>(ids.size()), {30.0, "seq"});
+  std::mutex bar_mutex;
+  std::atomic<bool> failed{false};
+  const fs::path root = options.root;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, ids.size(), 8), [&](const tbb::blocked_range<size_t>& range) {
+    ScopedTorchThreads one(1);  // TBB supplies the parallelism; torch ops stay on this thread
+    for (size_t i = range.begin(); i != range.end(); ++i) {
+      if (failed && options.on_problem == "error") return;
+      try {
+        loaded[i] = load_interx_sequence(root, ids[i], options, actions);
+      } catch (const SequenceProblem& p) {
+        problems[i] = std::make_unique<SequenceProblem>(p);
+        failed = true;
+      }
+      std::lock_guard<std::mutex> lock(bar_mutex);
+      bar.advance();
+    }
+  });
+  bar.finish();
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (problems[i]) {
+      if (options.on_problem == "error") throw *problems[i];
+      split.problems.add(problems[i]->kind(), ids[i] + ": " + problems[i]->what());
+      continue;
+    }
+    if (!loaded[i].motion.defined()) {
+      if (!loaded[i].id.empty()) ++split.excluded_short;
+      continue;
+    }
+    if (loaded[i].source_frames / (options.source_fps / options.target_fps) > options.max_frames) ++split.cropped;
+    split.sequences.push_back(std::move(loaded[i]));
+  }
+  if (split.problems.total() > 0) {
+    log_warn("data: ", name, ": skipped ", split.problems.total(), " broken sequence(s); first: ", split.problems.examples.front());
+  }
+  return split;
+}
+
+// Per-feature mean and std over every frame and person of `sequences` (sums in double, sequence
+// by sequence: no copy of the whole split).
+std::pair<at::Tensor, at::Tensor> feature_statistics(const std::vector<MotionSequence>& sequences) {
+  at::Tensor sum = at::zeros({motion::kFeatures}, at::kDouble), sum_sq = at::zeros({motion::kFeatures}, at::kDouble);
+  int64_t count = 0;
+  for (const MotionSequence& s : sequences) {
+    const at::Tensor f = s.motion.reshape({-1, motion::kFeatures}).to(at::kDouble);
+    sum += f.sum(0);
+    sum_sq += f.square().sum(0);
+    count += f.size(0);
+  }
+  const at::Tensor mean = sum / static_cast<double>(count);
+  const at::Tensor var = (sum_sq / static_cast<double>(count) - mean.square()).clamp_min(0) *
+                         (static_cast<double>(count) / static_cast<double>(std::max<int64_t>(count - 1, 1)));
+  // Constant features (jaw-free rest parts) stay finite.
+  return {mean.to(at::kFloat), var.sqrt().clamp_min(1e-4).to(at::kFloat)};
+}
+
+// The statistics of the train split (or the first split loaded): from stats.npz when every split
+// came from the cache, else computed and written there.
+void attach_statistics(InterXDataset& ds, const fs::path& cache_dir, bool all_cached) {
+  const std::string stats_split = ds.splits.count("train") ? "train" : ds.splits.begin()->first;
+  const std::vector<MotionSequence>& train = ds.splits[stats_split].sequences;
+  if (train.empty()) {
+    DataError e("split '" + stats_split + "' has no usable sequences");
+    e.set_file(ds.options.root);
+    throw e;
+  }
+  const fs::path stats_file = cache_dir / "stats.npz";
+  std::error_code ec;
+  if (all_cached && fs::exists(stats_file, ec)) {
+    try {
+      const io::NpzArchive stats = io::read_npz(stats_file);
+      ds.mean = io::npz_tensor(stats, "mean", stats_file, {motion::kFeatures});
+      ds.std = io::npz_tensor(stats, "std", stats_file, {motion::kFeatures});
+      return;
+    } catch (const Error& e) {
+      log_warn("data: unreadable statistics (", e.what(), "); recomputing");
+    }
+  }
+  std::tie(ds.mean, ds.std) = feature_statistics(train);
+  if (!ds.options.use_cache) return;
+  try {
+    io::write_npz(stats_file, {{"mean", io::NpyArray::from_tensor(ds.mean)}, {"std", io::NpyArray::from_tensor(ds.std)},
+                               {"split", io::NpyArray::from_strings({stats_split}, {})}});
+  } catch (const Error& e) {
+    log_warn("data: cannot write statistics (", e.what(), ")");
+  }
+}
+
+}  // namespace
+
+InterXDataset load_interx(const InterXOptions& options) {
+  InterXDataset ds;
+  ds.options = options;
+  ds.actions = interx_actions();
+  check_interx_layout(options.root);
   const fs::path cache_dir = options.cache_dir.empty() ? fs::path(default_cache_dir(options.root)) : fs::path(options.cache_dir);
   bool all_cached = options.use_cache;
+  std::error_code ec;
   for (const std::string& name : options.splits) {
-    const fs::path split_file = root / "splits" / (name + ".txt");
-    if (!fs::exists(split_file, ec)) {
-      DataError e("split '" + name + "' has no list");
-      e.set_file(split_file.string());
-      throw e;
-    }
-    std::vector<std::string> ids = read_lines(split_file);
-    std::string cache_name = name;
-    if (!options.actions.empty()) {
-      // Keep the ids of the chosen classes (ids that do not parse stay: the load reports them).
-      std::set<int64_t> keep;
-      for (const std::string& a : options.actions) {
-        keep.insert(std::find(ds.actions.begin(), ds.actions.end(), a) - ds.actions.begin());
-      }
-      ids.erase(std::remove_if(ids.begin(), ids.end(), [&](const std::string& id) {
-                  const int64_t a = parse_action(id);
-                  return a >= 0 && keep.count(a) == 0;
-                }), ids.end());
-      // A subset has its own cache file, so it does not evict the whole split's.
-      cache_name += "-" + std::to_string(fnv1a(nlohmann::json(options.actions).dump()) % 1000000007ULL);
-    }
-    DatasetSplit split;
-    split.name = name;
+    const auto [ids, cache_name] = split_ids(options, ds.actions, name);
     const uint64_t key = cache_key(options, name, ids);
     const fs::path cache_file = cache_dir / (cache_name + ".cache");
     if (options.use_cache && fs::exists(cache_file, ec)) {
+      DatasetSplit cached;
+      cached.name = name;
       const std::shared_ptr<MappedFile> mapped = map_file(cache_file);
-      if (mapped && deserialize_split(mapped, key, &split)) {
+      if (mapped && deserialize_split(mapped, key, &cached)) {
         log_debug("data: ", name, " from cache ", cache_file.string());
-        ds.splits[name] = std::move(split);
+        ds.splits[name] = std::move(cached);
         continue;
       }
       log_info("data: cache for ", name, " is stale, rebuilding");
     }
     all_cached = false;
-
-    std::vector<MotionSequence> loaded(ids.size());
-    std::vector<std::unique_ptr<SequenceProblem>> problems(ids.size());
-    ProgressBar bar("load " + name, static_cast<int64_t>(ids.size()), {30.0, "seq"});
-    std::mutex bar_mutex;
-    std::atomic<bool> failed{false};
-    const size_t actions = ds.actions.size();
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, ids.size(), 8), [&](const tbb::blocked_range<size_t>& range) {
-      ScopedTorchThreads one(1);  // TBB supplies the parallelism; torch ops stay on this thread
-      for (size_t i = range.begin(); i != range.end(); ++i) {
-        if (failed && options.on_problem == "error") return;
-        try {
-          loaded[i] = load_interx_sequence(root, ids[i], options, actions);
-        } catch (const SequenceProblem& p) {
-          problems[i] = std::make_unique<SequenceProblem>(p);
-          failed = true;
-        }
-        std::lock_guard<std::mutex> lock(bar_mutex);
-        bar.advance();
-      }
-    });
-    bar.finish();
-    for (size_t i = 0; i < ids.size(); ++i) {
-      if (problems[i]) {
-        if (options.on_problem == "error") throw *problems[i];
-        split.problems.add(problems[i]->kind(), ids[i] + ": " + problems[i]->what());
-        continue;
-      }
-      if (!loaded[i].motion.defined()) {
-        if (!loaded[i].id.empty()) ++split.excluded_short;
-        continue;
-      }
-      if (loaded[i].source_frames / (options.source_fps / options.target_fps) > options.max_frames) ++split.cropped;
-      split.sequences.push_back(std::move(loaded[i]));
-    }
-    if (split.problems.total() > 0) {
-      log_warn("data: ", name, ": skipped ", split.problems.total(), " broken sequence(s); first: ",
-               split.problems.examples.front());
-    }
+    DatasetSplit split = load_split_files(options, name, ids, ds.actions.size());
     if (options.use_cache) {
       try {
         write_split_cache(cache_file, split, key);
@@ -514,48 +587,7 @@ InterXDataset load_interx(const InterXOptions& options) {
     ds.splits[name] = std::move(split);
   }
   ds.from_cache = all_cached;
-
-  // Statistics over every frame and person of the train split (or the first split loaded).
-  const std::string stats_split = ds.splits.count("train") ? "train" : ds.splits.begin()->first;
-  const std::vector<MotionSequence>& train = ds.splits[stats_split].sequences;
-  if (train.empty()) {
-    DataError e("split '" + stats_split + "' has no usable sequences");
-    e.set_file(root.string());
-    throw e;
-  }
-  const fs::path stats_file = cache_dir / "stats.npz";
-  if (all_cached && fs::exists(stats_file, ec)) {
-    try {
-      const io::NpzArchive stats = io::read_npz(stats_file);
-      ds.mean = io::npz_tensor(stats, "mean", stats_file, {motion::kFeatures});
-      ds.std = io::npz_tensor(stats, "std", stats_file, {motion::kFeatures});
-      return ds;
-    } catch (const Error& e) {
-      log_warn("data: unreadable statistics (", e.what(), "); recomputing");
-    }
-  }
-  // Sums in double, sequence by sequence: no copy of the whole split.
-  at::Tensor sum = at::zeros({motion::kFeatures}, at::kDouble), sum_sq = at::zeros({motion::kFeatures}, at::kDouble);
-  int64_t count = 0;
-  for (const MotionSequence& s : train) {
-    const at::Tensor f = s.motion.reshape({-1, motion::kFeatures}).to(at::kDouble);
-    sum += f.sum(0);
-    sum_sq += f.square().sum(0);
-    count += f.size(0);
-  }
-  const at::Tensor mean = sum / static_cast<double>(count);
-  const at::Tensor var = (sum_sq / static_cast<double>(count) - mean.square()).clamp_min(0) *
-                         (static_cast<double>(count) / static_cast<double>(std::max<int64_t>(count - 1, 1)));
-  ds.mean = mean.to(at::kFloat);
-  ds.std = var.sqrt().clamp_min(1e-4).to(at::kFloat);  // constant features (jaw-free rest parts) stay finite
-  if (options.use_cache) {
-    try {
-      io::write_npz(stats_file, {{"mean", io::NpyArray::from_tensor(ds.mean)}, {"std", io::NpyArray::from_tensor(ds.std)},
-                                 {"split", io::NpyArray::from_strings({stats_split}, {})}});
-    } catch (const Error& e) {
-      log_warn("data: cannot write statistics (", e.what(), ")");
-    }
-  }
+  attach_statistics(ds, cache_dir, all_cached);
   return ds;
 }
 

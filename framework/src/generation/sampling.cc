@@ -1,6 +1,8 @@
 #include "interact2ar/sampling.h"
 
+#include "interact2ar/autoregressive.h"
 #include "interact2ar/checkpoint.h"
+#include "interact2ar/generation.h"
 
 namespace interact2ar {
 
@@ -43,5 +45,28 @@ int64_t SamplerSettings::resolved_window(const TrainedWindows& trained) const {
 }
 
 nlohmann::json SamplerSettings::resolved_memory(const TrainedWindows& trained) const { return memory.is_null() ? trained.memory : memory; }
+
+AutoregressiveOptions SamplerSettings::window_options(const TrainedWindows& trained, int64_t samples, uint64_t seed) const {
+  AutoregressiveOptions o;
+  o.window_frames = resolved_window(trained);
+  o.steps = resolved_steps(true);
+  o.guidance = guidance;
+  o.eta = eta;
+  o.seam_blend_frames = seam_blend_frames;
+  o.samples = samples;
+  o.seed = seed;
+  return o;
+}
+
+SamplingOptions SamplerSettings::whole_options(int64_t frames, int64_t samples, uint64_t seed) const {
+  SamplingOptions o;
+  o.frames = frames;
+  o.samples = samples;
+  o.seed = seed;
+  o.guidance = guidance;
+  o.steps = resolved_steps(false);
+  o.eta = eta;
+  return o;
+}
 
 }  // namespace interact2ar

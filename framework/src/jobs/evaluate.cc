@@ -138,27 +138,11 @@ struct CheckpointSource : MotionSource {
   TrainedModel model;
   bool autoregressive = false;
   std::unique_ptr<MemoryStrategy> memory;
-  SamplerSettings sampling;  // steps and window resolved for the model
+  SamplerSettings sampling;
+  TrainedWindows trained;
 
-  AutoregressiveOptions window_options(uint64_t seed) const {
-    AutoregressiveOptions o;
-    o.window_frames = sampling.window;
-    o.steps = sampling.steps;
-    o.guidance = sampling.guidance;
-    o.eta = sampling.eta;
-    o.seam_blend_frames = sampling.seam_blend_frames;
-    o.seed = seed;
-    return o;
-  }
-  SamplingOptions whole_options(int64_t frames, uint64_t seed) const {
-    SamplingOptions o;
-    o.frames = frames;
-    o.steps = sampling.steps;
-    o.guidance = sampling.guidance;
-    o.eta = sampling.eta;
-    o.seed = seed;
-    return o;
-  }
+  AutoregressiveOptions window_options(uint64_t seed) const { return sampling.window_options(trained, 1, seed); }
+  SamplingOptions whole_options(int64_t frames, uint64_t seed) const { return sampling.whole_options(frames, 1, seed); }
 
   // One motion per prompt (autoregressive: one schedule per prompt; whole: batched).
   at::Tensor sample(const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, int64_t batch, ProgressBar* bar) override {
@@ -267,15 +251,14 @@ std::unique_ptr<MotionSource> make_baseline(const MethodSpec& m, const PluginReg
 std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer) {
   auto s = std::make_unique<CheckpointSource>();
   s->model = load_trained_model(m.checkpoint, registry);
-  const TrainedWindows trained = trained_windows(s->model);
-  s->autoregressive = m.sampler == "autoregressive" || (m.sampler == "auto" && trained.window_frames > 0);
+  s->trained = trained_windows(s->model);
+  s->autoregressive = m.sampler == "autoregressive" || (m.sampler == "auto" && s->trained.window_frames > 0);
   s->sampling = m.sampling;
-  s->sampling.window = m.sampling.resolved_window(trained);
-  s->sampling.steps = m.sampling.resolved_steps(s->autoregressive);
   if (s->autoregressive) {
-    s->memory = registry.create_as<MemoryStrategy>(m.sampling.resolved_memory(trained), pointer + "/memory");
+    s->memory = registry.create_as<MemoryStrategy>(m.sampling.resolved_memory(s->trained), pointer + "/memory");
   }
-  s->resolved = {{"sampler", s->autoregressive ? "autoregressive" : "whole"}, {"window", s->sampling.window}, {"steps", s->sampling.steps},
+  s->resolved = {{"sampler", s->autoregressive ? "autoregressive" : "whole"}, {"window", s->sampling.resolved_window(s->trained)},
+                 {"steps", s->sampling.resolved_steps(s->autoregressive)},
                  {"guidance", s->sampling.guidance}, {"eta", s->sampling.eta},
                  {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
                  {"seam_blend_frames", s->autoregressive ? s->sampling.seam_blend_frames : 0},
@@ -747,6 +730,89 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
 
 }  // namespace
 
+namespace {
+
+std::vector<EvaluatorRef> read_evaluators(OptionReader& experiment) {
+  const nlohmann::json ev = experiment.raw("evaluators", nlohmann::json::array(), "[{\"name\", \"checkpoint\"}]: trained evaluators (interact2ar train-evaluator)");
+  if (!ev.is_array() || ev.empty()) experiment.fail("evaluators", "evaluators must be a non-empty array of {\"name\", \"checkpoint\"}");
+  std::vector<EvaluatorRef> evaluators;
+  nlohmann::json resolved = nlohmann::json::array();
+  std::set<std::string> names;
+  for (size_t i = 0; i < ev.size(); ++i) {
+    OptionReader r(ev[i], "/evaluators/" + std::to_string(i), "evaluator");
+    EvaluatorRef ref{r.require<std::string>("name", "the evaluator's name in the tables"),
+                     r.require<std::string>("checkpoint", "evaluator.pt of interact2ar train-evaluator")};
+    r.finish();
+    std::error_code ec;
+    if (!fs::exists(ref.checkpoint, ec)) r.fail("checkpoint", "no evaluator checkpoint at " + ref.checkpoint + " (train it first with interact2ar train-evaluator)");
+    if (!names.insert(ref.name).second || ref.name == "jerk") r.fail("name", "evaluator name \"" + ref.name + "\" is used twice (or is the reserved \"jerk\")");
+    evaluators.push_back(ref);
+    resolved.push_back(r.resolved());
+  }
+  experiment.set_resolved("evaluators", resolved);
+  return evaluators;
+}
+
+std::vector<MethodSpec> read_methods(OptionReader& experiment, const PluginRegistry& registry) {
+  const nlohmann::json ms = experiment.raw("methods", nlohmann::json::array(), "the rows: [{\"name\", \"type\": \"ground_truth\" | \"checkpoint\", ...}]");
+  if (!ms.is_array() || ms.empty()) experiment.fail("methods", "methods must be a non-empty array");
+  std::vector<MethodSpec> methods;
+  nlohmann::json resolved_methods = nlohmann::json::array();
+  std::set<std::string> names;
+  for (size_t i = 0; i < ms.size(); ++i) {
+    nlohmann::json resolved;
+    methods.push_back(read_method(ms[i], "/methods/" + std::to_string(i), registry, resolved));
+    if (!names.insert(methods.back().name).second) {
+      ConfigError e("method name \"" + methods.back().name + "\" is used twice");
+      e.set_pointer("/methods/" + std::to_string(i) + "/name");
+      throw e;
+    }
+    resolved_methods.push_back(resolved);
+  }
+  experiment.set_resolved("methods", resolved_methods);
+  return methods;
+}
+
+Protocol read_protocol(OptionReader& experiment) {
+  OptionReader p(experiment.raw("protocol", nlohmann::json::object(), "sizes of the protocol"), "/protocol", "protocol");
+  Protocol pr;
+  pr.frames = p.get<int64_t>("frames", pr.frames, "frames per motion (0: the first evaluator's training crop)", Bounds::at_least(0));
+  pr.sequences = p.get<int64_t>("sequences", pr.sequences, "test sequences used (0: all)", Bounds::at_least(0));
+  pr.repeats = p.get<int64_t>("repeats", pr.repeats, "repeats of every metric (R)", Bounds::at_least(1));
+  pr.generated_sets = p.get<int64_t>("generated_sets", pr.generated_sets, "sets of motions made per method (repeat r uses set r mod sets)", Bounds::at_least(1));
+  pr.batch_size = p.get<int64_t>("batch_size", pr.batch_size, "R-Precision batch (each motion against its text and batch_size - 1 others)", Bounds::at_least(2));
+  pr.top_k = p.get<int64_t>("top_k", pr.top_k, "R-Precision top-1 .. top-k", Bounds::at_least(1));
+  pr.diversity_pairs = p.get<int64_t>("diversity_pairs", pr.diversity_pairs, "random pairs for Diversity", Bounds::at_least(1));
+  pr.multimodality_texts = p.get<int64_t>("multimodality_texts", pr.multimodality_texts, "texts sampled several times for MultiModality", Bounds::at_least(0));
+  pr.multimodality_samples = p.get<int64_t>("multimodality_samples", pr.multimodality_samples, "samples per text for MultiModality (< 2: none)", Bounds::at_least(0));
+  pr.multimodality_pairs = p.get<int64_t>("multimodality_pairs", pr.multimodality_pairs, "random sample pairs per text for MultiModality", Bounds::at_least(1));
+  pr.sampling_batch = p.get<int64_t>("sampling_batch", pr.sampling_batch, "prompts sampled in one batched DDIM run (whole-sequence sampling)", Bounds::at_least(1));
+  if (pr.top_k > pr.batch_size) p.fail("top_k", "top_k must not exceed batch_size");
+  p.finish();
+  experiment.set_resolved("protocol", p.resolved());
+  return pr;
+}
+
+Transitions read_transitions(OptionReader& experiment) {
+  Transitions tr;
+  const nlohmann::json tj = experiment.raw("transitions", nullptr, "Peak Jerk / Area Under Jerk on multi-action sequences (null: not measured)");
+  if (tj.is_null()) return tr;
+  OptionReader t(tj, "/transitions", "transitions");
+  tr.enabled = true;
+  tr.sequences = t.get<int64_t>("sequences", tr.sequences, "multi-action sequences per method", Bounds::at_least(1));
+  tr.segments = t.get<int64_t>("segments", tr.segments, "actions per sequence", Bounds::at_least(2));
+  tr.segment_frames = t.get<int64_t>("segment_frames", tr.segment_frames, "frames per action", Bounds::at_least(8));
+  tr.window = t.get<int64_t>("window", tr.window, "frames of the jerk window centred on each action change", Bounds::at_least(1));
+  tr.inpaint_frames = t.get<int64_t>("inpaint_frames", tr.inpaint_frames, "frames fixed to the previous segment's end (methods without memory)", Bounds::at_least(1));
+  if (tr.inpaint_frames >= tr.segment_frames) t.fail("inpaint_frames", "inpaint_frames must be smaller than segment_frames");
+  if (tr.window > tr.segment_frames) t.fail("window", "window must not exceed segment_frames");
+  t.finish();
+  experiment.set_resolved("transitions", t.resolved());
+  return tr;
+}
+
+}  // namespace
+
 JobSpec evaluate_job_spec() {
   JobSpec spec;
   spec.name = "evaluate";
@@ -754,81 +820,15 @@ JobSpec evaluate_job_spec() {
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
     const std::string title = experiment.get<std::string>("title", "Evaluation", "heading of table.md");
     const data::InterXOptions data = read_data_section(experiment, "the dataset (data/interx.h options); its test split is evaluated");
-
-    const nlohmann::json ev = experiment.raw("evaluators", nlohmann::json::array(), "[{\"name\", \"checkpoint\"}]: trained evaluators (interact2ar train-evaluator)");
-    if (!ev.is_array() || ev.empty()) experiment.fail("evaluators", "evaluators must be a non-empty array of {\"name\", \"checkpoint\"}");
-    std::vector<EvaluatorRef> evaluators;
-    nlohmann::json ev_resolved = nlohmann::json::array();
-    std::set<std::string> names;
-    for (size_t i = 0; i < ev.size(); ++i) {
-      OptionReader r(ev[i], "/evaluators/" + std::to_string(i), "evaluator");
-      EvaluatorRef ref{r.require<std::string>("name", "the evaluator's name in the tables"),
-                       r.require<std::string>("checkpoint", "evaluator.pt of interact2ar train-evaluator")};
-      r.finish();
-      std::error_code ec;
-      if (!fs::exists(ref.checkpoint, ec)) r.fail("checkpoint", "no evaluator checkpoint at " + ref.checkpoint + " (train it first with interact2ar train-evaluator)");
-      if (!names.insert(ref.name).second || ref.name == "jerk") r.fail("name", "evaluator name \"" + ref.name + "\" is used twice (or is the reserved \"jerk\")");
-      evaluators.push_back(ref);
-      ev_resolved.push_back(r.resolved());
-    }
-    experiment.set_resolved("evaluators", ev_resolved);
-
-    const nlohmann::json ms = experiment.raw("methods", nlohmann::json::array(), "the rows: [{\"name\", \"type\": \"ground_truth\" | \"checkpoint\", ...}]");
-    if (!ms.is_array() || ms.empty()) experiment.fail("methods", "methods must be a non-empty array");
-    std::vector<MethodSpec> methods;
-    nlohmann::json ms_resolved = nlohmann::json::array();
-    std::set<std::string> method_names;
-    for (size_t i = 0; i < ms.size(); ++i) {
-      nlohmann::json resolved;
-      methods.push_back(read_method(ms[i], "/methods/" + std::to_string(i), registry, resolved));
-      if (!method_names.insert(methods.back().name).second) {
-        ConfigError e("method name \"" + methods.back().name + "\" is used twice");
-        e.set_pointer("/methods/" + std::to_string(i) + "/name");
-        throw e;
-      }
-      ms_resolved.push_back(resolved);
-    }
-    experiment.set_resolved("methods", ms_resolved);
-
-    OptionReader p(experiment.raw("protocol", nlohmann::json::object(), "sizes of the protocol"), "/protocol", "protocol");
-    Protocol pr;
-    pr.frames = p.get<int64_t>("frames", pr.frames, "frames per motion (0: the first evaluator's training crop)", Bounds::at_least(0));
-    pr.sequences = p.get<int64_t>("sequences", pr.sequences, "test sequences used (0: all)", Bounds::at_least(0));
-    pr.repeats = p.get<int64_t>("repeats", pr.repeats, "repeats of every metric (R)", Bounds::at_least(1));
-    pr.generated_sets = p.get<int64_t>("generated_sets", pr.generated_sets, "sets of motions made per method (repeat r uses set r mod sets)", Bounds::at_least(1));
-    pr.batch_size = p.get<int64_t>("batch_size", pr.batch_size, "R-Precision batch (each motion against its text and batch_size - 1 others)", Bounds::at_least(2));
-    pr.top_k = p.get<int64_t>("top_k", pr.top_k, "R-Precision top-1 .. top-k", Bounds::at_least(1));
-    pr.diversity_pairs = p.get<int64_t>("diversity_pairs", pr.diversity_pairs, "random pairs for Diversity", Bounds::at_least(1));
-    pr.multimodality_texts = p.get<int64_t>("multimodality_texts", pr.multimodality_texts, "texts sampled several times for MultiModality", Bounds::at_least(0));
-    pr.multimodality_samples = p.get<int64_t>("multimodality_samples", pr.multimodality_samples, "samples per text for MultiModality (< 2: none)", Bounds::at_least(0));
-    pr.multimodality_pairs = p.get<int64_t>("multimodality_pairs", pr.multimodality_pairs, "random sample pairs per text for MultiModality", Bounds::at_least(1));
-    pr.sampling_batch = p.get<int64_t>("sampling_batch", pr.sampling_batch, "prompts sampled in one batched DDIM run (whole-sequence sampling)", Bounds::at_least(1));
-    if (pr.top_k > pr.batch_size) p.fail("top_k", "top_k must not exceed batch_size");
-    p.finish();
-    experiment.set_resolved("protocol", p.resolved());
-
-    Transitions tr;
-    const nlohmann::json tj = experiment.raw("transitions", nullptr, "Peak Jerk / Area Under Jerk on multi-action sequences (null: not measured)");
-    if (!tj.is_null()) {
-      OptionReader t(tj, "/transitions", "transitions");
-      tr.enabled = true;
-      tr.sequences = t.get<int64_t>("sequences", tr.sequences, "multi-action sequences per method", Bounds::at_least(1));
-      tr.segments = t.get<int64_t>("segments", tr.segments, "actions per sequence", Bounds::at_least(2));
-      tr.segment_frames = t.get<int64_t>("segment_frames", tr.segment_frames, "frames per action", Bounds::at_least(8));
-      tr.window = t.get<int64_t>("window", tr.window, "frames of the jerk window centred on each action change", Bounds::at_least(1));
-      tr.inpaint_frames = t.get<int64_t>("inpaint_frames", tr.inpaint_frames, "frames fixed to the previous segment's end (methods without memory)", Bounds::at_least(1));
-      if (tr.inpaint_frames >= tr.segment_frames) t.fail("inpaint_frames", "inpaint_frames must be smaller than segment_frames");
-      if (tr.window > tr.segment_frames) t.fail("window", "window must not exceed segment_frames");
-      t.finish();
-      experiment.set_resolved("transitions", t.resolved());
-    }
+    const std::vector<EvaluatorRef> evaluators = read_evaluators(experiment);
+    const std::vector<MethodSpec> methods = read_methods(experiment, registry);
+    const Protocol protocol = read_protocol(experiment);
+    const Transitions transitions = read_transitions(experiment);
     nlohmann::json postprocess = experiment.raw("postprocess", nlohmann::json::array(), "postprocess steps applied to every generated method's samples (postprocess.h)");
-    {
-      const PostprocessChain check = PostprocessChain::build(registry, postprocess, "/postprocess");  // validated before anything runs
-      experiment.set_resolved("postprocess", check.config());
-      postprocess = check.config();
-    }
-    return std::make_unique<EvaluateJob>(data, evaluators, methods, pr, tr, postprocess, title);
+    const PostprocessChain check = PostprocessChain::build(registry, postprocess, "/postprocess");  // validated before anything runs
+    experiment.set_resolved("postprocess", check.config());
+    postprocess = check.config();
+    return std::make_unique<EvaluateJob>(data, evaluators, methods, protocol, transitions, postprocess, title);
   };
   return spec;
 }
