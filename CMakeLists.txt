@@ -35,8 +35,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 # tcmalloc for every executable: glibc returns large freed blocks to the OS, so each fresh torch
-# tensor of some MB page-faults anew (a 20 MB elementwise op: 24 ms with glibc, 0.8 ms with
-# tcmalloc here). Linked into executables only, first, and kept even though no symbol is
+# tensor of some MB page-faults anew (docs/benchmarks.md). Linked into executables only, first,
+# and kept even though no symbol is
 # referenced directly.
 pkg_check_modules(TCMALLOC REQUIRED libtcmalloc_minimal)
 set(INTERACT2AR_MALLOC_LIBS -Wl,--no-as-needed ${TCMALLOC_LINK_LIBRARIES} -Wl,--as-needed)

@@ -77,6 +77,8 @@ std::string bvh_text(const at::Tensor& motion_tp, int64_t person, double fps) {
   return out;
 }
 
+// One pass over the tokens, as the format is written (HIERARCHY, then MOTION): kept whole because
+// its states (the joint stack, the channel order) are shared by every branch.
 BvhMotion parse_bvh(const std::string& text, const std::string& where) {
   std::istringstream in(text);
   auto fail = [&](const std::string& what) -> DataError {

@@ -231,6 +231,9 @@ FootContactCeres::Options FootContactCeres::Options::read(OptionReader& r) {
   return o;
 }
 
+// Contacts, the per-leg constants as plain doubles, the per-person solves, the write-back and the
+// report, in that order: one function while the contact handling is reworked as a whole (the
+// report measures skating on the contacts this step detected itself; README, "Contacts").
 PostprocessResult FootContactCeres::apply(const at::Tensor& motion_in, double fps, const at::Tensor& given_contacts) {
   const auto start = std::chrono::steady_clock::now();
   if (!motion_in.defined() || motion_in.dim() != 3 || motion_in.size(2) != motion::kFeatures) {
