@@ -88,7 +88,7 @@ interact2ar_add_library(diffusion
   PUBLIC interact2ar::core)
 
 interact2ar_add_library(evaluation
-  SOURCES src/evaluation/evaluator_checkpoint.cc src/evaluation/metrics.cc
+  SOURCES src/evaluation/evaluator_checkpoint.cc src/evaluation/metrics.cc src/evaluation/report.cc
   PUBLIC interact2ar::core)
 
 interact2ar_add_library(generation

@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # The evaluation of docs/results.md at small scale, from nothing but a build:
 #   1. the quickstart dataset (skipped when present);
-#   2. the three compared models, each trained unless its checkpoint exists: the quickstart
-#      multi-head model (whole sequences; the quickstart job trains it), experiments/
-#      autoregressive_small.json (Interact2Ar, windows with mixed memory) and
-#      experiments/intergen_small.json (the InterGen-style baseline);
+#   2. the compared models, each trained unless its checkpoint exists: the quickstart multi-head
+#      model (whole sequences; the quickstart job trains it), experiments/autoregressive_small.json
+#      (Interact2Ar, windows with mixed memory) and experiments/intergen_small.json (InterGen);
 #   3. the four evaluators of experiments/evaluation/evaluator_*.json (unless trained);
 #   4. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
-#      to runs/evaluation/table*/table.md (Table 3: runs/evaluation/table3/summary.md).
-# Pass --retrain to train the evaluators again. Times are printed per step.
+#      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png);
+#   5. the tables, findings and pictures copied to docs/results/ (what docs/results.md links).
+# Pass --retrain to train the evaluators again. Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the documented numbers were measured with
@@ -26,7 +26,13 @@ for v in positions_full positions_body positions_hands rotations; do
     timed "$exe" train-evaluator "experiments/evaluation/evaluator_$v.json"
   fi
 done
-timed "$exe" evaluate experiments/evaluation/table1_evaluators.json
-timed "$exe" evaluate experiments/evaluation/table2_comparison.json
-timed "$exe" evaluate experiments/evaluation/table3_memory.json
-echo "tables: runs/evaluation/table1/table.md runs/evaluation/table2/table.md runs/evaluation/table3/summary.md"
+mkdir -p docs/results
+for t in table1_evaluators table2_comparison table3_memory; do
+  k="${t%%_*}"
+  timed "$exe" evaluate "experiments/evaluation/$t.json"
+  cp "runs/evaluation/$k/table.md" "docs/results/$k.md"
+  cp "runs/evaluation/$k/findings.md" "docs/results/${k}_findings.md"
+  cp "runs/evaluation/$k/side_by_side.png" "docs/results/${k}_side_by_side.png"
+done
+echo "tables: runs/evaluation/table{1,2,3}/table.md, copied with their findings and pictures to docs/results/"
+echo "[evaluation.sh] total $SECONDS s"

@@ -141,7 +141,9 @@ interact2ar_add_test(postprocess_plugin_tests
   DEFINITIONS POSTPROCESS_FOOT_CONTACT_CERES_PLUGIN="$<TARGET_FILE:interact2ar_postprocess_foot_contact_ceres>")
 add_dependencies(postprocess_plugin_tests interact2ar_plugins)
 
-interact2ar_add_test(evaluation_tests SOURCES evaluation/metrics_test.cc)
+interact2ar_add_test(evaluation_tests
+  SOURCES evaluation/metrics_test.cc evaluation/metrics_reference_test.cc evaluation/report_test.cc
+  DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}" METRICS_REFERENCE_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/evaluation/metrics_reference.py")
 
 interact2ar_add_test(training_tests PER_TEST
   SOURCES training/training_parts_test.cc training/train_job_test.cc

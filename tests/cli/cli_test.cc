@@ -868,7 +868,7 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
                    {{"name", "model AR"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"sampler", "autoregressive"},
                     {"memory", {{"type", "memory.regular"}, {"short_frames", 4}}}, {"window", 8}, {"steps", 2}},
                    {{"name", "retrieval"}, {"type", "baseline"}, {"baseline", "baseline.retrieval"}}}},
-      {"protocol", {{"batch_size", 2}, {"top_k", 2}, {"repeats", 3}, {"diversity_pairs", 5}, {"multimodality_texts", 2}, {"multimodality_samples", 2}}},
+      {"protocol", {{"batch_size", 2}, {"top_k", 2}, {"replications", 3}, {"diversity_pairs", 5}, {"multimodality_texts", 2}, {"multimodality_samples", 2}}},
       {"transitions", {{"sequences", 2}, {"segments", 2}, {"segment_frames", 16}, {"window", 8}, {"inpaint_frames", 4}}},
       {"postprocess", {{{"type", "postprocess.foot_contact_ceres"}, {"max_iterations", 2}}}}};
   const std::string e_file = t.dir.write("eval.json", e.dump(2)).string();
@@ -884,28 +884,33 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
     const json& row = results.at("results").at(m);
     EXPECT_TRUE(row.at("body").contains("multimodality")) << m;
     EXPECT_TRUE(row.at("jerk").contains("pj") && row.at("jerk").contains("auj")) << m;
-    EXPECT_EQ(row.at("body").at("fid").at("repeats"), 3);
+    EXPECT_EQ(row.at("body").at("fid").at("replications"), 3);
+    EXPECT_EQ(row.at("jerk").at("pj").at("values").size(), 3u);
   }
-  EXPECT_FALSE(results.at("results").at("GT").contains("jerk"));
+  EXPECT_TRUE(results.at("results").at("GT").at("jerk").contains("pj"));  // real windows of the test sequences
   EXPECT_FALSE(results.at("results").at("GT").at("body").contains("multimodality"));
   EXPECT_GT(results.at("reference_jerk").get<double>(), 0.0);
   const std::string md = read_text_file(t.out("eval") + "/table.md");
-  for (const char* s : {"# Toy table", "| model AR |", "PJ ↓", "FID ↓", "Timings"}) EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
+  for (const char* s : {"# Toy table", "| model AR |", "PJ ↓", "FID ↓", "Timings", "3 replications", "| DDIM steps |"}) EXPECT_NE(md.find(s), std::string::npos) << s << "\n" << md;
+  const std::string findings = read_text_file(t.out("eval") + "/findings.md");
+  EXPECT_NE(findings.find("Under evaluator body, the best FID is"), std::string::npos) << findings;
+  EXPECT_EQ(results.at("findings").size(), static_cast<size_t>(std::count(findings.begin(), findings.end(), '\n') - 4));
+  EXPECT_TRUE(std::filesystem::exists(t.out("eval") + "/side_by_side.png"));
   EXPECT_TRUE(std::filesystem::exists(t.out("eval") + "/table.csv"));
   const json resolved = read_json_file(t.out("eval") + "/config.resolved.json");
   EXPECT_EQ(resolved.at("methods")[2].at("memory").at("type"), "memory.regular");
   EXPECT_EQ(resolved.at("postprocess")[0].at("max_iterations"), 2);  // the chain, resolved with its defaults
   EXPECT_TRUE(resolved.at("methods")[1].at("postprocess").get<bool>());
-  // The embeddings are written out; `metrics` on them gives the table's MM Dist (no randomness in it).
+  // Replication 0's embeddings are written out; `metrics` on them gives its MM Dist (no randomness in it).
   const std::string feature_dir = t.out("eval") + "/features/body/";
   for (const char* f : {"real.npy", "text.npy", "methods/0_gt.npy", "methods/1_model.npy", "methods/2_model_ar.npy"}) {
     EXPECT_TRUE(std::filesystem::exists(feature_dir + f)) << f;
   }
   const CliResult again = run_cli({"metrics", "--generated", feature_dir + "methods/1_model.npy", "--text", feature_dir + "text.npy", "--real",
-                                   feature_dir + "real.npy", "--batch-size", "2", "--top-k", "2", "--repeats", "3", "--json"});
+                                   feature_dir + "real.npy", "--batch-size", "2", "--top-k", "2", "--draws", "3", "--json"});
   ASSERT_EQ(again.code, 0) << again.err;
   EXPECT_NEAR(json::parse(again.out).at("metrics").at("mm_dist").at("mean").get<double>(),
-              results.at("results").at("model").at("body").at("mm_dist").at("mean").get<double>(), 1e-5);
+              results.at("results").at("model").at("body").at("mm_dist").at("values")[0].get<double>(), 1e-5);
   json bad = e;
   bad["methods"][1]["sampler"] = "sideways";
   expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/methods/1/sampler");
@@ -919,12 +924,12 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   io::write_npy(gen, io::NpyArray::from_tensor(features));
   io::write_npy(text, io::NpyArray::from_tensor(features + 0.01));
   io::write_npy(samples, io::NpyArray::from_tensor(at::stack({features, features + 1}, 1)));
-  const CliResult m = run_cli({"metrics", "--generated", gen, "--real", gen, "--text", text, "--repeats", "4", "--json"});
+  const CliResult m = run_cli({"metrics", "--generated", gen, "--real", gen, "--text", text, "--draws", "4", "--json"});
   ASSERT_EQ(m.code, 0) << m.err;
   const json mj = json::parse(m.out);
   EXPECT_NEAR(mj.at("metrics").at("fid").at("mean").get<double>(), 0.0, 1e-9);
   EXPECT_DOUBLE_EQ(mj.at("metrics").at("r_precision_top1").at("mean").get<double>(), 1.0);  // each text sits on its motion
-  EXPECT_EQ(mj.at("metrics").at("fid").at("repeats"), 4);
+  EXPECT_EQ(mj.at("metrics").at("fid").at("replications"), 4);
   const CliResult table = run_cli({"metrics", "--generated", samples});
   ASSERT_EQ(table.code, 0) << table.err;
   EXPECT_NE(table.out.find("MultiModality"), std::string::npos) << table.out;

@@ -23,6 +23,7 @@
 
 #include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
+#include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
@@ -669,6 +670,11 @@ PaddedCrops padded_crops(const std::vector<const MotionSequence*>& sequences, in
     out.valid[i].narrow(0, 0, crop.size(0)).fill_(true);
   }
   return out;
+}
+
+PaddedCrops in_first_ground_frame(const PaddedCrops& crops) {
+  const at::Tensor keep = crops.valid.unsqueeze(-1).unsqueeze(-1).to(crops.motion.scalar_type());
+  return {motion::in_first_ground_frame(crops.motion) * keep, crops.valid};
 }
 
 }  // namespace interact2ar::data

@@ -2,11 +2,12 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "interact2ar/errors.h"
 #include "interact2ar/motion/quality.h"
-#include "interact2ar/seed.h"
 
 namespace interact2ar::evaluation {
 
@@ -17,22 +18,98 @@ at::Tensor as_matrix(const at::Tensor& x, const char* what) {
   return x.to(at::kDouble).contiguous();
 }
 
+double mean_of(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return sum / static_cast<double>(v.size());
+}
+
+// Sample variance (R - 1 in the denominator); 0 for one value.
+double sample_variance(const std::vector<double>& v, double mean) {
+  if (v.size() < 2) return 0;
+  double ss = 0;
+  for (double x : v) ss += (x - mean) * (x - mean);
+  return ss / static_cast<double>(v.size() - 1);
+}
+
+// The continued fraction of the regularised incomplete beta function I_x(a, b), evaluated with
+// the modified Lentz method; converges fast for x < (a + 1) / (a + b + 2).
+double incomplete_beta_fraction(double a, double b, double x) {
+  constexpr double kTiny = 1e-300;
+  auto guard = [](double v) { return std::abs(v) < kTiny ? kTiny : v; };
+  double c = 1.0, d = 1.0 / guard(1.0 - (a + b) * x / (a + 1.0)), h = d;
+  for (int m = 1; m <= 500; ++m) {
+    const double m2 = 2.0 * m;
+    const double even = m * (b - m) * x / ((a + m2 - 1.0) * (a + m2));
+    d = 1.0 / guard(1.0 + even * d);
+    c = guard(1.0 + even / c);
+    h *= d * c;
+    const double odd = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1.0));
+    d = 1.0 / guard(1.0 + odd * d);
+    c = guard(1.0 + odd / c);
+    const double step = d * c;
+    h *= step;
+    if (std::abs(step - 1.0) < 1e-15) break;
+  }
+  return h;
+}
+
+// The regularised incomplete beta function I_x(a, b), 0 <= x <= 1.
+double regularized_incomplete_beta(double a, double b, double x) {
+  if (x <= 0) return 0;
+  if (x >= 1) return 1;
+  const double log_front = a * std::log(x) + b * std::log1p(-x) - (std::lgamma(a) + std::lgamma(b) - std::lgamma(a + b));
+  if (x < (a + 1.0) / (a + b + 2.0)) return std::exp(log_front) * incomplete_beta_fraction(a, b, x) / a;
+  return 1.0 - std::exp(log_front) * incomplete_beta_fraction(b, a, 1.0 - x) / b;
+}
+
 }  // namespace
 
-nlohmann::json Interval::to_json() const { return {{"mean", mean}, {"ci95", half_width}, {"repeats", repeats}}; }
+nlohmann::json Interval::to_json() const {
+  return {{"mean", mean}, {"ci95", half_width}, {"replications", replications()}, {"values", values}};
+}
+
+Interval Interval::from_json(const nlohmann::json& j, const std::string& what) {
+  if (!j.is_object() || !j.contains("mean") || !j.contains("ci95") || !j.contains("values")) {
+    throw DataError(what + ": expected {\"mean\", \"ci95\", \"values\"}");
+  }
+  Interval i;
+  i.mean = j.at("mean").get<double>();
+  i.half_width = j.at("ci95").get<double>();
+  i.values = j.at("values").get<std::vector<double>>();
+  return i;
+}
 
 Interval confidence_interval(const std::vector<double>& values) {
   if (values.empty()) throw DataError("confidence_interval: no values");
   Interval out;
-  out.repeats = static_cast<int64_t>(values.size());
-  double sum = 0;
-  for (double v : values) sum += v;
-  out.mean = sum / static_cast<double>(values.size());
-  double var = 0;
-  for (double v : values) var += (v - out.mean) * (v - out.mean);
-  var /= static_cast<double>(values.size());
-  out.half_width = 1.96 * std::sqrt(var) / std::sqrt(static_cast<double>(values.size()));
+  out.values = values;
+  out.mean = mean_of(values);
+  out.half_width = kZ95 * std::sqrt(sample_variance(values, out.mean) / static_cast<double>(values.size()));
   return out;
+}
+
+double student_t_two_sided_p(double t, double df) {
+  if (!(df > 0)) throw DataError("Student's t: degrees of freedom must be > 0");
+  if (!std::isfinite(t)) return 0.0;
+  return regularized_incomplete_beta(df / 2.0, 0.5, df / (df + t * t));
+}
+
+WelchTest welch_test(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() < 2 || b.size() < 2) throw DataError("Welch's test: each side needs at least 2 replications");
+  const double ma = mean_of(a), mb = mean_of(b);
+  const double va = sample_variance(a, ma) / static_cast<double>(a.size()), vb = sample_variance(b, mb) / static_cast<double>(b.size());
+  WelchTest w;
+  if (va + vb == 0) {
+    w.p = ma == mb ? 1.0 : 0.0;
+    w.t = ma == mb ? 0.0 : (ma > mb ? INFINITY : -INFINITY);
+    return w;
+  }
+  w.t = (ma - mb) / std::sqrt(va + vb);
+  w.df = (va + vb) * (va + vb) /
+         (va * va / static_cast<double>(a.size() - 1) + vb * vb / static_cast<double>(b.size() - 1));
+  w.p = student_t_two_sided_p(w.t, w.df);
+  return w;
 }
 
 at::Tensor euclidean_distances(const at::Tensor& a, const at::Tensor& b) {
@@ -43,27 +120,69 @@ at::Tensor euclidean_distances(const at::Tensor& a, const at::Tensor& b) {
   return d2.clamp_min(0).sqrt();
 }
 
-std::vector<double> r_precision(const at::Tensor& text, const at::Tensor& motion, int64_t batch_size, int64_t top_k, at::Generator& generator) {
+std::vector<int64_t> caption_ids(const std::vector<std::string>& texts) {
+  std::map<std::string, int64_t> ids;
+  std::vector<int64_t> out;
+  for (const std::string& t : texts) out.push_back(ids.emplace(t, static_cast<int64_t>(ids.size())).first->second);
+  return out;
+}
+
+std::vector<std::vector<int64_t>> caption_batches(const std::vector<int64_t>& captions, int64_t batch_size, at::Generator& generator) {
+  if (batch_size < 2) throw DataError("R-Precision: batch_size must be >= 2");
+  const int64_t N = static_cast<int64_t>(captions.size());
+  const at::Tensor order = at::randperm(N, generator, at::TensorOptions().dtype(at::kLong));
+  struct Open {
+    std::vector<int64_t> rows;
+    std::set<int64_t> captions;
+  };
+  std::vector<Open> open;
+  std::vector<std::vector<int64_t>> full;
+  const int64_t* o = order.data_ptr<int64_t>();
+  for (int64_t k = 0; k < N; ++k) {
+    const int64_t row = o[k], caption = captions[static_cast<size_t>(row)];
+    auto fits = std::find_if(open.begin(), open.end(), [&](const Open& b) { return b.captions.count(caption) == 0; });
+    if (fits == open.end()) fits = open.insert(open.end(), Open{});
+    fits->rows.push_back(row);
+    fits->captions.insert(caption);
+    if (static_cast<int64_t>(fits->rows.size()) == batch_size) {
+      full.push_back(std::move(fits->rows));
+      open.erase(fits);
+    }
+  }
+  if (full.empty()) {
+    throw DataError("R-Precision: needs at least one full batch of " + std::to_string(batch_size) + " motions with distinct captions, got " +
+                    std::to_string(N) + " motions");
+  }
+  return full;
+}
+
+std::vector<double> r_precision(const at::Tensor& text, const at::Tensor& motion, const std::vector<std::vector<int64_t>>& batches,
+                                int64_t top_k) {
   const at::Tensor t = as_matrix(text, "R-Precision texts"), m = as_matrix(motion, "R-Precision motions");
   if (t.sizes() != m.sizes()) throw DataError("R-Precision: texts and motions differ in shape");
-  const int64_t N = m.size(0);
-  if (batch_size < 2 || N < batch_size) {
-    throw DataError("R-Precision: needs at least one full batch of " + std::to_string(batch_size) + " motions, got " + std::to_string(N));
-  }
-  if (top_k < 1 || top_k > batch_size) throw DataError("R-Precision: top_k must be in [1, batch_size]");
-  const at::Tensor order = at::randperm(N, generator, at::TensorOptions().dtype(at::kLong));
-  const int64_t batches = N / batch_size;
+  if (batches.empty()) throw DataError("R-Precision: no batches");
   std::vector<double> hits(static_cast<size_t>(top_k), 0.0);
-  for (int64_t b = 0; b < batches; ++b) {
-    const at::Tensor rows = order.narrow(0, b * batch_size, batch_size);
-    const at::Tensor d = euclidean_distances(m.index_select(0, rows), t.index_select(0, rows));  // [motion, text]
-    // Rank of each motion's own text: texts strictly nearer than it (ties count in its favour).
-    const at::Tensor own = d.diagonal().unsqueeze(1);
-    const at::Tensor rank = (d < own).sum(1);
+  int64_t rows = 0;
+  for (const std::vector<int64_t>& batch : batches) {
+    if (top_k < 1 || top_k > static_cast<int64_t>(batch.size())) throw DataError("R-Precision: top_k must be in [1, batch size]");
+    const at::Tensor index = at::tensor(batch, at::kLong);
+    const at::Tensor d = euclidean_distances(t.index_select(0, index), m.index_select(0, index));  // [text, motion]
+    // Rank of each text's own motion: motions strictly nearer than it (ties count in its favour).
+    const at::Tensor rank = (d < d.diagonal().unsqueeze(1)).sum(1);
     for (int64_t k = 0; k < top_k; ++k) hits[static_cast<size_t>(k)] += (rank <= k).sum().item<double>();
+    rows += static_cast<int64_t>(batch.size());
   }
-  for (double& h : hits) h /= static_cast<double>(batches * batch_size);
+  for (double& h : hits) h /= static_cast<double>(rows);
   return hits;
+}
+
+std::vector<double> r_precision(const at::Tensor& text, const at::Tensor& motion, const std::vector<int64_t>& captions, int64_t batch_size,
+                                int64_t top_k, at::Generator& generator) {
+  if (top_k < 1 || top_k > batch_size) throw DataError("R-Precision: top_k must be in [1, batch_size]");
+  if (static_cast<int64_t>(captions.size()) != text.size(0)) {
+    throw DataError("R-Precision: " + std::to_string(captions.size()) + " caption ids for " + std::to_string(text.size(0)) + " texts");
+  }
+  return r_precision(text, motion, caption_batches(captions, batch_size, generator), top_k);
 }
 
 double mm_dist(const at::Tensor& text, const at::Tensor& motion) {
@@ -119,11 +238,7 @@ double multimodality(const at::Tensor& samples, int64_t pairs, at::Generator& ge
   return (a - b).norm(2, -1).mean().item<double>();
 }
 
-at::Tensor jerk_curve(const at::Tensor& positions, double fps) {
-  const at::Tensor j = motion::frame_jerk(positions, fps);  // [T-3, P]
-  if (j.size(0) == 0) return at::zeros({0}, j.options());
-  return std::get<0>(j.max(1));
-}
+at::Tensor jerk_curves(const at::Tensor& positions) { return motion::frame_jerk(positions, 1.0); }
 
 JerkMetrics jerk_metrics(const at::Tensor& curves, double reference) {
   if (!curves.defined() || curves.dim() != 2 || curves.size(0) < 1 || curves.size(1) < 1) {
@@ -136,49 +251,45 @@ JerkMetrics jerk_metrics(const at::Tensor& curves, double reference) {
   return out;
 }
 
-nlohmann::json DistributionMetrics::to_json() const {
-  nlohmann::json j = nlohmann::json::object();
-  for (size_t k = 0; k < r_precision.size(); ++k) j["r_precision_top" + std::to_string(k + 1)] = r_precision[k].to_json();
-  if (fid) j["fid"] = fid->to_json();
-  if (mm_dist) j["mm_dist"] = mm_dist->to_json();
-  if (diversity) j["diversity"] = diversity->to_json();
-  if (multimodality) j["multimodality"] = multimodality->to_json();
-  return j;
+MetricValues replication_metrics(const ReplicationFeatures& f, const MetricOptions& options, at::Generator& generator) {
+  const at::Tensor generated = as_matrix(f.generated, "generated features");
+  MetricValues out;
+  if (f.texts.defined()) {
+    if (!f.texts.sizes().equals(generated.sizes())) {
+      throw DataError("metrics: text features [" + std::to_string(f.texts.size(0)) + ", " + std::to_string(f.texts.dim() > 1 ? f.texts.size(1) : 0) +
+                      "] do not match the generated features [" + std::to_string(generated.size(0)) + ", " + std::to_string(generated.size(1)) + "]");
+    }
+    const std::vector<double> rp = r_precision(f.texts, generated, f.captions, options.batch_size, options.top_k, generator);
+    for (size_t k = 0; k < rp.size(); ++k) out["r_precision_top" + std::to_string(k + 1)] = rp[k];
+    out["mm_dist"] = mm_dist(f.texts, generated);
+  }
+  if (f.real.defined()) out["fid"] = fid(f.real, generated);
+  out["diversity"] = diversity(generated, options.diversity_pairs, generator);
+  if (f.samples.defined()) out["multimodality"] = multimodality(f.samples, options.multimodality_pairs, generator);
+  return out;
 }
 
-DistributionMetrics distribution_metrics(const std::vector<at::Tensor>& generated, const std::vector<at::Tensor>& texts, const at::Tensor& real,
-                                         const at::Tensor& samples, const MetricOptions& options) {
-  if (generated.empty()) throw DataError("metrics: no generated features");
-  if (!texts.empty() && texts.size() != generated.size()) throw DataError("metrics: one text feature set is needed per generated set");
-  if (options.repeats < 1) throw DataError("metrics: repeats must be >= 1");
-  for (size_t g = 0; g < generated.size(); ++g) {
-    as_matrix(generated[g], "generated features");
-    if (!texts.empty() && !texts[g].sizes().equals(generated[g].sizes())) {
-      throw DataError("metrics: text features [" + std::to_string(texts[g].size(0)) + ", " + std::to_string(texts[g].dim() > 1 ? texts[g].size(1) : 0) +
-                      "] do not match the generated features [" + std::to_string(generated[g].size(0)) + ", " + std::to_string(generated[g].size(1)) + "]");
+void Replications::add(const MetricValues& values) { replications_.push_back(values); }
+
+std::map<std::string, Interval> Replications::intervals() const {
+  std::map<std::string, std::vector<double>> series;
+  for (const MetricValues& r : replications_)
+    for (const auto& [key, value] : r) series[key].push_back(value);
+  std::map<std::string, Interval> out;
+  for (const auto& [key, values] : series) {
+    if (values.size() != replications_.size()) {
+      throw DataError("metrics: " + key + " is missing from " + std::to_string(replications_.size() - values.size()) + " of " +
+                      std::to_string(replications_.size()) + " replications");
     }
+    out[key] = confidence_interval(values);
   }
-  std::vector<std::vector<double>> top(static_cast<size_t>(texts.empty() ? 0 : options.top_k));
-  std::vector<double> f, mm, div, mmod;
-  for (int64_t r = 0; r < options.repeats; ++r) {
-    at::Generator gen = at::detail::createCPUGenerator(derive_seed(options.seed, "metrics/repeat-" + std::to_string(r)));
-    const size_t g = static_cast<size_t>(r) % generated.size();
-    if (!texts.empty()) {
-      const std::vector<double> rp = r_precision(texts[g], generated[g], options.batch_size, options.top_k, gen);
-      for (size_t k = 0; k < rp.size(); ++k) top[k].push_back(rp[k]);
-      mm.push_back(mm_dist(texts[g], generated[g]));
-    }
-    if (real.defined()) f.push_back(fid(real, generated[g]));
-    div.push_back(diversity(generated[g], options.diversity_pairs, gen));
-    if (samples.defined()) mmod.push_back(multimodality(samples, options.multimodality_pairs, gen));
-  }
-  DistributionMetrics out;
-  for (const auto& values : top) out.r_precision.push_back(confidence_interval(values));
-  if (!f.empty()) out.fid = confidence_interval(f);
-  if (!mm.empty()) out.mm_dist = confidence_interval(mm);
-  out.diversity = confidence_interval(div);
-  if (!mmod.empty()) out.multimodality = confidence_interval(mmod);
   return out;
+}
+
+nlohmann::json Replications::to_json() const {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, interval] : intervals()) j[key] = interval.to_json();
+  return j;
 }
 
 }  // namespace interact2ar::evaluation

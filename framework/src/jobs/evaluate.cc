@@ -3,27 +3,30 @@
 // study, or samples of trained checkpoints through their plugins), embeds them with every listed
 // trained evaluator and writes the paper's tables.
 //
-// Protocol (all under "protocol"):
+// Protocol (all under "protocol"), as InterGen and Inter-X replicate it:
 //   - the first `sequences` test sequences (0: all), each with one of its descriptions (drawn
 //     with the seed), `frames` frames (0: the first evaluator's training crop);
-//   - the real reference set: a random crop of every sequence (FID's "real" side); the ground
-//     truth row: other random crops of the same sequences, so its FID is small, not 0 by
-//     construction;
-//   - `generated_sets` sets of motions per method (repeat r uses set r mod sets) and
-//     MultiModality on `multimodality_texts` texts x `multimodality_samples` samples;
-//   - every metric repeated `repeats` times, mean +/- 1.96 std / sqrt(R) (evaluation/metrics.h).
+//   - `replications` (R) independent replications: each draws a fresh real reference (a random
+//     crop of every sequence, FID's "real" side), a fresh set per method (ground truth rows:
+//     other random crops, so their FID is small, not 0 by construction; generated rows: new
+//     samples), fresh MultiModality samples (`multimodality_texts` x `multimodality_samples`) and
+//     fresh transition schedules, and computes every metric on them; each column is then mean
+//     +/- 1.96 s / sqrt(R) over the replications (evaluation/metrics.h);
+//   - every set is put in the ground frame of person 1's first frame before an evaluator sees
+//     it (the evaluators are trained that way), so where a set stands in the room does not count.
 // "transitions" (optional) adds Peak Jerk and Area Under Jerk on sequences of several
 // concatenated actions: autoregressive methods follow a prompt schedule; methods without memory
 // continue by inpainting (each new segment's first `inpaint_frames` fixed to the previous
-// segment's last frames during sampling). The jerk reference is the mean jerk of the test
-// split's ground truth; intervals come from `repeats` bootstrap resamples of the sequences.
+// segment's last frames during sampling). The ground-truth row takes as many windows at random
+// places of the test sequences; the AUJ reference is the test sequences' mean jerk.
 //
-// Outputs: results.json (every number, per-method timings), features/<evaluator>/real.npy,
-// text.npy and methods/<index>_<name>.npy (the embeddings of the reference, the texts and each
-// method's first set: `interact2ar metrics` recomputes the table from them), table.md (one table per evaluator,
-// rows methods, columns metrics, +/- intervals, the best non-reference value in bold; the jerk
-// table), table.csv (long form: method, evaluator, metric, mean, ci95), and the resolved
-// configuration next to them (config.resolved.json, by the experiment runner).
+// Outputs: results.json (every number with its per-replication values, per-method timings, the
+// findings), features/<evaluator>/real.npy, text.npy and methods/<index>_<name>.npy (replication
+// 0's embeddings: `interact2ar metrics` recomputes its numbers), table.md (the protocol, each
+// row's sampling settings, one table per evaluator with bold best values and † for differences
+// that are not significant, the jerk table), findings.md (report.h), table.csv (long form),
+// side_by_side.png (one motion per method for the first text), and the resolved configuration
+// next to them (config.resolved.json, by the experiment runner).
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
 
@@ -42,6 +45,7 @@
 #include "interact2ar/errors.h"
 #include "interact2ar/evaluation/evaluator_checkpoint.h"
 #include "interact2ar/evaluation/metrics.h"
+#include "interact2ar/evaluation/report.h"
 #include "interact2ar/evaluator.h"
 #include "interact2ar/files.h"
 #include "interact2ar/generation.h"
@@ -49,11 +53,13 @@
 #include "interact2ar/job.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/progress.h"
+#include "interact2ar/render/stick_figure.h"
 #include "interact2ar/sampling.h"
 #include "interact2ar/seed.h"
 #include "sections.h"
@@ -75,7 +81,7 @@ struct MethodSpec {
   std::string name;
   std::string type;                 // ground_truth | checkpoint | baseline
   nlohmann::json baseline;          // baseline plugin (type "baseline")
-  std::string perturbation = "none";  // none | noise | trajectory_noise | swap_trajectories
+  std::string perturbation = "none";  // none | noise | trajectory_noise | swap_trajectories | move_and_turn
   double scale = 0.1;
   std::string checkpoint;
   std::string sampler = "auto";     // auto | whole | autoregressive
@@ -91,7 +97,7 @@ struct MethodSpec {
 };
 
 struct Protocol {
-  int64_t frames = 0, sequences = 0, repeats = 20, generated_sets = 1, batch_size = 32, top_k = 3, diversity_pairs = 300;
+  int64_t frames = 0, sequences = 0, replications = 20, batch_size = 32, top_k = 3, diversity_pairs = 300;
   int64_t multimodality_texts = 10, multimodality_samples = 5, multimodality_pairs = 10, sampling_batch = 16;
 };
 
@@ -106,6 +112,9 @@ using Motions = data::PaddedCrops;
 // A random crop of `frames` of each sequence, padded, with its mask.
 Motions crops(const std::vector<const data::MotionSequence*>& seqs, int64_t frames, at::Generator& gen) { return data::padded_crops(seqs, frames, &gen); }
 
+// How far move_and_turn shifts a motion along each floor axis, at most.
+constexpr float kMoveAndTurnMetres = 5.0f;
+
 void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std, at::Generator& gen) {
   if (method.perturbation == "noise" || method.perturbation == "trajectory_noise") {
     at::Tensor noise = at::randn(m.motion.sizes(), gen, at::kFloat) * dataset_std.to(at::kFloat) * method.scale;
@@ -113,6 +122,13 @@ void perturb(Motions& m, const MethodSpec& method, const at::Tensor& dataset_std
       noise.narrow(3, motion::kTrajectorySize, motion::kFeatures - motion::kTrajectorySize).zero_();
     }
     m.motion = m.motion + noise * m.valid.unsqueeze(-1).unsqueeze(-1).to(at::kFloat);
+  } else if (method.perturbation == "move_and_turn") {
+    // Each motion somewhere else in the room, facing elsewhere: what evaluation must not see.
+    const int64_t N = m.motion.size(0);
+    motion::GroundFrame elsewhere;
+    elsewhere.yaw = at::rand({N}, gen, at::kFloat) * static_cast<float>(2 * M_PI);
+    elsewhere.origin = (at::rand({N, 2}, gen, at::kFloat) * 2 - 1) * kMoveAndTurnMetres;
+    m.motion = motion::from_ground_frame(m.motion, elsewhere) * m.valid.unsqueeze(-1).unsqueeze(-1).to(at::kFloat);
   } else if (method.perturbation == "swap_trajectories") {
     const at::Tensor t0 = m.motion.select(2, 0).narrow(-1, 0, motion::kTrajectorySize).clone();
     m.motion.select(2, 0).narrow(-1, 0, motion::kTrajectorySize).copy_(m.motion.select(2, 1).narrow(-1, 0, motion::kTrajectorySize));
@@ -275,84 +291,6 @@ at::Tensor jerk_window(const at::Tensor& curve, int64_t boundary, int64_t w) {
   return curve.narrow(0, start, std::min(w, n));
 }
 
-std::string fmt(const evaluation::Interval& i, int precision) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(precision);
-  s << i.mean << " ± " << i.half_width;
-  return s.str();
-}
-
-struct Column {
-  std::string key, title;
-  std::string better;  // "high", "low", "reference" (closest to the reference row)
-};
-
-const std::vector<Column>& distribution_columns() {
-  static const std::vector<Column> c = {
-      {"r_precision_top1", "R-Prec. Top-1 ↑", "high"}, {"r_precision_top2", "Top-2 ↑", "high"}, {"r_precision_top3", "Top-3 ↑", "high"},
-      {"fid", "FID ↓", "low"}, {"mm_dist", "MM Dist ↓", "low"}, {"diversity", "Diversity →", "reference"},
-      {"multimodality", "MModality ↑", "high"}};
-  return c;
-}
-
-// Markdown table: rows methods, columns `columns` of results[method][group][key] = Interval JSON.
-std::string markdown_table(const std::vector<MethodSpec>& methods, const nlohmann::json& results, const std::string& group,
-                           const std::vector<Column>& columns) {
-  std::vector<Column> shown;
-  for (const Column& c : columns) {
-    for (const MethodSpec& m : methods) {
-      if (results[m.name].contains(group) && results[m.name][group].contains(c.key)) {
-        shown.push_back(c);
-        break;
-      }
-    }
-  }
-  const MethodSpec* reference = nullptr;
-  for (const MethodSpec& m : methods)
-    if (m.reference()) reference = &m;
-  std::ostringstream out;
-  out << "| Method |";
-  for (const Column& c : shown) out << " " << c.title << " |";
-  out << "\n|---|";
-  for (size_t i = 0; i < shown.size(); ++i) out << "---|";
-  out << "\n";
-  std::map<std::string, std::string> best;  // column -> method
-  for (const Column& c : shown) {
-    double best_score = 1e300;
-    for (const MethodSpec& m : methods) {
-      if (m.reference() || !results[m.name].contains(group) || !results[m.name][group].contains(c.key)) continue;
-      const double v = results[m.name][group][c.key]["mean"].get<double>();
-      double score = c.better == "high" ? -v : v;
-      if (c.better == "reference") {
-        if (reference == nullptr || !results[reference->name][group].contains(c.key)) continue;
-        score = std::abs(v - results[reference->name][group][c.key]["mean"].get<double>());
-      }
-      if (score < best_score) {
-        best_score = score;
-        best[c.key] = m.name;
-      }
-    }
-  }
-  for (const MethodSpec& m : methods) {
-    out << "| " << m.name << " |";
-    for (const Column& c : shown) {
-      if (!results[m.name].contains(group) || !results[m.name][group].contains(c.key)) {
-        out << " – |";
-        continue;
-      }
-      const nlohmann::json& j = results[m.name][group][c.key];
-      evaluation::Interval i;
-      i.mean = j["mean"].get<double>();
-      i.half_width = j["ci95"].get<double>();
-      const std::string text = fmt(i, c.key.rfind("r_precision", 0) == 0 ? 3 : (c.key == "pj" || c.key == "auj" ? 2 : 3));
-      out << " " << (best.count(c.key) && best[c.key] == m.name ? "**" + text + "**" : text) << " |";
-    }
-    out << "\n";
-  }
-  return out.str();
-}
-
 class EvaluateJob : public Job {
  public:
   EvaluateJob(data::InterXOptions data, std::vector<EvaluatorRef> evaluators, std::vector<MethodSpec> methods, Protocol protocol,
@@ -360,8 +298,9 @@ class EvaluateJob : public Job {
       : data_(std::move(data)), evaluators_(std::move(evaluators)), methods_(std::move(methods)), p_(protocol), tr_(transitions),
         postprocess_(std::move(postprocess)), title_(std::move(title)) {}
 
-  // The phases: the test set and the evaluators, the reference (texts, real crops, their
-  // embeddings), the transition schedules, then per method its motions and metrics, then tables.
+  // The phases: the test set and the evaluators, the reference (texts, and per replication the
+  // real crops and their embeddings), the transition schedules, then per method R replications
+  // of its motions and metrics, then tables, findings and the side-by-side picture.
   nlohmann::json run(const RunContext& context) override {
     const auto t_start = Clock::now();
     c10::NoGradGuard no_grad;
@@ -375,23 +314,27 @@ class EvaluateJob : public Job {
     ev.chain = PostprocessChain::build(*context.registry, postprocess_, "/postprocess");
     if (tr_.enabled) plan_transitions(ev);
     nlohmann::json results = nlohmann::json::object(), timings = nlohmann::json::object(), samplers = nlohmann::json::object();
+    std::vector<render::SheetStrip> strips;
     for (size_t mi = 0; mi < methods_.size(); ++mi) {
       const MethodSpec& method = methods_[mi];
       const auto t_method = Clock::now();
-      const MethodMotions motions = sample_method(ev, method, "/methods/" + std::to_string(mi));
-      if (!motions.sampler.is_null()) samplers[method.name] = motions.sampler;
-      const double generation_seconds = seconds_since(t_method);
-      const auto t_eval = Clock::now();
-      results[method.name] = method_metrics(ev, mi, motions);
-      timings[method.name] = {{"generation_s", generation_seconds}, {"evaluation_s", seconds_since(t_eval)}};
-      log_info("evaluate: ", method.name, " done (generation ", generation_seconds, " s)");
+      MethodResult r = evaluate_method(ev, mi, "/methods/" + std::to_string(mi));
+      if (!r.sampler.is_null()) samplers[method.name] = r.sampler;
+      results[method.name] = std::move(r.metrics);
+      timings[method.name] = {{"generation_s", r.generation_seconds}, {"evaluation_s", seconds_since(t_method) - r.generation_seconds}};
+      strips.push_back({r.first_motion, method.name});
+      log_info("evaluate: ", method.name, " done (generation ", r.generation_seconds, " s)");
     }
+    const std::vector<std::string> found = all_findings(ev, results);
     const double total = seconds_since(t_start);
     write_json_atomic(context.output_dir / "results.json",
-                      {{"title", title_}, {"sequences", ev.N()}, {"frames", ev.frames}, {"fps", ev.fps}, {"results", results}, {"timings_s", timings},
-                       {"samplers", samplers}, {"reference_jerk", ev.reference_jerk}, {"total_s", total}});
-    write_file_atomic(context.output_dir / "table.md", markdown_report(ev, results, timings));
+                      {{"title", title_}, {"sequences", ev.N()}, {"frames", ev.frames}, {"fps", ev.fps}, {"replications", p_.replications},
+                       {"results", results}, {"timings_s", timings}, {"samplers", samplers}, {"reference_jerk", ev.reference_jerk},
+                       {"findings", found}, {"total_s", total}});
+    write_file_atomic(context.output_dir / "table.md", markdown_report(ev, results, samplers, timings));
     write_file_atomic(context.output_dir / "table.csv", csv_report(results));
+    write_file_atomic(context.output_dir / "findings.md", findings_report(found));
+    render_side_by_side(ev, strips);
     return summary_row(ev, results, total);
   }
 
@@ -405,19 +348,28 @@ class EvaluateJob : public Job {
     int64_t frames = 0;
     double fps = 30;
     std::vector<std::string> texts, mm_texts;   // one description per sequence; the MultiModality ones
-    std::vector<at::Tensor> text_emb, real_emb;  // per evaluator
+    std::vector<int64_t> captions;               // caption ids of texts (R-Precision batches)
+    std::vector<at::Tensor> text_emb;            // per evaluator
+    std::vector<std::vector<at::Tensor>> real_emb;  // [replication][evaluator]
     PostprocessChain chain;
-    std::vector<std::vector<std::string>> schedules;  // transitions: the texts of each sequence
+    std::vector<std::vector<std::vector<std::string>>> schedules;  // transitions: [replication][sequence] texts
+    std::vector<at::Tensor> real_jerk;  // transitions: jerk curves [T-3, P] of the test sequences long enough for a window
     double reference_jerk = 0;
     int64_t N() const { return static_cast<int64_t>(seqs.size()); }
   };
 
-  // One method's motions: its generated sets, the MultiModality samples, the transition sequences.
-  struct MethodMotions {
-    std::vector<Motions> sets;
+  // One replication of one method: its set, the MultiModality samples, the transition sequences.
+  struct ReplicationMotions {
+    Motions set;
     at::Tensor mm_motion;          // [K * S, T, P, D], undefined without MultiModality
     at::Tensor transition_motion;  // undefined without transitions (or a method that cannot continue)
-    nlohmann::json sampler;        // the sampler's resolved settings (null for the ground truth)
+  };
+
+  struct MethodResult {
+    nlohmann::json metrics = nlohmann::json::object();  // {evaluator | "jerk": {metric: Interval JSON}}
+    nlohmann::json sampler;                             // the sampler's resolved settings (null for the ground truth)
+    at::Tensor first_motion;                            // replication 0's first motion, for the picture
+    double generation_seconds = 0;
   };
 
   std::vector<const data::MotionSequence*> test_sequences(const data::InterXDataset& ds) const {
@@ -461,150 +413,264 @@ class EvaluateJob : public Job {
     }
   }
 
-  // The texts (one description per test sequence, drawn with the seed), the real reference (a
-  // random crop of every sequence) and their embeddings, written as features.
+  // The texts (one description per test sequence, drawn with the seed) and their embeddings, and
+  // per replication the real reference (a random crop of every sequence) embedded; replication
+  // 0's features are written out.
   void embed_reference(Evaluation& ev) const {
     at::Generator text_gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/texts"));
     for (const auto* s : ev.seqs) {
       ev.texts.push_back(s->texts[static_cast<size_t>(at::randint(0, static_cast<int64_t>(s->texts.size()), {1}, text_gen).item<int64_t>())]);
     }
+    ev.captions = evaluation::caption_ids(ev.texts);
     ev.mm_texts.assign(ev.texts.begin(), ev.texts.begin() + std::min<int64_t>(ev.N(), p_.multimodality_texts));
-    at::Generator ref_gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/reference"));
-    const Motions reference = crops(ev.seqs, ev.frames, ref_gen);
     for (size_t e = 0; e < ev.evaluators.size(); ++e) {
       ev.text_emb.push_back(embed_texts(*ev.evaluators[e].evaluator, ev.texts));
-      ev.real_emb.push_back(embed_motions(*ev.evaluators[e].evaluator, reference));
-      write_features(ev.context.output_dir, evaluators_[e].name, "real", ev.real_emb.back());
       write_features(ev.context.output_dir, evaluators_[e].name, "text", ev.text_emb.back());
+    }
+    for (int64_t r = 0; r < p_.replications; ++r) {
+      at::Generator ref_gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/reference/replication-" + std::to_string(r)));
+      const Motions reference = data::in_first_ground_frame(crops(ev.seqs, ev.frames, ref_gen));
+      std::vector<at::Tensor> embedded;
+      for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+        embedded.push_back(embed_motions(*ev.evaluators[e].evaluator, reference));
+        if (r == 0) write_features(ev.context.output_dir, evaluators_[e].name, "real", embedded.back());
+      }
+      ev.real_emb.push_back(std::move(embedded));
     }
   }
 
-  // Sequences of `segments` test descriptions of different actions, and the ground truth's mean
-  // jerk over the whole test split (the AUJ reference).
+  // Per replication, sequences of `segments` test descriptions of different actions; the jerk
+  // curves of the test sequences (the ground-truth row's windows) and their mean (the AUJ reference).
   void plan_transitions(Evaluation& ev) const {
-    at::Generator g = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/transitions"));
-    for (int64_t i = 0; i < tr_.sequences; ++i) {
-      std::vector<std::string> s;
-      int64_t previous_action = -1;
-      for (int64_t k = 0; k < tr_.segments; ++k) {
-        int64_t pick = 0;
-        for (int tries = 0; tries < 64; ++tries) {  // a different action from the one before, when there is one
-          pick = at::randint(0, ev.N(), {1}, g).item<int64_t>();
-          if (data::parse_action(ev.seqs[static_cast<size_t>(pick)]->id) != previous_action) break;
+    for (int64_t r = 0; r < p_.replications; ++r) {
+      at::Generator g = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/transitions/replication-" + std::to_string(r)));
+      std::vector<std::vector<std::string>> schedules;
+      for (int64_t i = 0; i < tr_.sequences; ++i) {
+        std::vector<std::string> s;
+        int64_t previous_action = -1;
+        for (int64_t k = 0; k < tr_.segments; ++k) {
+          int64_t pick = 0;
+          for (int tries = 0; tries < 64; ++tries) {  // a different action from the one before, when there is one
+            pick = at::randint(0, ev.N(), {1}, g).item<int64_t>();
+            if (data::parse_action(ev.seqs[static_cast<size_t>(pick)]->id) != previous_action) break;
+          }
+          previous_action = data::parse_action(ev.seqs[static_cast<size_t>(pick)]->id);
+          s.push_back(ev.texts[static_cast<size_t>(pick)]);
         }
-        previous_action = data::parse_action(ev.seqs[static_cast<size_t>(pick)]->id);
-        s.push_back(ev.texts[static_cast<size_t>(pick)]);
+        schedules.push_back(s);
       }
-      ev.schedules.push_back(s);
+      ev.schedules.push_back(std::move(schedules));
     }
     double sum = 0;
     int64_t count = 0;
-    for (const auto& s : ev.ds.splits.at("test").sequences) {
-      const at::Tensor c = evaluation::jerk_curve(positions_of(s.motion), ev.fps);
-      if (c.numel() == 0) continue;
+    for (const auto* s : ev.seqs) {
+      const at::Tensor c = evaluation::jerk_curves(positions_of(s->motion));
+      if (c.size(0) == 0) continue;
       sum += c.mean().item<double>();
       ++count;
+      if (c.size(0) >= tr_.window) ev.real_jerk.push_back(c);
     }
     ev.reference_jerk = count > 0 ? sum / static_cast<double>(count) : 0.0;
+    if (ev.real_jerk.empty()) log_warn("evaluate: no test sequence is long enough for a ", tr_.window, "-frame jerk window: no ground-truth PJ / AUJ");
   }
 
-  MethodMotions sample_method(const Evaluation& ev, const MethodSpec& method, const std::string& pointer) const {
-    MethodMotions out;
-    const uint64_t seed = ev.context.seed;
-    if (method.type == "ground_truth") {
-      for (int64_t g = 0; g < p_.generated_sets; ++g) {
-        at::Generator gen = at::detail::createCPUGenerator(derive_seed(seed, "evaluate/ground_truth/set-" + std::to_string(g)));
-        Motions m = crops(ev.seqs, ev.frames, gen);
-        perturb(m, method, ev.ds.std, gen);
-        out.sets.push_back(std::move(m));
-      }
-      return out;
+  // R replications: each a fresh set of motions (ground truth: fresh crops), embedded by every
+  // evaluator and scored; the replications' values summarised as intervals.
+  MethodResult evaluate_method(const Evaluation& ev, size_t method_index, const std::string& pointer) const {
+    const MethodSpec& method = methods_[method_index];
+    MethodResult out;
+    std::unique_ptr<MotionSource> source;
+    if (method.type != "ground_truth") {
+      const PluginRegistry& registry = *ev.context.registry;
+      source = method.type == "baseline" ? make_baseline(method, registry, pointer, ev.ds) : make_sampler(method, registry, pointer);
+      out.sampler = source->resolved;
     }
-    const PluginRegistry& registry = *ev.context.registry;
-    const std::unique_ptr<MotionSource> sampler =
-        method.type == "baseline" ? make_baseline(method, registry, pointer, ev.ds) : make_sampler(method, registry, pointer);
-    out.sampler = sampler->resolved;
-    const bool multimodality = p_.multimodality_samples >= 2 && !ev.mm_texts.empty();
-    const int64_t items = p_.generated_sets * ev.N() + (p_.multimodality_samples >= 2 ? static_cast<int64_t>(ev.mm_texts.size()) * p_.multimodality_samples : 0);
+    const bool multimodality = source && p_.multimodality_samples >= 2 && !ev.mm_texts.empty();
+    const int64_t per_replication = ev.N() + (multimodality ? static_cast<int64_t>(ev.mm_texts.size()) * p_.multimodality_samples : 0);
     ProgressOptions po;
     po.unit = "motion";
-    ProgressBar bar("evaluate " + method.name, items, po);
-    auto postprocessed = [&](const at::Tensor& x) { return method.postprocess ? refine(ev.chain, x, ev.fps) : x; };
-    for (int64_t g = 0; g < p_.generated_sets; ++g) {
-      const uint64_t set_seed = derive_seed(seed, "evaluate/" + method.name + "/set-" + std::to_string(g));
-      Motions m{sampler->sample(ev.texts, ev.frames, set_seed, p_.sampling_batch, &bar), at::ones({ev.N(), ev.frames}, at::kBool)};
-      m.motion = postprocessed(m.motion);
-      out.sets.push_back(std::move(m));
+    ProgressBar bar("evaluate " + method.name, p_.replications * per_replication, po);
+    std::vector<evaluation::Replications> scores(ev.evaluators.size());
+    evaluation::Replications jerk;
+    for (int64_t r = 0; r < p_.replications; ++r) {
+      const auto t_generate = Clock::now();
+      const ReplicationMotions motions = source ? sample_replication(ev, method, *source, r, multimodality, bar) : ground_truth_replication(ev, method, r, bar);
+      out.generation_seconds += seconds_since(t_generate);
+      if (r == 0) out.first_motion = motions.set.motion[0];
+      for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+        scores[e].add(replication_scores(ev, e, r, motions));
+        if (r == 0) {
+          write_features(ev.context.output_dir, evaluators_[e].name, "methods/" + std::to_string(method_index) + "_" + file_name_slug(method.name),
+                         embed_motions(*ev.evaluators[e].evaluator, motions.set));
+        }
+      }
+      if (motions.transition_motion.defined()) {
+        jerk.add(jerk_values(generated_jerk_windows(motions.transition_motion), ev.reference_jerk));
+      } else if (tr_.enabled && method.reference() && !ev.real_jerk.empty()) {
+        jerk.add(jerk_values(real_jerk_windows(ev, r), ev.reference_jerk));
+      }
     }
+    bar.finish();
+    for (size_t e = 0; e < ev.evaluators.size(); ++e) out.metrics[evaluators_[e].name] = scores[e].to_json();
+    if (jerk.count() > 0) out.metrics["jerk"] = jerk.to_json();
+    return out;
+  }
+
+  ReplicationMotions ground_truth_replication(const Evaluation& ev, const MethodSpec& method, int64_t r, ProgressBar& bar) const {
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/ground_truth/replication-" + std::to_string(r)));
+    ReplicationMotions out;
+    out.set = crops(ev.seqs, ev.frames, gen);
+    perturb(out.set, method, ev.ds.std, gen);
+    out.set = data::in_first_ground_frame(out.set);
+    bar.advance(ev.N());
+    return out;
+  }
+
+  ReplicationMotions sample_replication(const Evaluation& ev, const MethodSpec& method, MotionSource& source, int64_t r, bool multimodality,
+                                        ProgressBar& bar) const {
+    const std::string prefix = "evaluate/" + method.name + "/replication-" + std::to_string(r);
+    auto postprocessed = [&](const at::Tensor& x) { return method.postprocess ? refine(ev.chain, x, ev.fps) : x; };
+    auto in_frame = [&](const at::Tensor& x) { return motion::in_first_ground_frame(x); };
+    ReplicationMotions out;
+    out.set = Motions{in_frame(postprocessed(source.sample(ev.texts, ev.frames, derive_seed(ev.context.seed, prefix + "/set"), p_.sampling_batch, &bar))),
+                      at::ones({ev.N(), ev.frames}, at::kBool)};
     if (multimodality) {
       std::vector<std::string> repeated;
       for (const std::string& t : ev.mm_texts)
         for (int64_t s = 0; s < p_.multimodality_samples; ++s) repeated.push_back(t);
-      out.mm_motion = postprocessed(sampler->sample(repeated, ev.frames, derive_seed(seed, "evaluate/" + method.name + "/multimodality"), p_.sampling_batch, &bar));
+      out.mm_motion = in_frame(postprocessed(source.sample(repeated, ev.frames, derive_seed(ev.context.seed, prefix + "/multimodality"), p_.sampling_batch, &bar)));
     }
-    bar.finish();
     if (tr_.enabled) {
-      out.transition_motion = sampler->sample_schedule(ev.schedules, tr_.segment_frames, tr_.inpaint_frames,
-                                                       derive_seed(seed, "evaluate/" + method.name + "/transitions"), p_.sampling_batch);
+      out.transition_motion = source.sample_schedule(ev.schedules[static_cast<size_t>(r)], tr_.segment_frames, tr_.inpaint_frames,
+                                                     derive_seed(ev.context.seed, prefix + "/transitions"), p_.sampling_batch);
       if (out.transition_motion.defined()) out.transition_motion = postprocessed(out.transition_motion);
     }
     return out;
   }
 
-  // Per evaluator the distribution metrics of the method's sets (features written), and the jerk
-  // metrics of its transitions.
-  nlohmann::json method_metrics(const Evaluation& ev, size_t method_index, const MethodMotions& motions) const {
-    const MethodSpec& method = methods_[method_index];
-    nlohmann::json row = nlohmann::json::object();
-    for (size_t e = 0; e < ev.evaluators.size(); ++e) {
-      Evaluator& evaluator = *ev.evaluators[e].evaluator;
-      std::vector<at::Tensor> gen_emb, txt;
-      for (const Motions& m : motions.sets) {
-        gen_emb.push_back(embed_motions(evaluator, m));
-        txt.push_back(ev.text_emb[e]);
-      }
-      write_features(ev.context.output_dir, evaluators_[e].name, "methods/" + std::to_string(method_index) + "_" + file_name_slug(method.name),
-                     gen_emb.front());
-      at::Tensor mm;
-      if (motions.mm_motion.defined()) {
-        const Motions m{motions.mm_motion, at::ones({motions.mm_motion.size(0), ev.frames}, at::kBool)};
-        mm = embed_motions(evaluator, m).view({static_cast<int64_t>(ev.mm_texts.size()), p_.multimodality_samples, -1});
-      }
-      evaluation::MetricOptions mo;
-      mo.repeats = p_.repeats;
-      mo.batch_size = p_.batch_size;
-      mo.top_k = p_.top_k;
-      mo.diversity_pairs = p_.diversity_pairs;
-      mo.multimodality_pairs = p_.multimodality_pairs;
-      mo.seed = derive_seed(ev.context.seed, "evaluate/metrics/" + evaluators_[e].name);
-      row[evaluators_[e].name] = evaluation::distribution_metrics(gen_emb, txt, ev.real_emb[e], mm, mo).to_json();
+  // One replication's distribution metrics under evaluator e (the same random batching and pairs
+  // for every method in replication r).
+  evaluation::MetricValues replication_scores(const Evaluation& ev, size_t e, int64_t r, const ReplicationMotions& motions) const {
+    Evaluator& evaluator = *ev.evaluators[e].evaluator;
+    evaluation::ReplicationFeatures f;
+    f.generated = embed_motions(evaluator, motions.set);
+    f.texts = ev.text_emb[e];
+    f.captions = ev.captions;
+    f.real = ev.real_emb[static_cast<size_t>(r)][e];
+    if (motions.mm_motion.defined()) {
+      const Motions m{motions.mm_motion, at::ones({motions.mm_motion.size(0), ev.frames}, at::kBool)};
+      f.samples = embed_motions(evaluator, m).view({static_cast<int64_t>(ev.mm_texts.size()), p_.multimodality_samples, -1});
     }
-    if (motions.transition_motion.defined()) row["jerk"] = jerk_results(motions.transition_motion, ev.fps, ev.reference_jerk, ev.context.seed);
-    return row;
+    evaluation::MetricOptions mo;
+    mo.batch_size = p_.batch_size;
+    mo.top_k = p_.top_k;
+    mo.diversity_pairs = p_.diversity_pairs;
+    mo.multimodality_pairs = p_.multimodality_pairs;
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/metrics/" + evaluators_[e].name + "/replication-" + std::to_string(r)));
+    return evaluation::replication_metrics(f, mo, gen);
   }
 
-  std::string markdown_report(const Evaluation& ev, const nlohmann::json& results, const nlohmann::json& timings) const {
-    std::ostringstream md;
-    md << "# " << title_ << "\n\n";
+  // The jerk windows [rows, W] of generated multi-action sequences: one row per person and
+  // action change, centred on the change.
+  at::Tensor generated_jerk_windows(const at::Tensor& motions) const {
+    std::vector<at::Tensor> windows;
+    for (int64_t i = 0; i < motions.size(0); ++i) {
+      const at::Tensor curves = evaluation::jerk_curves(positions_of(motions[i]));  // [T-3, P]
+      for (int64_t k = 1; k < tr_.segments; ++k) windows.push_back(jerk_window(curves, k * tr_.segment_frames, tr_.window).t());
+    }
+    return at::cat(windows);
+  }
+
+  // The ground truth's windows: as many as a method's, each at a random place of a random test
+  // sequence (Inter-X sequences hold one action each, so these are real motion, not action changes).
+  at::Tensor real_jerk_windows(const Evaluation& ev, int64_t r) const {
+    at::Generator g = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/ground_truth/jerk/replication-" + std::to_string(r)));
+    std::vector<at::Tensor> windows;
+    for (int64_t i = 0; i < tr_.sequences * (tr_.segments - 1); ++i) {
+      const at::Tensor& c = ev.real_jerk[static_cast<size_t>(at::randint(0, static_cast<int64_t>(ev.real_jerk.size()), {1}, g).item<int64_t>())];
+      const int64_t start = at::randint(0, c.size(0) - tr_.window + 1, {1}, g).item<int64_t>();
+      windows.push_back(c.narrow(0, start, tr_.window).t());
+    }
+    return at::cat(windows);
+  }
+
+  static evaluation::MetricValues jerk_values(const at::Tensor& windows, double reference) {
+    const evaluation::JerkMetrics j = evaluation::jerk_metrics(windows, reference);
+    return {{"pj", j.peak}, {"auj", j.area}};
+  }
+
+  std::vector<evaluation::ReportRow> report_rows() const {
+    std::vector<evaluation::ReportRow> rows;
+    for (const MethodSpec& m : methods_) rows.push_back({m.name, m.reference()});
+    return rows;
+  }
+
+  std::vector<std::string> all_findings(const Evaluation& ev, const nlohmann::json& results) const {
+    std::vector<std::string> out;
+    for (size_t e = 0; e < ev.evaluators.size(); ++e) {
+      for (std::string& s : evaluation::findings(report_rows(), results, evaluators_[e].name, evaluation::distribution_columns(), "Under evaluator " + evaluators_[e].name))
+        out.push_back(std::move(s));
+    }
+    if (tr_.enabled) {
+      for (std::string& s : evaluation::findings(report_rows(), results, "jerk", evaluation::jerk_columns(), "At the transitions")) out.push_back(std::move(s));
+    }
+    return out;
+  }
+
+  std::string protocol_caption(const Evaluation& ev) const {
     std::string actions = "all actions";
     if (!data_.actions.empty()) {
       actions = std::to_string(data_.actions.size()) + " actions (";
       for (size_t i = 0; i < data_.actions.size(); ++i) actions += (i ? ", " : "") + data_.actions[i];
       actions += ")";
     }
-    md << ev.N() << " test sequences of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps << " fps; "
-       << p_.repeats << " repeats, mean ± 1.96 std/√R; best non-reference value in bold (Diversity: closest to the ground truth).\n\n";
+    std::ostringstream md;
+    md << ev.N() << " test sequences of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps
+       << " fps, every set in the ground frame of person 1's first frame. " << p_.replications
+       << " replications, each a fresh set of motions per method (ground truth: fresh random crops; the real reference for FID: other fresh crops); "
+       << "mean ± 1.96 s/√R over replications. R-Precision: texts rank the motions of batches of " << p_.batch_size
+       << " without a repeated caption. Diversity: " << p_.diversity_pairs << " random pairs of the " << ev.N()
+       << " motions. MultiModality: " << std::min<int64_t>(ev.N(), p_.multimodality_texts) << " texts × " << p_.multimodality_samples << " samples, "
+       << p_.multimodality_pairs << " pairs per text. Bold: the best non-reference value (Diversity: closest to the ground truth); †: not "
+       << "significantly different from it (Welch's t-test over replications, p ≥ " << evaluation::kSignificance << ").\n\n";
+    return md.str();
+  }
+
+  // Every row's source and sampling settings, so the table says how each row was made.
+  std::string rows_table(const nlohmann::json& samplers) const {
+    std::ostringstream md;
+    md << "| Method | source | sampler | DDIM steps | guidance | eta | memory | trained steps |\n|---|---|---|---|---|---|---|---|\n";
+    for (const MethodSpec& m : methods_) {
+      if (!samplers.contains(m.name)) {
+        md << "| " << m.name << " | ground truth" << (m.perturbation == "none" ? "" : ", " + m.perturbation) << " | – | – | – | – | – | – |\n";
+        continue;
+      }
+      const nlohmann::json& s = samplers[m.name];
+      auto field = [&](const char* key) { return s.contains(key) && !s[key].is_null() ? s[key].dump() : std::string("–"); };
+      const std::string memory = s.contains("memory") && s["memory"].is_object() ? s["memory"].value("type", std::string("?")) : "–";
+      md << "| " << m.name << " | " << (m.type == "baseline" ? m.baseline.value("type", std::string("baseline")) : m.checkpoint) << " | "
+         << s.value("sampler", std::string("?")) << " | " << field("steps") << " | " << field("guidance") << " | " << field("eta") << " | " << memory
+         << " | " << field("checkpoint_step") << " |\n";
+    }
+    return md.str() + "\n";
+  }
+
+  std::string markdown_report(const Evaluation& ev, const nlohmann::json& results, const nlohmann::json& samplers, const nlohmann::json& timings) const {
+    std::ostringstream md;
+    md << "# " << title_ << "\n\n" << protocol_caption(ev) << rows_table(samplers);
     for (size_t e = 0; e < ev.evaluators.size(); ++e) {
       md << "## Evaluator " << evaluators_[e].name << " (" << ev.evaluators[e].evaluator->input_name() << ", " << evaluators_[e].checkpoint << ")\n\n";
-      md << markdown_table(methods_, results, evaluators_[e].name, distribution_columns()) << "\n";
+      md << evaluation::markdown_table(report_rows(), results, evaluators_[e].name, evaluation::distribution_columns()) << "\n";
     }
     if (tr_.enabled) {
       md << "## Transitions: Peak Jerk and Area Under Jerk\n\n" << tr_.sequences << " sequences of " << tr_.segments << " actions × "
-         << tr_.segment_frames << " frames; windows of " << tr_.window << " frames centred on each action change; ground-truth mean jerk "
-         << ev.reference_jerk << " m/s³ (the AUJ reference).\n\n";
-      md << markdown_table(methods_, results, "jerk", {{"pj", "PJ ↓", "low"}, {"auj", "AUJ ↓", "low"}}) << "\n";
+         << tr_.segment_frames << " frames per replication; windows of " << tr_.window
+         << " frames centred on each action change; jerk in FlowMDM's per-frame units (m/frame³, L1 over xyz, maximum over joints, "
+         << "each person a curve). Ground truth: as many windows at random places of the test sequences. AUJ reference: the test "
+         << "sequences' mean jerk, " << ev.reference_jerk << ".\n\n";
+      md << evaluation::markdown_table(report_rows(), results, "jerk", evaluation::jerk_columns()) << "\n";
     }
-    md << "Timings (s):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
+    md << "Timings (s, all replications):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
     for (const MethodSpec& m : methods_) {
       char line[256];
       std::snprintf(line, sizeof line, "| %s | %.1f | %.1f |\n", m.name.c_str(), timings[m.name]["generation_s"].get<double>(),
@@ -614,14 +680,30 @@ class EvaluateJob : public Job {
     return md.str();
   }
 
+  std::string findings_report(const std::vector<std::string>& found) const {
+    std::string md = "# Findings: " + title_ + "\n\nWritten by the evaluate job from results.json; each sentence carries the numbers it rests on "
+                     "(mean ± 1.96 s/√R; Welch's t-test over replications, significant at p < " + std::to_string(evaluation::kSignificance).substr(0, 4) + ").\n\n";
+    for (const std::string& s : found) md += s + "\n";
+    return md;
+  }
+
+  // side_by_side.png: replication 0's motion for the first test text, one strip per method.
+  void render_side_by_side(const Evaluation& ev, const std::vector<render::SheetStrip>& strips) const {
+    render::StripSheetOptions o;
+    o.frames = 6;
+    o.columns = 1;
+    o.title = "\"" + ev.texts.front() + "\"";
+    render::render_strip_sheet(strips, ev.context.output_dir / "side_by_side.png", o);
+  }
+
   std::string csv_report(const nlohmann::json& results) const {
     std::ostringstream csv;
-    csv << "method,evaluator,metric,mean,ci95,repeats\n";
+    csv << "method,evaluator,metric,mean,ci95,replications\n";
     for (const MethodSpec& m : methods_) {
       for (const auto& [group, metrics] : results[m.name].items()) {
         for (const auto& [key, value] : metrics.items()) {
           csv << '"' << m.name << "\"," << group << "," << key << "," << value["mean"].get<double>() << "," << value["ci95"].get<double>() << ","
-              << value["repeats"].get<int64_t>() << "\n";
+              << value["replications"].get<int64_t>() << "\n";
         }
       }
     }
@@ -669,24 +751,6 @@ class EvaluateJob : public Job {
     for (int64_t i = 0; i < motions.size(0); ++i) out.push_back(chain.apply(motions[i], fps).motion);
     return at::stack(out);
   }
-  nlohmann::json jerk_results(const at::Tensor& motions, double fps, double reference, uint64_t seed) const {
-    std::vector<at::Tensor> windows;
-    for (int64_t i = 0; i < motions.size(0); ++i) {
-      const at::Tensor curve = evaluation::jerk_curve(positions_of(motions[i]), fps);
-      for (int64_t k = 1; k < tr_.segments; ++k) windows.push_back(jerk_window(curve, k * tr_.segment_frames, tr_.window));
-    }
-    const at::Tensor curves = at::stack(windows);  // [sequences * (segments - 1), window]
-    std::vector<double> pj, auj;
-    at::Generator gen = at::detail::createCPUGenerator(derive_seed(seed, "evaluate/jerk-bootstrap"));
-    for (int64_t r = 0; r < p_.repeats; ++r) {
-      const at::Tensor pick = r == 0 ? at::arange(curves.size(0)) : at::randint(0, curves.size(0), {curves.size(0)}, gen);
-      const evaluation::JerkMetrics j = evaluation::jerk_metrics(curves.index_select(0, pick), reference);
-      pj.push_back(j.peak);
-      auj.push_back(j.area);
-    }
-    return {{"pj", evaluation::confidence_interval(pj).to_json()}, {"auj", evaluation::confidence_interval(auj).to_json()}};
-  }
-
   data::InterXOptions data_;
   std::vector<EvaluatorRef> evaluators_;
   std::vector<MethodSpec> methods_;
@@ -703,8 +767,8 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
   m.type = r.choice("type", "checkpoint", {"ground_truth", "checkpoint", "baseline"},
                     "where the motions come from: the ground truth, a trained checkpoint, or a baseline plugin");
   if (m.type == "ground_truth") {
-    m.perturbation = r.choice("perturbation", m.perturbation, {"none", "noise", "trajectory_noise", "swap_trajectories"},
-                              "ground truth as it is, with Gaussian noise (scale x the dataset's std) on the whole representation or on the trajectory (root translation and orientation) only, or with the two people's trajectories swapped");
+    m.perturbation = r.choice("perturbation", m.perturbation, {"none", "noise", "trajectory_noise", "swap_trajectories", "move_and_turn"},
+                              "ground truth as it is, with Gaussian noise (scale x the dataset's std) on the whole representation or on the trajectory (root translation and orientation) only, with the two people's trajectories swapped, or each motion moved and turned in the room (which evaluation must not see)");
     m.scale = r.get<double>("scale", m.scale, "noise scale relative to the dataset's per-feature std", Bounds::at_least(0));
   } else if (m.type == "baseline") {
     m.baseline = registry.resolve(r.raw("baseline", nullptr, "the baseline plugin and its options"), pointer + "/baseline", PluginKind::kBaseline);
@@ -778,8 +842,9 @@ Protocol read_protocol(OptionReader& experiment) {
   Protocol pr;
   pr.frames = p.get<int64_t>("frames", pr.frames, "frames per motion (0: the first evaluator's training crop)", Bounds::at_least(0));
   pr.sequences = p.get<int64_t>("sequences", pr.sequences, "test sequences used (0: all)", Bounds::at_least(0));
-  pr.repeats = p.get<int64_t>("repeats", pr.repeats, "repeats of every metric (R)", Bounds::at_least(1));
-  pr.generated_sets = p.get<int64_t>("generated_sets", pr.generated_sets, "sets of motions made per method (repeat r uses set r mod sets)", Bounds::at_least(1));
+  pr.replications = p.get<int64_t>("replications", pr.replications,
+                                   "independent replications R: each generates a fresh set for every method and computes every metric on it",
+                                   Bounds::at_least(2));
   pr.batch_size = p.get<int64_t>("batch_size", pr.batch_size, "R-Precision batch (each motion against its text and batch_size - 1 others)", Bounds::at_least(2));
   pr.top_k = p.get<int64_t>("top_k", pr.top_k, "R-Precision top-1 .. top-k", Bounds::at_least(1));
   pr.diversity_pairs = p.get<int64_t>("diversity_pairs", pr.diversity_pairs, "random pairs for Diversity", Bounds::at_least(1));

@@ -42,6 +42,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Random R-Precision batchings averaged for the test split's ground-truth figures in the summary.
+constexpr int kTestBatchings = 20;
+
 struct EvaluatorTraining {
   int64_t steps = 1000;
   int64_t batch_size = 32;
@@ -91,7 +94,7 @@ ContrastiveBatch draw_batch(const std::vector<data::MotionSequence>& train, int6
     seqs.push_back(&seq);
     batch.action[b] = data::parse_action(seq.id);
   }
-  batch.crops = data::padded_crops(seqs, frames, &gen);
+  batch.crops = data::in_first_ground_frame(data::padded_crops(seqs, frames, &gen));
   for (const auto* seq : seqs) {
     batch.texts.push_back(seq->texts[static_cast<size_t>(torch::randint(0, static_cast<int64_t>(seq->texts.size()), {1}, gen, torch::kLong).item<int64_t>())]);
   }
@@ -129,7 +132,7 @@ class TrainEvaluatorJob : public Job {
       std::ofstream(log_file, std::ios::trunc);
       std::vector<const data::MotionSequence*> fit;
       for (size_t i = 0; i < train.size() && static_cast<int64_t>(fit.size()) < s_.normalisation_sequences; ++i) fit.push_back(&train[i]);
-      const data::PaddedCrops fitted = data::padded_crops(fit, s_.crop_frames, nullptr);
+      const data::PaddedCrops fitted = data::in_first_ground_frame(data::padded_crops(fit, s_.crop_frames, nullptr));
       ev->fit_normalisation(fitted.motion, fitted.valid);
     }
     EvaluatorTrainingState state;
@@ -231,16 +234,21 @@ class TrainEvaluatorJob : public Job {
       seqs.push_back(&s);
       texts.push_back(s.texts.front());
     }
-    const data::PaddedCrops crops = data::padded_crops(seqs, s_.crop_frames, nullptr);
-    const torch::Tensor m = ev.embed_motion(crops.motion, crops.valid), t = ev.embed_text(texts);
-    evaluation::MetricOptions mo;
-    mo.seed = derive_seed(seed, "train_evaluator/test");
-    const evaluation::DistributionMetrics metrics = evaluation::distribution_metrics({m}, {t}, torch::Tensor(), torch::Tensor(), mo);
-    summary["test_r_precision_top1"] = metrics.r_precision[0].mean;
-    summary["test_r_precision_top3"] = metrics.r_precision[2].mean;
-    summary["test_mm_dist"] = metrics.mm_dist->mean;
-    log_info("train_evaluator ", name, ": test ground truth R-Precision top-1 ", metrics.r_precision[0].mean, ", top-3 ",
-             metrics.r_precision[2].mean);
+    const data::PaddedCrops crops = data::in_first_ground_frame(data::padded_crops(seqs, s_.crop_frames, nullptr));
+    evaluation::ReplicationFeatures f;
+    f.generated = ev.embed_motion(crops.motion, crops.valid);
+    f.texts = ev.embed_text(texts);
+    f.captions = evaluation::caption_ids(texts);
+    // The batching's draws are the only randomness here: their mean over a few draws.
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(seed, "train_evaluator/test"));
+    evaluation::Replications draws;
+    for (int r = 0; r < kTestBatchings; ++r) draws.add(evaluation::replication_metrics(f, evaluation::MetricOptions{}, gen));
+    const std::map<std::string, evaluation::Interval> metrics = draws.intervals();
+    summary["test_r_precision_top1"] = metrics.at("r_precision_top1").mean;
+    summary["test_r_precision_top3"] = metrics.at("r_precision_top3").mean;
+    summary["test_mm_dist"] = metrics.at("mm_dist").mean;
+    log_info("train_evaluator ", name, ": test ground truth R-Precision top-1 ", metrics.at("r_precision_top1").mean, ", top-3 ",
+             metrics.at("r_precision_top3").mean);
   }
 
   data::InterXOptions data_;

@@ -53,6 +53,7 @@ ContrastiveEvaluator::Options ContrastiveEvaluator::Options::read(OptionReader& 
   o.embedding = r.get<int64_t>("embedding", o.embedding, "width of the shared embedding space", Bounds::in_range(2, 8192));
   o.dropout = r.get<double>("dropout", o.dropout, "dropout in the movement encoder", Bounds::in_range(0.0, 0.9));
   o.max_tokens = r.get<int64_t>("max_tokens", o.max_tokens, "tokens kept per text", Bounds::in_range(1, 512));
+  o.velocities = r.get<bool>("velocities", o.velocities, "also feed the frame-to-frame differences of the features (makes jitter visible)");
   return o;
 }
 
@@ -90,7 +91,7 @@ struct ContrastiveEvaluator::Network : torch::nn::Module {
 };
 
 ContrastiveEvaluator::ContrastiveEvaluator(const Options& o)
-    : options_(o), network_(std::make_unique<Network>(o, o.people * features_per_person(o.input))) {}
+    : options_(o), network_(std::make_unique<Network>(o, o.people * features_per_person(o.input) * (o.velocities ? 2 : 1))) {}
 ContrastiveEvaluator::~ContrastiveEvaluator() = default;
 
 torch::nn::Module& ContrastiveEvaluator::module() { return *network_; }
@@ -111,10 +112,18 @@ at::Tensor ContrastiveEvaluator::input_features(const at::Tensor& motion) const 
   }
   const int64_t B = motion.size(0), T = motion.size(1);
   const torch::Tensor x = motion.to(torch::kFloat);
-  if (options_.input == EvaluatorInput::kRotations) return x.reshape({B, T, -1});
-  const torch::Tensor p = motion::forward_kinematics(x).positions;  // [B, T, P, 55, 3]
-  const int64_t first = options_.input == EvaluatorInput::kPositionsHands ? 25 : 0;
-  return p.narrow(3, first, joints_of(options_.input)).reshape({B, T, -1});
+  torch::Tensor f;
+  if (options_.input == EvaluatorInput::kRotations) {
+    f = x.reshape({B, T, -1});
+  } else {
+    const torch::Tensor p = motion::forward_kinematics(x).positions;  // [B, T, P, 55, 3]
+    const int64_t first = options_.input == EvaluatorInput::kPositionsHands ? 25 : 0;
+    f = p.narrow(3, first, joints_of(options_.input)).reshape({B, T, -1});
+  }
+  if (!options_.velocities) return f;
+  torch::Tensor d = torch::zeros_like(f);
+  if (T > 1) d.narrow(1, 1, T - 1).copy_(f.narrow(1, 1, T - 1) - f.narrow(1, 0, T - 1));
+  return torch::cat({f, d}, -1);
 }
 
 void ContrastiveEvaluator::fit_normalisation(const at::Tensor& motion, const at::Tensor& frame_valid) {

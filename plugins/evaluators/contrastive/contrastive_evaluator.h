@@ -1,7 +1,7 @@
 // The network of every evaluator plugin, in the style of Guo et al. 2022's text-motion feature
 // extractors (the evaluator Inter-X and InterMask use):
-//   motion  per-frame input features (what the variant looks at: EvaluatorInput), normalised
-//           with fitted statistics -> a 1-D convolutional movement encoder (two stride-2
+//   motion  per-frame input features (what the variant looks at: EvaluatorInput) and, with
+//           `velocities`, their frame-to-frame differences, normalised with fitted statistics -> a 1-D convolutional movement encoder (two stride-2
 //           convolutions: time downsampled by 4) -> a bidirectional GRU over the valid
 //           downsampled frames -> both final states -> a linear map to `embedding` (512);
 //   text    frozen GloVe word vectors -> a linear map -> a bidirectional GRU over the tokens ->
@@ -39,6 +39,9 @@ class ContrastiveEvaluator : public Evaluator {
     int64_t embedding = 512;
     double dropout = 0.1;
     int64_t max_tokens = 48;
+    // Frame-to-frame differences beside the features: normalised by their own (small) spread,
+    // jitter then stands out instead of vanishing under the spread of where joints are.
+    bool velocities = true;
     static Options read(OptionReader& reader, EvaluatorInput input);
   };
   explicit ContrastiveEvaluator(const Options& options);
@@ -51,7 +54,8 @@ class ContrastiveEvaluator : public Evaluator {
   int64_t embedding_dims() const override { return options_.embedding; }
   std::string input_name() const override;
 
-  // Per-frame input features [B, T, F] of motions [B, T, P, 315].
+  // Per-frame input features [B, T, F] of motions [B, T, P, 315] (the differences last; frame 0's
+  // are 0).
   at::Tensor input_features(const at::Tensor& motion) const;
 
  private:

@@ -152,9 +152,14 @@ TEST(Evaluators, FittedNormalisationStandardisesTheValidFrames) {
     if (b.key() == "feature_std") std = b.value();
   }
   ASSERT_TRUE(mean.defined() && std.defined());
-  const torch::Tensor rows = x.narrow(1, 0, 15).reshape({-1, 2 * motion::kFeatures});
-  EXPECT_TRUE(torch::allclose(mean, rows.mean(0), 1e-4, 1e-4));
-  EXPECT_TRUE(torch::allclose(std, rows.std(0), 1e-4, 1e-4));
+  const int64_t F = 2 * motion::kFeatures;
+  const torch::Tensor rows = x.narrow(1, 0, 15).reshape({4, 15, F});
+  // The differences of the valid frames (0 at frame 0), the second half of the features.
+  const torch::Tensor diffs = torch::cat({torch::zeros({4, 1, F}), rows.narrow(1, 1, 14) - rows.narrow(1, 0, 14)}, 1);
+  const torch::Tensor expected = torch::cat({rows, diffs}, -1).reshape({-1, 2 * F});
+  ASSERT_EQ(mean.size(0), 2 * F);
+  EXPECT_TRUE(torch::allclose(mean, expected.mean(0), 1e-4, 1e-4));
+  EXPECT_TRUE(torch::allclose(std, expected.std(0), 1e-4, 1e-4));
   EXPECT_NEAR(mean[0].item<float>(), 7.0, 0.2);
 }
 
@@ -217,7 +222,8 @@ double train_split_r_precision(Evaluator& e, const data::InterXDataset& ds, int6
     texts.push_back(s.texts.front());
   }
   at::Generator gen = at::detail::createCPUGenerator(5);
-  return evaluation::r_precision(e.embed_text(texts), e.embed_motion(x, valid), 8, 1, gen)[0];
+  const data::PaddedCrops crops = data::in_first_ground_frame({x, valid});  // as the evaluator was trained
+  return evaluation::r_precision(e.embed_text(texts), e.embed_motion(crops.motion, crops.valid), evaluation::caption_ids(texts), 8, 1, gen)[0];
 }
 
 // Contrastive training teaches the evaluator to find each motion's text (top-1 of 8 far above
@@ -263,14 +269,23 @@ TEST(EvaluatorTraining, LearnsToMatchMotionsAndTextsAndReloads) {
       {"methods", {{{"name", "GT"}, {"type", "ground_truth"}},
                    {{"name", "GT+0"}, {"type", "ground_truth"}, {"perturbation", "noise"}, {"scale", 0.0}},
                    {{"name", "GT+noise"}, {"type", "ground_truth"}, {"perturbation", "noise"}, {"scale", 1.0}},
-                   {{"name", "swapped"}, {"type", "ground_truth"}, {"perturbation", "swap_trajectories"}}}},
-      {"protocol", {{"batch_size", 4}, {"repeats", 5}, {"diversity_pairs", 20}, {"generated_sets", 2}}}};
+                   {{"name", "swapped"}, {"type", "ground_truth"}, {"perturbation", "swap_trajectories"}},
+                   {{"name", "elsewhere"}, {"type", "ground_truth"}, {"perturbation", "move_and_turn"}}}},
+      {"protocol", {{"batch_size", 4}, {"replications", 5}, {"diversity_pairs", 20}}}};
   run_experiment(p.write("table1.json", evaluate), registry(), {});
   const json results = read_json_file(p.dir.path() / "table" / "results.json").at("results");
   EXPECT_EQ(results.at("GT").dump(), results.at("GT+0").dump());
+  // Every set is put in one frame before the evaluator sees it: moving and turning each motion in
+  // the room changes no number (beyond float rounding).
+  for (const auto& [metric, value] : results.at("GT").at("full").items()) {
+    const json& moved = results.at("elsewhere").at("full").at(metric).at("values");
+    for (size_t r = 0; r < moved.size(); ++r) {
+      EXPECT_NEAR(moved[r].get<double>(), value.at("values")[r].get<double>(), 1e-4 * (1 + std::abs(value.at("values")[r].get<double>()))) << metric;
+    }
+  }
   const double gt = results.at("GT").at("full").at("fid").at("mean").get<double>();
   EXPECT_GT(results.at("GT+noise").at("full").at("fid").at("mean").get<double>(), gt);
-  EXPECT_GT(results.at("GT").at("full").at("fid").at("ci95").get<double>(), 0.0);  // two sets of crops: the repeats differ
+  EXPECT_GT(results.at("GT").at("full").at("fid").at("ci95").get<double>(), 0.0);  // fresh crops per replication
   const std::string md = read_text_file(p.dir.path() / "table" / "table.md");
   EXPECT_NE(md.find("| GT+noise |"), std::string::npos) << md;
   EXPECT_NE(md.find("R-Prec. Top-1"), std::string::npos) << md;
@@ -303,8 +318,8 @@ TEST(EvaluatorTraining, BadExperimentsFailBeforeAnythingRuns) {
   e["methods"] = {{{"name", "M"}, {"type", "checkpoint"}, {"checkpoint", "nope.pt"}}};
   fails_with(e, "no checkpoint at nope.pt");
   e = base;
-  e["protocol"] = {{"repeat", 3}};
-  fails_with(e, "did you mean 'repeats'");
+  e["protocol"] = {{"replication", 3}};
+  fails_with(e, "did you mean 'replications'");
   EXPECT_FALSE(std::filesystem::exists(p.dir.path() / "x" / "results.json"));
 }
 

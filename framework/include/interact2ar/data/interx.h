@@ -145,6 +145,9 @@ struct INTERACT2AR_API PaddedCrops {
   at::Tensor motion, valid;
 };
 INTERACT2AR_API PaddedCrops padded_crops(const std::vector<const MotionSequence*>& sequences, int64_t frames, at::Generator* generator);
+// The crops, each in the ground frame of P1's first frame (motion::in_first_ground_frame), the
+// padding left at 0: how every set is put before an evaluator sees it, in training and evaluation.
+INTERACT2AR_API PaddedCrops in_first_ground_frame(const PaddedCrops& crops);
 
 // A random window of `frames` frames ([frames, P, D], or the whole sequence when shorter).
 INTERACT2AR_API at::Tensor random_crop(const MotionSequence& sequence, int64_t frames, at::Generator& generator,

@@ -33,4 +33,9 @@ INTERACT2AR_API GroundFrame ground_frame_of(const at::Tensor& frames, int64_t pe
 INTERACT2AR_API at::Tensor to_ground_frame(const at::Tensor& motion, const GroundFrame& frame);
 INTERACT2AR_API at::Tensor from_ground_frame(const at::Tensor& motion, const GroundFrame& frame);
 
+// `motion` [K, T, P, 315] (world units), each sample in the ground frame of person `person`'s
+// first frame: the one frame in which evaluation puts every set (real, ground truth, generated),
+// so that where a set stands in the room and which way it faces do not show in its metrics.
+INTERACT2AR_API at::Tensor in_first_ground_frame(const at::Tensor& motion, int64_t person = 0);
+
 }  // namespace interact2ar::motion

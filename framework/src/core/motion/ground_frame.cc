@@ -74,4 +74,9 @@ at::Tensor from_ground_frame(const at::Tensor& motion, const GroundFrame& f) {
   return rigid(motion, about_y(f.yaw.to(type)), at::zeros({motion.size(0), 3}, motion.options()), on_floor(f.origin.to(type)));
 }
 
+at::Tensor in_first_ground_frame(const at::Tensor& motion, int64_t person) {
+  if (!motion.defined() || motion.dim() != 4 || motion.size(1) < 1) throw DataError("in_first_ground_frame: expected motion [K, T, P, 315]");
+  return to_ground_frame(motion, ground_frame_of(motion.select(1, 0), person));
+}
+
 }  // namespace interact2ar::motion
