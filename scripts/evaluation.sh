@@ -4,7 +4,7 @@
 #   2. the compared models, each trained unless its checkpoint exists: the quickstart multi-head
 #      model (whole sequences; the quickstart job trains it), experiments/autoregressive_small.json
 #      (Interact2Ar, windows with mixed memory) and experiments/intergen_small.json (InterGen);
-#   3. the four evaluators of experiments/evaluation/evaluator_*.json (unless trained);
+#   3. the five evaluators of experiments/evaluation/evaluator_*.json (unless trained);
 #   4. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
 #      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png);
 #   5. the tables, findings and pictures copied to docs/results/ (what docs/results.md links).
@@ -21,7 +21,7 @@ timed() { local t0=$SECONDS; "$@"; echo "[evaluation.sh] $((SECONDS - t0)) s: $*
 [[ -f runs/quickstart/checkpoint.pt ]] || timed "$exe" run experiments/quickstart.json
 [[ -f runs/autoregressive_small/checkpoint.pt ]] || timed "$exe" train experiments/autoregressive_small.json
 [[ -f runs/intergen_small/checkpoint.pt ]] || timed "$exe" train experiments/intergen_small.json
-for v in positions_full positions_body positions_hands rotations; do
+for v in positions_full positions_body positions_hands rotations positions_full_no_velocities; do
   if [[ $retrain == 1 || ! -f runs/evaluators/$v/evaluator.pt ]]; then
     timed "$exe" train-evaluator "experiments/evaluation/evaluator_$v.json"
   fi

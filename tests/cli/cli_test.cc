@@ -880,6 +880,8 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   EXPECT_EQ(results.at("samplers").at("model AR").at("sampler"), "autoregressive");
   EXPECT_EQ(results.at("samplers").at("model AR").at("memory").at("short_frames"), 4);
   EXPECT_EQ(results.at("samplers").at("retrieval").at("sampler"), "baseline");
+  const std::string recipe = results.at("samplers").at("model").at("recipe").get<std::string>();  // how the checkpoint was trained
+  for (const char* part : {"denoiser.", "text encoder trained with the model", "-frame crops", "batch "}) EXPECT_NE(recipe.find(part), std::string::npos) << recipe;
   for (const char* m : {"model", "model AR", "retrieval"}) {
     const json& row = results.at("results").at(m);
     EXPECT_TRUE(row.at("body").contains("multimodality")) << m;

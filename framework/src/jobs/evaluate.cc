@@ -264,6 +264,46 @@ std::unique_ptr<MotionSource> make_baseline(const MethodSpec& m, const PluginReg
   return s;
 }
 
+// The value at `path` in a resolved configuration (null where absent).
+nlohmann::json config_value(const nlohmann::json& config, std::initializer_list<const char*> path) {
+  const nlohmann::json* j = &config;
+  for (const char* key : path) {
+    if (!j->is_object() || !j->contains(key)) return nullptr;
+    j = &(*j)[key];
+  }
+  return *j;
+}
+
+// How a checkpoint was trained, in one line from its resolved configuration: what a reader needs
+// to judge whether two rows were trained alike.
+std::string training_recipe(const nlohmann::json& config) {
+  auto text = [&](std::initializer_list<const char*> path, const std::string& otherwise) {
+    const nlohmann::json v = config_value(config, path);
+    return v.is_string() ? v.get<std::string>() : v.is_number() || v.is_boolean() ? v.dump() : otherwise;
+  };
+  std::ostringstream s;
+  s << text({"model", "denoiser", "type"}, "?") << " " << text({"model", "denoiser", "preset"}, "");
+  const nlohmann::json pretraining = config_value(config, {"training", "text_pretraining", "steps"});
+  if (pretraining.is_number() && pretraining.get<int64_t>() > 0) {
+    s << "; text encoder pretrained " << pretraining.get<int64_t>() << " steps"
+      << (config_value(config, {"training", "text_pretraining", "freeze"}) == true ? ", frozen" : ", fine-tuned");
+  } else {
+    s << "; text encoder trained with the model";
+  }
+  s << "; distance map " << text({"losses", "distance_map"}, "?") << "; batch " << text({"training", "batch_size"}, "?");
+  const nlohmann::json window = config_value(config, {"training", "window_frames"});
+  if (window.is_number() && window.get<int64_t>() > 0) {
+    s << "; " << window.get<int64_t>() << "-frame windows, " << text({"training", "memory", "type"}, "?");
+  } else {
+    s << "; " << text({"training", "crop_frames"}, "?") << "-frame crops";
+    const nlohmann::json closest = config_value(config, {"training", "closest_approach_crops"});
+    if (closest.is_number() && closest.get<double>() > 0) s << " (closest approach " << closest.get<double>() << ")";
+  }
+  const nlohmann::json actions = config_value(config, {"data", "actions"});
+  s << "; " << (actions.is_array() && !actions.empty() ? std::to_string(actions.size()) + " actions" : std::string("all actions"));
+  return s.str();
+}
+
 std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegistry& registry, const std::string& pointer) {
   auto s = std::make_unique<CheckpointSource>();
   s->model = load_trained_model(m.checkpoint, registry);
@@ -278,7 +318,7 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
                  {"guidance", s->sampling.guidance}, {"eta", s->sampling.eta},
                  {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
                  {"seam_blend_frames", s->autoregressive ? s->sampling.seam_blend_frames : 0},
-                 {"checkpoint_step", s->model.step}};
+                 {"checkpoint_step", s->model.step}, {"recipe", training_recipe(s->model.config)}};
   return s;
 }
 
@@ -639,10 +679,10 @@ class EvaluateJob : public Job {
   // Every row's source and sampling settings, so the table says how each row was made.
   std::string rows_table(const nlohmann::json& samplers) const {
     std::ostringstream md;
-    md << "| Method | source | sampler | DDIM steps | guidance | eta | memory | trained steps |\n|---|---|---|---|---|---|---|---|\n";
+    md << "| Method | source | sampler | DDIM steps | guidance | eta | memory | trained steps | training |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const MethodSpec& m : methods_) {
       if (!samplers.contains(m.name)) {
-        md << "| " << m.name << " | ground truth" << (m.perturbation == "none" ? "" : ", " + m.perturbation) << " | – | – | – | – | – | – |\n";
+        md << "| " << m.name << " | ground truth" << (m.perturbation == "none" ? "" : ", " + m.perturbation) << " | – | – | – | – | – | – | – |\n";
         continue;
       }
       const nlohmann::json& s = samplers[m.name];
@@ -650,7 +690,7 @@ class EvaluateJob : public Job {
       const std::string memory = s.contains("memory") && s["memory"].is_object() ? s["memory"].value("type", std::string("?")) : "–";
       md << "| " << m.name << " | " << (m.type == "baseline" ? m.baseline.value("type", std::string("baseline")) : m.checkpoint) << " | "
          << s.value("sampler", std::string("?")) << " | " << field("steps") << " | " << field("guidance") << " | " << field("eta") << " | " << memory
-         << " | " << field("checkpoint_step") << " |\n";
+         << " | " << field("checkpoint_step") << " | " << s.value("recipe", std::string("–")) << " |\n";
     }
     return md.str() + "\n";
   }
