@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # The evaluation of docs/results.md at small scale, from nothing but a build:
 #   1. the quickstart dataset (skipped when present);
-#   2. the compared models, each trained unless its checkpoint exists: the quickstart multi-head
-#      model (whole sequences; the quickstart job trains it), experiments/autoregressive_small.json
-#      (Interact2Ar, windows with mixed memory) and experiments/intergen_small.json (InterGen);
+#   2. the compared models, each trained unless its checkpoint exists, all with the recipe of
+#      experiments/evaluation/table2_recipe.json: the quickstart multi-head model (whole sequences;
+#      the quickstart job trains it), experiments/evaluation/table2_autoregressive.json
+#      (Interact2Ar, windows with mixed memory) and table2_intergen.json (InterGen);
 #   3. the five evaluators of experiments/evaluation/evaluator_*.json (unless trained);
 #   4. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
 #      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png);
-#   5. the tables, findings and pictures copied to docs/results/ (what docs/results.md links).
+#   5. the tables, findings and Table 2's picture copied to docs/results/ (what docs/results.md links).
 # Pass --retrain to train the evaluators again. Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,8 +20,9 @@ retrain=0
 timed() { local t0=$SECONDS; "$@"; echo "[evaluation.sh] $((SECONDS - t0)) s: $*"; }
 [[ -d runs/quickstart/synthetic_interx ]] || timed "$exe" data synth --out runs/quickstart/synthetic_interx --preset quickstart --seed 0
 [[ -f runs/quickstart/checkpoint.pt ]] || timed "$exe" run experiments/quickstart.json
-[[ -f runs/autoregressive_small/checkpoint.pt ]] || timed "$exe" train experiments/autoregressive_small.json
-[[ -f runs/intergen_small/checkpoint.pt ]] || timed "$exe" train experiments/intergen_small.json
+for m in autoregressive intergen; do
+  [[ -f runs/table2/$m/checkpoint.pt ]] || timed "$exe" train "experiments/evaluation/table2_$m.json"
+done
 for v in positions_full positions_body positions_hands rotations positions_full_no_velocities; do
   if [[ $retrain == 1 || ! -f runs/evaluators/$v/evaluator.pt ]]; then
     timed "$exe" train-evaluator "experiments/evaluation/evaluator_$v.json"
@@ -32,7 +34,7 @@ for t in table1_evaluators table2_comparison table3_memory; do
   timed "$exe" evaluate "experiments/evaluation/$t.json"
   cp "runs/evaluation/$k/table.md" "docs/results/$k.md"
   cp "runs/evaluation/$k/findings.md" "docs/results/${k}_findings.md"
-  cp "runs/evaluation/$k/side_by_side.png" "docs/results/${k}_side_by_side.png"
 done
-echo "tables: runs/evaluation/table{1,2,3}/table.md, copied with their findings and pictures to docs/results/"
+cp runs/evaluation/table2/side_by_side.png docs/results/table2_side_by_side.png  # the picture docs/results.md shows
+echo "tables: runs/evaluation/table{1,2,3}/table.md, copied with their findings to docs/results/"
 echo "[evaluation.sh] total $SECONDS s"

@@ -917,6 +917,9 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   bad["methods"][1]["sampler"] = "sideways";
   expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/methods/1/sampler");
   bad = e;
+  bad["protocol"]["split"] = "validation";  // the splits are train, val and test
+  expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/protocol/split");
+  bad = e;
   bad["methods"][3]["baseline"] = "baseline.retreival";
   expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 4, "did you mean 'baseline.retrieval'");
 

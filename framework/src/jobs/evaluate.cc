@@ -4,7 +4,7 @@
 // trained evaluator and writes the paper's tables.
 //
 // Protocol (all under "protocol"), as InterGen and Inter-X replicate it:
-//   - the first `sequences` test sequences (0: all), each with one of its descriptions (drawn
+//   - the first `sequences` sequences of `split` (test; 0: all), each with one of its descriptions (drawn
 //     with the seed), `frames` frames (0: the first evaluator's training crop);
 //   - `replications` (R) independent replications: each draws a fresh real reference (a random
 //     crop of every sequence, FID's "real" side), a fresh set per method (ground truth rows:
@@ -97,6 +97,7 @@ struct MethodSpec {
 };
 
 struct Protocol {
+  std::string split = "test";  // the split evaluated ("val" to choose sampling settings without touching the test split)
   int64_t frames = 0, sequences = 0, replications = 20, batch_size = 32, top_k = 3, diversity_pairs = 300;
   int64_t multimodality_texts = 10, multimodality_samples = 5, multimodality_pairs = 10, sampling_batch = 16;
 };
@@ -413,9 +414,9 @@ class EvaluateJob : public Job {
   };
 
   std::vector<const data::MotionSequence*> test_sequences(const data::InterXDataset& ds) const {
-    const auto split = ds.splits.find("test");
+    const auto split = ds.splits.find(p_.split);
     if (split == ds.splits.end() || split->second.sequences.empty()) {
-      DataError e("the dataset has no test sequences to evaluate on");
+      DataError e("the dataset has no " + p_.split + " sequences to evaluate on (protocol.split)");
       e.set_file(data_.root);
       throw e;
     }
@@ -425,7 +426,7 @@ class EvaluateJob : public Job {
       seqs.push_back(&s);
     }
     if (static_cast<int64_t>(seqs.size()) < p_.batch_size) {
-      DataError e("the test split has " + std::to_string(seqs.size()) + " sequences, R-Precision needs at least protocol.batch_size = " +
+      DataError e("the " + p_.split + " split has " + std::to_string(seqs.size()) + " sequences, R-Precision needs at least protocol.batch_size = " +
                   std::to_string(p_.batch_size));
       e.set_file(data_.root);
       throw e;
@@ -665,7 +666,7 @@ class EvaluateJob : public Job {
       actions += ")";
     }
     std::ostringstream md;
-    md << ev.N() << " test sequences of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps
+    md << ev.N() << " " << p_.split << " sequences of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps
        << " fps, every set in the ground frame of person 1's first frame. " << p_.replications
        << " replications, each a fresh set of motions per method (ground truth: fresh random crops; the real reference for FID: other fresh crops); "
        << "mean ± 1.96 s/√R over replications. R-Precision: texts rank the motions of batches of " << p_.batch_size
@@ -706,8 +707,8 @@ class EvaluateJob : public Job {
       md << "## Transitions: Peak Jerk and Area Under Jerk\n\n" << tr_.sequences << " sequences of " << tr_.segments << " actions × "
          << tr_.segment_frames << " frames per replication; windows of " << tr_.window
          << " frames centred on each action change; jerk in FlowMDM's per-frame units (m/frame³, L1 over xyz, maximum over joints, "
-         << "each person a curve). Ground truth: as many windows at random places of the test sequences. AUJ reference: the test "
-         << "sequences' mean jerk, " << ev.reference_jerk << ".\n\n";
+         << "each person a curve). Ground truth: as many windows at random places of the evaluated sequences. AUJ reference: their "
+         << "mean jerk, " << ev.reference_jerk << ".\n\n";
       md << evaluation::markdown_table(report_rows(), results, "jerk", evaluation::jerk_columns()) << "\n";
     }
     md << "Timings (s, all replications):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
@@ -881,7 +882,9 @@ Protocol read_protocol(OptionReader& experiment) {
   OptionReader p(experiment.raw("protocol", nlohmann::json::object(), "sizes of the protocol"), "/protocol", "protocol");
   Protocol pr;
   pr.frames = p.get<int64_t>("frames", pr.frames, "frames per motion (0: the first evaluator's training crop)", Bounds::at_least(0));
-  pr.sequences = p.get<int64_t>("sequences", pr.sequences, "test sequences used (0: all)", Bounds::at_least(0));
+  pr.split = p.choice("split", pr.split, {"test", "val", "train"},
+                      "the split evaluated: test for the tables, val to choose sampling settings (guidance, steps) without touching the test split");
+  pr.sequences = p.get<int64_t>("sequences", pr.sequences, "sequences of the split used (0: all)", Bounds::at_least(0));
   pr.replications = p.get<int64_t>("replications", pr.replications,
                                    "independent replications R: each generates a fresh set for every method and computes every metric on it",
                                    Bounds::at_least(2));
@@ -924,7 +927,7 @@ JobSpec evaluate_job_spec() {
   spec.description = "evaluate methods (ground truth, perturbed ground truth, trained checkpoints) with trained evaluators; tables like the paper's";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
     const std::string title = experiment.get<std::string>("title", "Evaluation", "heading of table.md");
-    const data::InterXOptions data = read_data_section(experiment, "the dataset (data/interx.h options); its test split is evaluated");
+    const data::InterXOptions data = read_data_section(experiment, "the dataset (data/interx.h options); its protocol.split (test) is evaluated");
     const std::vector<EvaluatorRef> evaluators = read_evaluators(experiment);
     const std::vector<MethodSpec> methods = read_methods(experiment, registry);
     const Protocol protocol = read_protocol(experiment);
