@@ -54,7 +54,7 @@ TEST(Report, FindingsCarryTheirNumbersAndVerdicts) {
   r["GT"]["full"]["diversity"] = metric({5.0, 5.1});
   r["A"]["full"]["diversity"] = metric({9.0, 9.1});
   r["B"]["full"]["diversity"] = metric({4.8, 4.9});
-  EXPECT_EQ(best_row({{"GT", true}, {"A", false}, {"B", false}}, r, "full", {"diversity", "Div", "reference"}), 2);
+  EXPECT_EQ(best_row({{"GT", true}, {"A", false}, {"B", false}}, r, "full", {"diversity", "Div", "reference", 3, "Diversity"}), 2);
 }
 
 }  // namespace

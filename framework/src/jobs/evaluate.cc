@@ -382,6 +382,8 @@ class EvaluateJob : public Job {
  private:
   // What the phases share.
   struct Evaluation {
+    Evaluation(const RunContext& c, const data::InterXDataset& d, std::vector<const data::MotionSequence*> s)
+        : context(c), ds(d), seqs(std::move(s)) {}
     const RunContext& context;
     const data::InterXDataset& ds;
     std::vector<const data::MotionSequence*> seqs;  // the test sequences used
