@@ -62,7 +62,7 @@ const std::vector<ReportColumn>& jerk_columns() {
 }
 
 double difference_p(const nlohmann::json& a, const nlohmann::json& b) {
-  const std::vector<double> va = a.value("values", std::vector<double>()), vb = b.value("values", std::vector<double>());
+  const std::vector<double> va = Interval::from_json(a, "difference_p").values, vb = Interval::from_json(b, "difference_p").values;
   if (va.size() < 2 || vb.size() < 2) return 1.0;
   return welch_test(va, vb).p;
 }

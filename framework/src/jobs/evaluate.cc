@@ -11,7 +11,7 @@
 //     other random crops, so their FID is small, not 0 by construction; generated rows: new
 //     samples), fresh MultiModality samples (`multimodality_texts` x `multimodality_samples`) and
 //     fresh transition schedules, and computes every metric on them; each column is then mean
-//     +/- 1.96 s / sqrt(R) over the replications (evaluation/metrics.h);
+//     +/- kZ95 s / sqrt(R) over the replications (evaluation/metrics.h);
 //   - every set is put in the ground frame of person 1's first frame before an evaluator sees
 //     it (the evaluators are trained that way), so where a set stands in the room does not count.
 // "transitions" (optional) adds Peak Jerk and Area Under Jerk on sequences of several
@@ -541,10 +541,11 @@ class EvaluateJob : public Job {
       out.generation_seconds += seconds_since(t_generate);
       if (r == 0) out.first_motion = motions.set.motion[0];
       for (size_t e = 0; e < ev.evaluators.size(); ++e) {
-        scores[e].add(replication_scores(ev, e, r, motions));
+        const at::Tensor features = embed_motions(*ev.evaluators[e].evaluator, motions.set);
+        scores[e].add(replication_scores(ev, e, r, features, motions));
         if (r == 0) {
           write_features(ev.context.output_dir, evaluators_[e].name, "methods/" + std::to_string(method_index) + "_" + file_name_slug(method.name),
-                         embed_motions(*ev.evaluators[e].evaluator, motions.set));
+                         features);
         }
       }
       if (motions.transition_motion.defined()) {
@@ -591,12 +592,13 @@ class EvaluateJob : public Job {
     return out;
   }
 
-  // One replication's distribution metrics under evaluator e (the same random batching and pairs
-  // for every method in replication r).
-  evaluation::MetricValues replication_scores(const Evaluation& ev, size_t e, int64_t r, const ReplicationMotions& motions) const {
+  // One replication's distribution metrics under evaluator e, from the set's embeddings
+  // `features` (the same random batching and pairs for every method in replication r).
+  evaluation::MetricValues replication_scores(const Evaluation& ev, size_t e, int64_t r, const at::Tensor& features,
+                                              const ReplicationMotions& motions) const {
     Evaluator& evaluator = *ev.evaluators[e].evaluator;
     evaluation::ReplicationFeatures f;
-    f.generated = embed_motions(evaluator, motions.set);
+    f.generated = features;
     f.texts = ev.text_emb[e];
     f.captions = ev.captions;
     f.real = ev.real_emb[static_cast<size_t>(r)][e];

@@ -24,9 +24,9 @@
 //                 per person; curves are averaged over sequences and people frame by frame. Peak
 //                 Jerk is that mean curve's maximum over a transition window and Area Under Jerk
 //                 the sum over the window of |jerk - reference|, the reference being the ground
-//                 truth's mean jerk (measured, never a constant written here).
+//                 truth's mean jerk, computed from the data it is given.
 // Intervals come from independent replications (a fresh generated set each, evaluate.cc):
-// mean +/- 1.96 s / sqrt(R), s the sample standard deviation over the R replications.
+// mean +/- kZ95 s / sqrt(R), s the sample standard deviation over the R replications.
 // Significance between two rows is Welch's unequal-variance t-test over their replications.
 #pragma once
 
@@ -57,7 +57,7 @@ struct INTERACT2AR_API Interval {
   static Interval from_json(const nlohmann::json& j, const std::string& what);
 };
 
-// Mean and 1.96 s / sqrt(R) of `values` (s: sample std, R - 1 in the denominator). One value:
+// Mean and kZ95 s / sqrt(R) of `values` (s: sample std, R - 1 in the denominator). One value:
 // half width 0 (no interval). DataError when empty.
 INTERACT2AR_API Interval confidence_interval(const std::vector<double>& values);
 
