@@ -10,7 +10,7 @@
 #   synth       the synthetic Inter-X                                                     (core, data)
 #   diffusion   schedule, DDIM, losses, checkpoints of trained models                     (core)
 #   evaluation  the metrics                                                               (core)
-#   generation  sampling a trained model, autoregressive windows, writing samples         (core, data, render, synth, diffusion)
+#   generation  sampling a trained model, autoregressive windows, writing samples         (core, data, text, render, synth, diffusion)
 #   training    the training loop's parts                                                 (core, data, text, render, diffusion)
 #   jobs        experiments and the jobs they run                                         (all of the above)
 
@@ -53,6 +53,7 @@ interact2ar_add_library(core
     src/core/motion/ground_frame.cc
     src/core/motion/kinematics.cc
     src/core/motion/quality.cc
+    src/core/motion/statistics.cc
     src/core/motion/representation.cc
     src/core/motion/rotations.cc
     src/core/motion/skeleton.cc
@@ -72,7 +73,7 @@ interact2ar_add_library(text
   PUBLIC interact2ar::core)
 
 interact2ar_add_library(render
-  SOURCES src/render/line_plot.cc src/render/memory_plot.cc src/render/stick_figure.cc
+  SOURCES src/render/bar_chart.cc src/render/line_plot.cc src/render/memory_plot.cc src/render/stick_figure.cc
   PUBLIC interact2ar::core
   PRIVATE interact2ar::data PkgConfig::CAIRO)
 
@@ -92,9 +93,9 @@ interact2ar_add_library(evaluation
   PUBLIC interact2ar::core)
 
 interact2ar_add_library(generation
-  SOURCES src/generation/autoregressive.cc src/generation/generation.cc src/generation/sampling.cc
-  PUBLIC interact2ar::core interact2ar::diffusion
-  PRIVATE interact2ar::data interact2ar::render interact2ar::synth)
+  SOURCES src/generation/autoregressive.cc src/generation/data_reference.cc src/generation/generation.cc src/generation/sampling.cc
+  PUBLIC interact2ar::core interact2ar::data interact2ar::diffusion
+  PRIVATE interact2ar::render interact2ar::synth interact2ar::text)
 
 interact2ar_add_library(training
   SOURCES

@@ -99,6 +99,7 @@ interact2ar_add_test(motion_tests
     motion/kinematics_test.cc
     motion/export_test.cc
     motion/quality_test.cc
+    motion/statistics_test.cc
     motion/ground_frame_test.cc
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
 

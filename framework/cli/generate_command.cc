@@ -12,17 +12,21 @@
 // Per sample, in DIR/sample-<k>/: the exports of the motion module (P1.npz, P2.npz in Inter-X
 // and AMASS form, P1.bvh, P2.bvh, joints.npy, export.json), motion.npz (the toolkit's own
 // file, for `render` and `export`), render.mp4 and sheet.png; in DIR/: generate.json with the
-// prompt, the settings, the checkpoint's step and, per sample, the files and the closest
-// distance between the two people's right wrists (a handshake's check).
+// prompt, the settings, the checkpoint's step and, per sample, the files, the closest distance
+// between the two people's right wrists (a handshake's check) and the motion statistics; beside
+// them the data's statistics for each prompt's nearest action (data_reference.h), where the
+// checkpoint's training data is here (--no-data-reference skips it).
 #include <ATen/ATen.h>
 
 #include <chrono>
 #include <iostream>
 #include <optional>
+#include <set>
 
 #include "autoregressive_args.h"
 #include "cli_util.h"
 #include "interact2ar/autoregressive.h"
+#include "interact2ar/data_reference.h"
 #include "interact2ar/files.h"
 #include "interact2ar/memory_strategy.h"
 #include "interact2ar/generation.h"
@@ -44,6 +48,7 @@ struct GenerateArgs {
   int64_t frames = 120, samples = 1, seed = 0;
   SamplerSettings sampling;
   bool no_render = false;
+  bool no_data_reference = false;
   bool window_given = false;
 };
 
@@ -63,6 +68,7 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
       ("scene", po::value<std::string>(&a.scene), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
       ("out", po::value<std::string>(&a.out)->required(), "output folder")
       ("no-render", po::bool_switch(&a.no_render), "skip the mp4 and png renders")
+      ("no-data-reference", po::bool_switch(&a.no_data_reference), "skip the training data's motion statistics beside the samples'")
       ("postprocess", po::value<std::string>(&a.postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
   if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --disturbances E --postprocess P]",
@@ -132,6 +138,24 @@ at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest&
   return x;
 }
 
+// Per distinct prompt of the schedule, the data's statistics for its nearest action (null when
+// the training data is not here).
+nlohmann::json data_references(const GenerateRequest& r, const TrainedModel& model, uint64_t seed) {
+  const std::optional<data::DatasetSplit> train = training_split_of(model.config);
+  if (!train) return nullptr;
+  nlohmann::json out = nlohmann::json::array();
+  std::set<std::string> seen;
+  for (const PromptSegment& segment : r.schedule) {
+    if (!seen.insert(segment.text).second) continue;
+    const int64_t frames = segment.frames > 0 ? segment.frames : r.total_frames();
+    const std::optional<DataReference> ref = data_reference(*train, segment.text, frames, model.fps, seed);
+    nlohmann::json entry = ref ? ref->to_json() : nlohmann::json{{"action", nullptr}};
+    entry["text"] = segment.text;
+    out.push_back(std::move(entry));
+  }
+  return out;
+}
+
 at::Tensor generate_whole(const GenerateArgs& a, const GenerateRequest& r, TrainedModel& model) {
   return sample_motions(model, r.schedule[0].text, a.sampling.whole_options(r.total_frames(), a.samples, static_cast<uint64_t>(a.seed)));
 }
@@ -184,6 +208,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     const int64_t window = a.sampling.resolved_window(trained);
     for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window);
   }
+  if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
   write_json_atomic(fs::path(a.out) / "generate.json", summary);
   std::cout << "wrote " << a.samples << " sample(s) to " << a.out << " (generate.json)\n";
   return 0;

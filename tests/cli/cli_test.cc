@@ -428,12 +428,28 @@ TEST(Cli, TrainThenGenerateFromTheCheckpoint) {
   EXPECT_EQ(summary.at("samples").size(), 2u);
   EXPECT_EQ(summary.at("step"), 6);
   EXPECT_GT(summary.at("samples")[0].at("min_right_wrist_distance_m").get<double>(), 0.0);
+  // Each sample's motion statistics are its exported joints' (the closest approach recomputed
+  // here from joints.npy; a 6-step model barely moves, so its speed says little), beside the
+  // data's for the prompt's nearest action.
+  {
+    const at::Tensor joints = io::read_npy(t.out("gen") + "/sample-1/joints.npy").tensor.to(at::kDouble);  // [T, P, 55, 3]
+    double closest = INFINITY;
+    for (int64_t f = 0; f < joints.size(0); ++f) closest = std::min(closest, at::cdist(joints[f][0], joints[f][1]).min().item<double>());
+    EXPECT_NEAR(summary.at("samples")[1].at("statistics").at("closest_approach_m").get<double>(), closest, 1e-5);
+    const json& ref = summary.at("data_reference");
+    ASSERT_EQ(ref.size(), 1u);
+    EXPECT_EQ(ref[0].at("text"), "two people shake hands");
+    ASSERT_TRUE(ref[0].at("action").is_string()) << ref.dump();
+    EXPECT_GE(ref[0].at("sequences").get<int64_t>(), 1);
+    EXPECT_GT(ref[0].at("statistics").at("mean_speed_m_per_s").get<double>(), 0.0);
+  }
   for (const char* f : {"motion.npz", "P1.npz", "P2.npz", "P1.bvh", "joints.npy", "render.mp4", "sheet.png"}) {
     EXPECT_TRUE(std::filesystem::exists(t.out("gen") + "/sample-1/" + f)) << f;
   }
   ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples", "2",
-                     "--steps", "3", "--seed", "5", "--out", t.out("gen2"), "--no-render"}).code, 0);
+                     "--steps", "3", "--seed", "5", "--out", t.out("gen2"), "--no-render", "--no-data-reference"}).code, 0);
   EXPECT_EQ(read_text_file(t.out("gen") + "/sample-1/joints.npy"), read_text_file(t.out("gen2") + "/sample-1/joints.npy"));
+  EXPECT_FALSE(read_json_file(t.out("gen2") + "/generate.json").contains("data_reference"));  // --no-data-reference
   // Stochastic DDIM (--eta): another motion from the same seed, and again the same when repeated.
   for (const char* out : {"gen_eta", "gen_eta2"}) {
     ASSERT_EQ(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples", "2",
@@ -484,11 +500,10 @@ TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
   EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_shake_hands/sample-1/motion.npz"));
   EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_hug/sample-0/P1.bvh"));
   const json q = read_json_file(t.out("qs") + "/quickstart.json");
-  EXPECT_EQ(q.at("checks"), 2);
   // A check passes when every sample's closest right-wrist distance is within its limit and its
   // pelvises stay 0.2 m apart (an untrained model puts both people on the mean pose, so the
   // values themselves say nothing).
-  int passed = 0;
+  int passed = 0, checks = 0;
   for (const json& p : q.at("prompts")) {
     bool all = true;
     for (const json& s : p.at("samples")) {
@@ -496,8 +511,20 @@ TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
             s.at("min_pelvis_distance_m").get<double>() >= 0.2;  // people merged into one spot touch trivially
     }
     EXPECT_EQ(p.at("check_passed").get<bool>(), all) << p.dump();
-    if (p.at("check_max_right_wrist_distance_m").get<double>() > 0) passed += all ? 1 : 0;
+    if (p.at("check_max_right_wrist_distance_m").get<double>() > 0) passed += all ? 1 : 0, ++checks;
+    // The energy check: the samples' mean joint speed over the data's for the nearest action,
+    // within 30% (the 2-step model barely moves, so it fails; what is checked is the rule).
+    const json& energy = p.at("motion_energy");
+    ASSERT_TRUE(energy.is_object()) << p.dump();
+    double speed = 0;
+    for (const json& s : p.at("samples")) speed += s.at("statistics").at("mean_speed_m_per_s").get<double>() / 2;
+    EXPECT_NEAR(energy.at("sample_speed_m_per_s").get<double>(), speed, 1e-12);
+    const double ratio = speed / energy.at("data_speed_m_per_s").get<double>();
+    EXPECT_NEAR(energy.at("ratio").get<double>(), ratio, 1e-9);
+    EXPECT_EQ(energy.at("passed").get<bool>(), std::abs(ratio - 1) <= 0.3);
+    passed += energy.at("passed").get<bool>() ? 1 : 0, ++checks;
   }
+  EXPECT_EQ(q.at("checks"), checks);
   EXPECT_EQ(q.at("checks_passed"), passed);
   EXPECT_EQ(q.at("prompts")[0].at("samples").size(), 2u);
   const std::string md = read_text_file(t.out("qs") + "/quickstart.md");

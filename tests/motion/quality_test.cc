@@ -43,6 +43,42 @@ TEST(Quality, ContactsNeedLowAndSlowFeet) {
   EXPECT_TRUE(detect_foot_contacts(p, kFps, slack).select(1, 0).select(1, 3).all().item<bool>());
 }
 
+// Hysteresis: a toe that came into contact low stays in it while it bobs up to the release
+// margin; the same height reached from above is no contact. Short runs are dropped.
+TEST(Quality, ContactsHoldThroughSmallBobsAndDropShortRuns) {
+  at::Tensor p = standing(12, 1);
+  const double heights[12] = {0.02, 0.02, 0.02, 0.08, 0.08, 0.02, 0.02, 0.3, 0.08, 0.08, 0.08, 0.08};
+  for (int64_t t = 0; t < 12; ++t) p[t][0][10][1] = heights[t];  // left toes
+  ContactOptions o;
+  o.speed = 100;  // heights only
+  const at::Tensor c = detect_foot_contacts(p, kFps, o).select(1, 0).select(1, 2);
+  for (int64_t t = 0; t < 7; ++t) EXPECT_TRUE(c[t].item<bool>()) << t;  // 8 cm < 6 + 3 cm after a contact
+  for (int64_t t = 7; t < 12; ++t) EXPECT_FALSE(c[t].item<bool>()) << t;  // 8 cm from above: not a contact
+  o.release_margin = 0;
+  EXPECT_FALSE(detect_foot_contacts(p, kFps, o)[3][0][2].item<bool>());
+  at::Tensor brief = standing(10, 1);
+  brief.select(2, 10).select(-1, 1).fill_(0.3);
+  brief[4][0][10][1] = 0.02;  // toes low on two frames only
+  brief[5][0][10][1] = 0.02;
+  EXPECT_FALSE(detect_foot_contacts(brief, kFps, o).select(2, 2).any().item<bool>());
+  o.min_frames = 2;
+  EXPECT_EQ(detect_foot_contacts(brief, kFps, o).select(2, 2).sum().item<int64_t>(), 2);
+}
+
+// The speed threshold follows the body: toes sliding at 0.8 m/s under a pelvis moving at 2 m/s
+// are planted relative to it (threshold 0.5 x 2 = 1 m/s); under a still pelvis they are not.
+TEST(Quality, ContactSpeedIsRelativeToThePelvis) {
+  at::Tensor p = standing(10, 1);
+  for (int64_t t = 0; t < 10; ++t) {
+    p[t][0][0][0] = 2.0 * static_cast<double>(t) / kFps;   // pelvis: 2 m/s
+    p[t][0][10][0] = 0.8 * static_cast<double>(t) / kFps;  // left toes: 0.8 m/s
+  }
+  EXPECT_TRUE(detect_foot_contacts(p, kFps, {}).select(2, 2).all().item<bool>());
+  ContactOptions absolute;
+  absolute.relative_speed = 0;
+  EXPECT_FALSE(detect_foot_contacts(p, kFps, absolute).select(2, 2).any().item<bool>());
+}
+
 TEST(Quality, SkatingIsTheHorizontalSpeedOnContactFramesAndPenetrationTheDepth) {
   at::Tensor p = standing(11, 1);
   for (int64_t t = 0; t < 11; ++t) p[t][0][7][2] = 0.01 * static_cast<double>(t);  // left ankle: 0.3 m/s along z

@@ -11,6 +11,7 @@
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
+#include "interact2ar/render/bar_chart.h"
 #include "interact2ar/render/line_plot.h"
 #include "interact2ar/render/stick_figure.h"
 
@@ -189,6 +190,38 @@ TEST(LinePlot, SeriesOnALogAxisInTheirColours) {
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "one.png"));  // one point: no curve yet
   write_log_line_plot({total, flat}, o, dir.path() / "curves.png");
   EXPECT_GT(std::filesystem::file_size(dir.path() / "curves.png"), 1000u);
+}
+
+// Bars: each value's bar in its series' colour, as tall as the value on a linear axis from 0 (the
+// tallest near the top, half a value half as tall), no bar where a value is missing; a series
+// without one value per category is refused.
+TEST(BarChart, BarsStandAsTallAsTheirValues) {
+  const std::vector<std::string> actions = {"Hug", "Handshake", "Push"};
+  const std::vector<BarSeries> series = {{"data", {0.4, 0.2, 0.6}}, {"model", {0.2, NAN, 0.3}}};
+  BarChartOptions o;
+  o.title = "mean joint speed";
+  o.unit = "m/s";
+  const std::vector<uint8_t> rgb = plot_bars_rgb(actions, series, o);
+  const int width = bar_chart_width(actions.size(), series.size());
+  ASSERT_EQ(rgb.size(), static_cast<size_t>(width * o.height * 3));
+  const BarLayout l = bar_layout(series, o);
+  // The height, in pixels, of series k's colour in the middle column of its bar in group i.
+  auto bar_height = [&](size_t i, size_t k) {
+    const int x = static_cast<int>(l.bar_left(i, k) + l.bar_width / 2);
+    int n = 0;
+    for (int y = 0; y < o.height; ++y) n += coverage(pixel(rgb, width, x, y), series_color(k)) >= 0.5;
+    return n;
+  };
+  const double full = l.bottom - l.bar_top(0.6);
+  EXPECT_NEAR(bar_height(2, 0), full, 2);
+  EXPECT_NEAR(bar_height(0, 0), full * 0.4 / 0.6, 2);
+  EXPECT_NEAR(bar_height(2, 1), full / 2, 2);
+  EXPECT_EQ(bar_height(1, 1), 0);
+  EXPECT_LT(l.bar_top(0.6), l.top + 0.06 * (l.bottom - l.top));
+  EXPECT_THROW(plot_bars_rgb(actions, {{"short", {1.0}}}, o), DataError);
+  TempDir dir;
+  write_bar_chart(actions, series, o, dir.path() / "bars.png");
+  EXPECT_GT(std::filesystem::file_size(dir.path() / "bars.png"), 1000u);
 }
 
 }  // namespace

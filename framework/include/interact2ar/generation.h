@@ -5,8 +5,10 @@
 // folder with motion.npz (the toolkit's own file), the Inter-X/AMASS npz, BVH and joints exports,
 // optionally an mp4 render and a png contact sheet, runs the postprocess chain first when one is
 // given, and returns the per-sample summary (files, closest right-wrist distance, postprocess
-// report, and the closest pelvis-to-pelvis distance of synth/plausibility.h: a model that merges
-// two people into one spot "touches hands" trivially, so contact checks read both).
+// report, the closest pelvis-to-pelvis distance of synth/plausibility.h: a model that merges
+// two people into one spot "touches hands" trivially, so contact checks read both; and the
+// motion statistics of motion/statistics.h: a frozen pose that holds hands out passes a distance
+// check, not a speed one).
 #pragma once
 
 #include <cstdint>

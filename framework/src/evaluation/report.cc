@@ -1,9 +1,11 @@
 #include "interact2ar/evaluation/report.h"
 
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "interact2ar/evaluation/metrics.h"
+#include "interact2ar/motion/statistics.h"
 
 namespace interact2ar::evaluation {
 
@@ -58,6 +60,27 @@ const std::vector<ReportColumn>& distribution_columns() {
 
 const std::vector<ReportColumn>& jerk_columns() {
   static const std::vector<ReportColumn> c = {{"pj", "PJ ↓", "low", 4, "Peak Jerk"}, {"auj", "AUJ ↓", "low", 3, "Area Under Jerk"}};
+  return c;
+}
+
+const std::vector<ReportColumn>& statistics_columns() {
+  static const std::vector<ReportColumn> c = [] {
+    const std::map<std::string, std::pair<std::string, std::string>> named = {
+        {"mean_speed_m_per_s", {"Speed m/s →", "mean joint speed"}},
+        {"mean_acceleration_m_per_s2", {"Accel. m/s² →", "mean joint acceleration"}},
+        {"jerk_median_m_per_s3", {"Jerk p50 m/s³ →", "median jerk"}},
+        {"jerk_p95_m_per_s3", {"Jerk p95 m/s³ →", "95th-percentile jerk"}},
+        {"foot_skating_m_per_s", {"Skating m/s →", "foot skating"}},
+        {"floor_penetration_m", {"Floor pen. m →", "floor penetration"}},
+        {"person_penetration_m", {"Body pen. m →", "penetration between the people"}},
+        {"closest_approach_m", {"Closest m →", "closest approach"}}};
+    std::vector<ReportColumn> columns;
+    for (const std::string& key : motion::statistics_keys()) {
+      const auto& [title, label] = named.at(key);  // a new statistic needs its title here
+      columns.push_back({key, title, "reference", 3, label});
+    }
+    return columns;
+  }();
   return c;
 }
 

@@ -11,6 +11,7 @@
 #include "interact2ar/motion/exporters.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/motion_file.h"
+#include "interact2ar/motion/statistics.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/render/stick_figure.h"
 #include "interact2ar/synth/plausibility.h"
@@ -123,6 +124,9 @@ nlohmann::json write_samples(const at::Tensor& motions, double fps, const std::s
     entry["files"] = files;
     entry["min_right_wrist_distance_m"] = min_right_wrist_distance(clip.motion);
     entry["min_pelvis_distance_m"] = synth::measure_plausibility(clip.motion, fps).min_pelvis_distance;  // every pair, ground plane
+    if (clip.motion.size(0) >= 4) {
+      entry["statistics"] = motion::motion_statistics(motion::forward_kinematics(clip.motion.to(at::kDouble)).positions, fps).to_json();
+    }
     samples.push_back(std::move(entry));
   }
   return samples;

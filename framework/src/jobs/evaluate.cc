@@ -20,12 +20,17 @@
 // segment's last frames during sampling). The ground-truth row takes as many windows at random
 // places of the test sequences; the AUJ reference is the test sequences' mean jerk.
 //
-// Outputs: results.json (every number with its per-replication values, per-method timings, the
-// findings), features/<evaluator>/real.npy, text.npy and methods/<index>_<name>.npy (replication
+// Motion statistics (motion/statistics.h: speed, acceleration, jerk, skating, penetration, closest
+// approach) of every set, and of the real reference crops as the "Data" row, per replication and
+// per action.
+//
+// Outputs: results.json (every number with its per-replication values, the motion statistics per
+// action, per-method timings, the findings), features/<evaluator>/real.npy, text.npy and methods/<index>_<name>.npy (replication
 // 0's embeddings: `interact2ar metrics` recomputes its numbers), table.md (the protocol, each
 // row's sampling settings, one table per evaluator with bold best values and † for differences
 // that are not significant, the jerk table), findings.md (report.h), table.csv (long form),
-// side_by_side.png (one motion per method for the first text), and the resolved configuration
+// side_by_side.png (one motion per method for the first text), motion_statistics/<key>.png (per
+// action, each method's statistic against the data's), and the resolved configuration
 // next to them (config.resolved.json, by the experiment runner).
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
@@ -56,9 +61,11 @@
 #include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
+#include "interact2ar/motion/statistics.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/progress.h"
+#include "interact2ar/render/bar_chart.h"
 #include "interact2ar/render/stick_figure.h"
 #include "interact2ar/sampling.h"
 #include "interact2ar/seed.h"
@@ -325,6 +332,42 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
 
 at::Tensor positions_of(const at::Tensor& motion) { return motion::forward_kinematics(motion.to(at::kDouble)).positions; }
 
+// The row of the real reference crops in the motion statistics; no method may take its name.
+const char* const kDataRow = "Data (real crops)";
+
+// A set's motion statistics: per replication the mean over its motions (intervals), and per
+// action the mean over every replication's motions of it.
+struct StatisticsAccumulator {
+  evaluation::Replications replications;
+  std::map<int64_t, motion::StatisticsMean> per_action;
+
+  // motions[i] is made for sequence i's text (its action); padded frames are left out.
+  void add(const data::PaddedCrops& set, const std::vector<const data::MotionSequence*>& seqs, double fps) {
+    motion::StatisticsMean replication;
+    for (int64_t i = 0; i < set.motion.size(0); ++i) {
+      const int64_t frames = set.valid[i].sum().item<int64_t>();
+      if (frames < 4) continue;
+      const motion::MotionStatistics s = motion::motion_statistics(positions_of(set.motion[i].narrow(0, 0, frames)), fps);
+      replication.add(s);
+      per_action[data::parse_action(seqs[static_cast<size_t>(i)]->id)].add(s);
+    }
+    evaluation::MetricValues values;
+    const motion::MotionStatistics mean = replication.mean();
+    for (const std::string& key : motion::statistics_keys()) values[key] = motion::statistic(mean, key);
+    replications.add(values);
+  }
+  nlohmann::json per_action_json() const {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [action, mean] : per_action) {
+      const auto& names = data::interx_actions();
+      const std::string name = action >= 0 && action < static_cast<int64_t>(names.size()) ? names[static_cast<size_t>(action)] : std::to_string(action);
+      j[name] = mean.mean().to_json();
+      j[name]["motions"] = mean.count();
+    }
+    return j;
+  }
+};
+
 // Window of the jerk curve [T-3] centred on frame `boundary`, `w` values (clamped into range).
 at::Tensor jerk_window(const at::Tensor& curve, int64_t boundary, int64_t w) {
   const int64_t n = curve.size(0);
@@ -355,6 +398,8 @@ class EvaluateJob : public Job {
     ev.chain = PostprocessChain::build(*context.registry, postprocess_, "/postprocess");
     if (tr_.enabled) plan_transitions(ev);
     nlohmann::json results = nlohmann::json::object(), timings = nlohmann::json::object(), samplers = nlohmann::json::object();
+    nlohmann::json per_action = {{kDataRow, ev.data_statistics.per_action_json()}};
+    results[kDataRow] = {{"motion", ev.data_statistics.replications.to_json()}};
     std::vector<render::SheetStrip> strips;
     for (size_t mi = 0; mi < methods_.size(); ++mi) {
       const MethodSpec& method = methods_[mi];
@@ -362,6 +407,7 @@ class EvaluateJob : public Job {
       MethodResult r = evaluate_method(ev, mi, "/methods/" + std::to_string(mi));
       if (!r.sampler.is_null()) samplers[method.name] = r.sampler;
       results[method.name] = std::move(r.metrics);
+      per_action[method.name] = std::move(r.per_action);
       timings[method.name] = {{"generation_s", r.generation_seconds}, {"evaluation_s", seconds_since(t_method) - r.generation_seconds}};
       strips.push_back({r.first_motion, method.name});
       log_info("evaluate: ", method.name, " done (generation ", r.generation_seconds, " s)");
@@ -370,12 +416,14 @@ class EvaluateJob : public Job {
     const double total = seconds_since(t_start);
     write_json_atomic(context.output_dir / "results.json",
                       {{"title", title_}, {"sequences", ev.N()}, {"frames", ev.frames}, {"fps", ev.fps}, {"replications", p_.replications},
-                       {"results", results}, {"timings_s", timings}, {"samplers", samplers}, {"reference_jerk", ev.reference_jerk},
+                       {"results", results}, {"motion_per_action", per_action}, {"timings_s", timings}, {"samplers", samplers},
+                       {"reference_jerk", ev.reference_jerk},
                        {"findings", found}, {"total_s", total}});
-    write_file_atomic(context.output_dir / "table.md", markdown_report(ev, results, samplers, timings));
+    write_file_atomic(context.output_dir / "table.md", markdown_report(ev, results, per_action, samplers, timings));
     write_file_atomic(context.output_dir / "table.csv", csv_report(results));
     write_file_atomic(context.output_dir / "findings.md", findings_report(found));
     render_side_by_side(ev, strips);
+    plot_statistics(ev, per_action);
     return summary_row(ev, results, total);
   }
 
@@ -398,6 +446,7 @@ class EvaluateJob : public Job {
     std::vector<std::vector<std::vector<std::string>>> schedules;  // transitions: [replication][sequence] texts
     std::vector<at::Tensor> real_jerk;  // transitions: jerk curves [T-3, P] of the test sequences long enough for a window
     double reference_jerk = 0;
+    StatisticsAccumulator data_statistics;  // of the real reference crops
     int64_t N() const { return static_cast<int64_t>(seqs.size()); }
   };
 
@@ -411,6 +460,7 @@ class EvaluateJob : public Job {
   struct MethodResult {
     nlohmann::json metrics = nlohmann::json::object();  // {evaluator | "jerk": {metric: Interval JSON}}
     nlohmann::json sampler;                             // the sampler's resolved settings (null for the ground truth)
+    nlohmann::json per_action;                          // motion statistics per action (StatisticsAccumulator)
     at::Tensor first_motion;                            // replication 0's first motion, for the picture
     double generation_seconds = 0;
   };
@@ -473,6 +523,7 @@ class EvaluateJob : public Job {
     for (int64_t r = 0; r < p_.replications; ++r) {
       at::Generator ref_gen = at::detail::createCPUGenerator(derive_seed(ev.context.seed, "evaluate/reference/replication-" + std::to_string(r)));
       const Motions reference = data::in_first_ground_frame(crops(ev.seqs, ev.frames, ref_gen));
+      ev.data_statistics.add(reference, ev.seqs, ev.fps);
       std::vector<at::Tensor> embedded;
       for (size_t e = 0; e < ev.evaluators.size(); ++e) {
         embedded.push_back(embed_motions(*ev.evaluators[e].evaluator, reference));
@@ -535,11 +586,13 @@ class EvaluateJob : public Job {
     ProgressBar bar("evaluate " + method.name, p_.replications * per_replication, po);
     std::vector<evaluation::Replications> scores(ev.evaluators.size());
     evaluation::Replications jerk;
+    StatisticsAccumulator statistics;
     for (int64_t r = 0; r < p_.replications; ++r) {
       const auto t_generate = Clock::now();
       const ReplicationMotions motions = source ? sample_replication(ev, method, *source, r, multimodality, bar) : ground_truth_replication(ev, method, r, bar);
       out.generation_seconds += seconds_since(t_generate);
       if (r == 0) out.first_motion = motions.set.motion[0];
+      statistics.add(motions.set, ev.seqs, ev.fps);
       for (size_t e = 0; e < ev.evaluators.size(); ++e) {
         const at::Tensor features = embed_motions(*ev.evaluators[e].evaluator, motions.set);
         scores[e].add(replication_scores(ev, e, r, features, motions));
@@ -557,6 +610,8 @@ class EvaluateJob : public Job {
     bar.finish();
     for (size_t e = 0; e < ev.evaluators.size(); ++e) out.metrics[evaluators_[e].name] = scores[e].to_json();
     if (jerk.count() > 0) out.metrics["jerk"] = jerk.to_json();
+    out.metrics["motion"] = statistics.replications.to_json();
+    out.per_action = statistics.per_action_json();
     return out;
   }
 
@@ -659,6 +714,8 @@ class EvaluateJob : public Job {
     if (tr_.enabled) {
       for (std::string& s : evaluation::findings(report_rows(), results, "jerk", evaluation::jerk_columns(), "At the transitions")) out.push_back(std::move(s));
     }
+    for (std::string& s : evaluation::findings(statistics_rows(), results, "motion", evaluation::statistics_columns(), "In the motion statistics"))
+      out.push_back(std::move(s));
     return out;
   }
 
@@ -700,7 +757,86 @@ class EvaluateJob : public Job {
     return md.str() + "\n";
   }
 
-  std::string markdown_report(const Evaluation& ev, const nlohmann::json& results, const nlohmann::json& samplers, const nlohmann::json& timings) const {
+  // The motion statistics' rows: the data (the reference), then every method.
+  std::vector<evaluation::ReportRow> statistics_rows() const {
+    std::vector<evaluation::ReportRow> rows = {{kDataRow, true}};
+    for (const MethodSpec& m : methods_) rows.push_back({m.name, false});
+    return rows;
+  }
+
+  // The actions evaluated, in the dataset's order, with their names.
+  static std::vector<std::string> evaluated_actions(const nlohmann::json& per_action) {
+    std::vector<std::string> actions;
+    for (const std::string& name : data::interx_actions())
+      if (per_action[kDataRow].contains(name)) actions.push_back(name);
+    return actions;
+  }
+
+  // Per action, each row's mean joint speed and its ratio to the data's: whether a method moves
+  // like the data action by action, not only on average.
+  std::string speed_per_action_table(const nlohmann::json& per_action) const {
+    const std::string key = motion::statistics_keys().front();
+    std::ostringstream md;
+    md << "| Action | motions | " << kDataRow;
+    for (const MethodSpec& m : methods_) md << " | " << m.name;
+    md << " |\n|---|---|---";
+    for (size_t i = 0; i < methods_.size(); ++i) md << "|---";
+    md << "|\n";
+    for (const std::string& action : evaluated_actions(per_action)) {
+      const double data_speed = per_action[kDataRow][action][key].get<double>();
+      char cell[64];
+      std::snprintf(cell, sizeof cell, "%.3f", data_speed);
+      md << "| " << action << " | " << per_action[kDataRow][action]["motions"].get<int64_t>() << " | " << cell;
+      for (const MethodSpec& m : methods_) {
+        const nlohmann::json& a = per_action[m.name];
+        if (!a.contains(action)) {
+          md << " | –";
+          continue;
+        }
+        const double v = a[action][key].get<double>();
+        std::snprintf(cell, sizeof cell, "%.3f (%.2f×)", v, data_speed > 0 ? v / data_speed : 0.0);
+        md << " | " << cell;
+      }
+      md << " |\n";
+    }
+    return md.str();
+  }
+
+  std::string statistics_report(const nlohmann::json& results, const nlohmann::json& per_action) const {
+    std::ostringstream md;
+    md << "## Motion statistics\n\nOn global joint positions of every set (" << kDataRow << ": the real reference crops of each replication): "
+       << "mean joint speed and acceleration over the 55 joints, the per-frame jerk's median and 95th percentile (largest joint, "
+       << "L1 over xyz), horizontal foot speed on detected contact frames, the lowest joint's depth below the floor, the deepest "
+       << "overlap of the two people's body capsules, the closest distance between their joints. Bold: closest to the data; "
+       << "†: not significantly different from the bold value. Per action and per statistic in results.json (motion_per_action) and "
+       << "motion_statistics/<statistic>.png.\n\n";
+    md << evaluation::markdown_table(statistics_rows(), results, "motion", evaluation::statistics_columns()) << "\n";
+    md << "Mean joint speed (m/s) per action, pooled over the replications' motions, with each method's ratio to the data's:\n\n"
+       << speed_per_action_table(per_action) << "\n";
+    return md.str();
+  }
+
+  // motion_statistics/<key>.png: per action, the data's statistic and every method's, as bars.
+  void plot_statistics(const Evaluation& ev, const nlohmann::json& per_action) const {
+    const std::vector<std::string> actions = evaluated_actions(per_action);
+    for (const evaluation::ReportColumn& column : evaluation::statistics_columns()) {
+      std::vector<render::BarSeries> series;
+      for (const evaluation::ReportRow& row : statistics_rows()) {
+        render::BarSeries s{row.name, {}};
+        for (const std::string& action : actions) {
+          const nlohmann::json& a = per_action[row.name];
+          s.values.push_back(a.contains(action) ? a[action][column.key].get<double>() : NAN);
+        }
+        series.push_back(std::move(s));
+      }
+      render::BarChartOptions o;
+      o.title = column.label + " per action";
+      render::write_bar_chart(actions, series, o, ev.context.output_dir / "motion_statistics" / (column.key + ".png"));
+    }
+  }
+
+  std::string markdown_report(const Evaluation& ev, const nlohmann::json& results, const nlohmann::json& per_action, const nlohmann::json& samplers,
+                              const nlohmann::json& timings) const {
     std::ostringstream md;
     md << "# " << title_ << "\n\n" << protocol_caption(ev) << rows_table(samplers);
     for (size_t e = 0; e < ev.evaluators.size(); ++e) {
@@ -715,6 +851,7 @@ class EvaluateJob : public Job {
          << "mean jerk, " << ev.reference_jerk << ".\n\n";
       md << evaluation::markdown_table(report_rows(), results, "jerk", evaluation::jerk_columns()) << "\n";
     }
+    md << statistics_report(results, per_action);
     md << "Timings (s, all replications):\n\n| Method | generation | evaluation |\n|---|---|---|\n";
     for (const MethodSpec& m : methods_) {
       char line[256];
@@ -871,6 +1008,11 @@ std::vector<MethodSpec> read_methods(OptionReader& experiment, const PluginRegis
   for (size_t i = 0; i < ms.size(); ++i) {
     nlohmann::json resolved;
     methods.push_back(read_method(ms[i], "/methods/" + std::to_string(i), registry, resolved));
+    if (methods.back().name == kDataRow) {
+      ConfigError e(std::string("method name \"") + kDataRow + "\" is the motion statistics' data row; choose another");
+      e.set_pointer("/methods/" + std::to_string(i) + "/name");
+      throw e;
+    }
     if (!names.insert(methods.back().name).second) {
       ConfigError e("method name \"" + methods.back().name + "\" is used twice");
       e.set_pointer("/methods/" + std::to_string(i) + "/name");

@@ -7,16 +7,22 @@
 //                  "generation" (DDIM with guidance, optional postprocess steps), writing per
 //                  sample the exports, an mp4 and a contact sheet under samples/<prompt>/;
 //   4. checks      per prompt, optionally, the closest right-wrist distance every sample must
-//                  reach (a handshake's hands meet): reported in quickstart.md / quickstart.json,
-//                  and a warning when one fails.
+//                  reach (a handshake's hands meet); and per prompt the motion energy: the
+//                  samples' mean joint speed within motion_energy_tolerance of the training
+//                  data's for the prompt's nearest action (data_reference.h), so a frozen pose
+//                  that holds hands out does not pass. Reported in quickstart.md /
+//                  quickstart.json, and a warning when one fails.
 // `--resume` continues an interrupted training (or skips a finished one) and regenerates.
 #include <ATen/ATen.h>
 
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <fstream>
 #include <sstream>
 
 #include "interact2ar/checkpoint.h"
+#include "interact2ar/data_reference.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/generation.h"
@@ -46,6 +52,19 @@ struct GenerationSpec {
   bool render = true;
   nlohmann::json postprocess;  // array of steps
   double min_pelvis_distance = 0.2;  // a contact check also needs the people apart
+  double motion_energy_tolerance = 0.3;  // samples' mean joint speed / the data's within 1 +/- this (0: no check)
+};
+
+// A prompt's motion-energy check: its samples' mean joint speed against the data's.
+struct EnergyCheck {
+  std::optional<DataReference> reference;
+  double sample_speed = 0, ratio = 0;
+  bool passed = true;
+  nlohmann::json to_json() const {
+    if (!reference) return nullptr;
+    return {{"action", reference->action}, {"data_sequences", reference->sequences}, {"data_speed_m_per_s", reference->statistics.mean_speed},
+            {"sample_speed_m_per_s", sample_speed}, {"ratio", ratio}, {"passed", passed}};
+  }
 };
 
 GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& registry) {
@@ -89,6 +108,9 @@ GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& r
   spec.min_pelvis_distance = g.get<double>("min_pelvis_distance_m", spec.min_pelvis_distance,
                                            "a wrist check passes only where the two pelvises also stay this far apart (m, ground plane): merged people touch trivially",
                                            Bounds::at_least(0));
+  spec.motion_energy_tolerance = g.get<double>("motion_energy_tolerance", spec.motion_energy_tolerance,
+                                               "every prompt's samples move with a mean joint speed within 1 +/- this of the training data's for its nearest action (0: no check)",
+                                               Bounds::in_range(0, 1));
   spec.postprocess = g.raw("postprocess", nlohmann::json::array(), "postprocess steps run on every sample (postprocess.h)");
   g.set_resolved("postprocess", PostprocessChain::build(registry, spec.postprocess, "/generation/postprocess").config());
   g.finish();
@@ -121,14 +143,20 @@ class QuickstartJob : public Job {
     write.postprocess = &chain;
     std::ostringstream md;
     md << report_header(model, train_row);
-    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check |\n|---|---|---|---|---|\n";
+    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check | mean joint speed (m/s): samples / data (action) | energy check |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    const std::optional<data::DatasetSplit> train_split = generation_.motion_energy_tolerance > 0 ? training_split_of(model.config) : std::nullopt;
     nlohmann::json prompts = nlohmann::json::array();
     int checks = 0, passed = 0;
     for (size_t i = 0; i < generation_.prompts.size(); ++i) {
-      const nlohmann::json prompt = sample_and_check(context, model, i, write, md);
+      const nlohmann::json prompt = sample_and_check(context, model, i, write, train_split ? &*train_split : nullptr, md);
       if (prompt.at("check_max_right_wrist_distance_m").get<double>() > 0) {
         ++checks;
         passed += prompt.at("check_passed").get<bool>() ? 1 : 0;
+      }
+      if (!prompt.at("motion_energy").is_null()) {
+        ++checks;
+        passed += prompt.at("motion_energy").at("passed").get<bool>() ? 1 : 0;
       }
       prompts.push_back(prompt);
     }
@@ -172,7 +200,12 @@ class QuickstartJob : public Job {
     md << "# Quickstart\n\nModel: step " << model.step << ", " << generation_.sampling.samples << " sample(s) of "
        << generation_.sampling.frames << " frames per prompt, " << generation_.sampling.steps << " DDIM steps (eta "
        << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
-       << generation_.min_pelvis_distance << " m.\n\n";
+       << generation_.min_pelvis_distance << " m.";
+    if (generation_.motion_energy_tolerance > 0) {
+      md << " An energy check needs the samples' mean joint speed within ±" << static_cast<int>(std::lround(100 * generation_.motion_energy_tolerance))
+         << "% of the training data's for the prompt's nearest action (crops of the same length).";
+    }
+    md << "\n\n";
     const std::string kernels = train_row.value("blas_kernels", std::string());
     md << "Trained on " << train_row.value("threads", int64_t{0}) << " torch thread(s) with "
        << (kernels.empty() ? std::string("a BLAS other than OpenBLAS") : "OpenBLAS's " + kernels + " kernels") << ".\n\n";
@@ -191,7 +224,24 @@ class QuickstartJob : public Job {
   }
 
   // Samples prompt `i`, writes its samples, adds its row to `md` and returns its summary.
-  nlohmann::json sample_and_check(const RunContext& context, TrainedModel& model, size_t i, const SampleWriteOptions& write, std::ostringstream& md) const {
+  // The samples' mean joint speed against the data's for the prompt's nearest action.
+  EnergyCheck check_energy(const nlohmann::json& samples, const std::string& text, const data::DatasetSplit* train, double fps, uint64_t seed) const {
+    EnergyCheck c;
+    if (train == nullptr) return c;
+    c.reference = data_reference(*train, text, generation_.sampling.frames, fps, seed);
+    if (!c.reference) return c;
+    for (const auto& s : samples) c.sample_speed += s.at("statistics").at("mean_speed_m_per_s").get<double>() / static_cast<double>(samples.size());
+    c.ratio = c.reference->statistics.mean_speed > 0 ? c.sample_speed / c.reference->statistics.mean_speed : 0.0;
+    c.passed = std::abs(c.ratio - 1) <= generation_.motion_energy_tolerance;
+    if (!c.passed) {
+      log_warn("quickstart: energy check failed for \"", text, "\": the samples move at ", c.sample_speed, " m/s, the data's ", c.reference->action,
+               " at ", c.reference->statistics.mean_speed, " m/s");
+    }
+    return c;
+  }
+
+  nlohmann::json sample_and_check(const RunContext& context, TrainedModel& model, size_t i, const SampleWriteOptions& write,
+                                  const data::DatasetSplit* train, std::ostringstream& md) const {
     const PromptSpec& p = generation_.prompts[i];
     SamplingOptions sampling = generation_.sampling;
     sampling.seed = derive_seed(context.seed, "quickstart/generation/" + std::to_string(i));
@@ -219,9 +269,19 @@ class QuickstartJob : public Job {
                  " m (with the pelvises at least ", generation_.min_pelvis_distance, " m apart) in every sample");
       }
     }
-    md << "| " << p.text << " | `samples/" << file_name_slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " |\n";
+    const EnergyCheck energy = check_energy(samples, p.text, train, model.fps, derive_seed(context.seed, "quickstart/data_reference/" + std::to_string(i)));
+    std::string speeds = "–", energy_verdict = "–";
+    if (energy.reference) {
+      char buffer[128];
+      std::snprintf(buffer, sizeof buffer, "%.3f / %.3f (%s): %.2f×", energy.sample_speed, energy.reference->statistics.mean_speed,
+                    energy.reference->action.c_str(), energy.ratio);
+      speeds = buffer;
+      energy_verdict = energy.passed ? "pass" : "FAIL";
+    }
+    md << "| " << p.text << " | `samples/" << file_name_slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " | "
+       << speeds << " | " << energy_verdict << " |\n";
     return {{"text", p.text}, {"folder", "samples/" + file_name_slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
-            {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}};
+            {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}, {"motion_energy", energy.to_json()}};
   }
 
   synth::SynthDatasetOptions dataset_;

@@ -70,6 +70,18 @@ void push_word(std::string w, const GloveVectors* vocabulary, std::vector<std::s
 
 }  // namespace
 
+std::set<std::string> word_set(const std::string& text) {
+  const std::vector<std::string> tokens = tokenize(text);
+  return {tokens.begin(), tokens.end()};
+}
+
+double word_overlap(const std::set<std::string>& a, const std::set<std::string>& b) {
+  if (a.empty() && b.empty()) return 0.0;
+  size_t common = 0;
+  for (const auto& w : a) common += b.count(w);
+  return static_cast<double>(common) / static_cast<double>(a.size() + b.size() - common);
+}
+
 std::vector<std::string> tokenize(const std::string& text, const GloveVectors* vocabulary) {
   std::vector<std::string> out;
   std::string word;

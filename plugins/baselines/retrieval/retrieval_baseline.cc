@@ -11,22 +11,6 @@
 
 namespace interact2ar::plugins {
 
-namespace {
-
-std::set<std::string> word_set(const std::string& text) {
-  const std::vector<std::string> tokens = text::tokenize(text);
-  return {tokens.begin(), tokens.end()};
-}
-
-double jaccard(const std::set<std::string>& a, const std::set<std::string>& b) {
-  if (a.empty() && b.empty()) return 0.0;
-  size_t common = 0;
-  for (const auto& w : a) common += b.count(w);
-  return static_cast<double>(common) / static_cast<double>(a.size() + b.size() - common);
-}
-
-}  // namespace
-
 RetrievalBaseline::Options RetrievalBaseline::Options::read(OptionReader& r) {
   Options o;
   o.align = r.get<bool>("align", o.align, "when continuing, move each clip so person 1 starts where the previous clip ended (ground plane)");
@@ -40,19 +24,19 @@ void RetrievalBaseline::prepare(const BaselineData& data) {
   for (const auto& s : *train_) {
     if (s.motion.size(1) < 2) throw DataError("baseline.retrieval: sequence " + s.id + " has fewer than 2 people");
     std::vector<std::set<std::string>> descriptions;
-    for (const std::string& d : s.texts) descriptions.push_back(word_set(d));
+    for (const std::string& d : s.texts) descriptions.push_back(text::word_set(d));
     words_.push_back(std::move(descriptions));
   }
 }
 
 size_t RetrievalBaseline::retrieve(const std::string& text, uint64_t seed) const {
   if (train_ == nullptr) throw std::logic_error("baseline.retrieval: prepare() was not called");
-  const std::set<std::string> query = word_set(text);
+  const std::set<std::string> query = text::word_set(text);
   double best = -1;
   std::vector<size_t> ties;
   for (size_t i = 0; i < train_->size(); ++i) {
     double score = 0;
-    for (const auto& d : words_[i]) score = std::max(score, jaccard(query, d));
+    for (const auto& d : words_[i]) score = std::max(score, text::word_overlap(query, d));
     if (score > best + 1e-12) {
       best = score;
       ties = {i};

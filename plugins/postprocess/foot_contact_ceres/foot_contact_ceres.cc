@@ -61,7 +61,9 @@ void leg_positions(const LegFrame& f, const LegOffsets& o, const T* dr, const T*
   }
 }
 
-// Data, floor and rotation terms of one leg on one frame: 12 + 2 + 9 residuals.
+// Data, floor and rotation terms of one leg on one frame: 12 + 2 + 9 residuals. The data term
+// keeps the leg's shape relative to the pelvis (the change dr taken out), so that a whole body
+// that slides over planted feet is fixed by moving the root, not by bending the legs.
 struct FrameCost {
   const LegFrame* f;
   const LegOffsets* o;
@@ -71,7 +73,7 @@ struct FrameCost {
     T p[4][3];
     leg_positions(*f, *o, dr, dleg, p);
     for (int k = 0; k < 4; ++k)
-      for (int i = 0; i < 3; ++i) r[3 * k + i] = w_data * (p[k][i] - f->input[k][i]);
+      for (int i = 0; i < 3; ++i) r[3 * k + i] = w_data * (p[k][i] - dr[i] - f->input[k][i]);
     for (int k = 0; k < 2; ++k) {
       const T& y = p[2 + k][1];
       r[12 + k] = y < T(floor) ? w_floor * (T(floor) - y) : T(0);
@@ -232,8 +234,7 @@ FootContactCeres::Options FootContactCeres::Options::read(OptionReader& r) {
 }
 
 // Contacts, the per-leg constants as plain doubles, the per-person solves, the write-back and the
-// report, in that order: one function while the contact handling is reworked as a whole (the
-// report measures skating on the contacts this step detected itself; README, "Contacts").
+// report, in that order.
 PostprocessResult FootContactCeres::apply(const at::Tensor& motion_in, double fps, const at::Tensor& given_contacts) {
   const auto start = std::chrono::steady_clock::now();
   if (!motion_in.defined() || motion_in.dim() != 3 || motion_in.size(2) != motion::kFeatures) {
@@ -329,7 +330,11 @@ PostprocessResult FootContactCeres::apply(const at::Tensor& motion_in, double fp
   for (const auto& s : solutions) people.push_back(s.summary);
   PostprocessResult result;
   result.motion = out.to(at::kFloat);
+  // Which contacts skating is measured on: the report's before / after use the same set the
+  // solve pinned, so it says which (a detector's choice is not ground truth).
   result.report = {{"contacts", given_contacts.defined() ? "given" : "detected"},
+                   {"measured_on", given_contacts.defined() ? "the given contacts"
+                                                            : "contacts detected on the input with the contacts options (motion/quality.h)"},
                    {"before", motion::measure_quality(positions, contacts, fps, floor).to_json()},
                    {"after", motion::measure_quality(after, contacts, fps, floor).to_json()},
                    {"mean_joint_displacement_m", displacement},

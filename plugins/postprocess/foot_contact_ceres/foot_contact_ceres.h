@@ -8,7 +8,8 @@
 // With p_j(t) the leg joint positions by forward kinematics of the SMPL-X skeleton (written
 // generically here, so Ceres differentiates it automatically):
 //
-//   data        w_data   (p_j(t) - p_j^in(t))            hip, knee, ankle, toes of both legs
+//   data        w_data   (p_j(t) - dr_t - p_j^in(t))       hip, knee, ankle, toes of both legs,
+//                                                          relative to the pelvis: the leg's shape
 //   root        w_root   dr_t                              the upper body moves rigidly with it
 //   rotation    w_rot    d_j(t)                            fixes the twist the positions do not see
 //   contact     w_contact (p_j(t+1) - p_j(t))              ankle / toes in contact on t and t+1
@@ -21,7 +22,9 @@
 // are motion, and smoothing them would flatten it; what must be smooth is how the fix fades in
 // and out around contacts. It acts on the parameters rather than on FK positions because the
 // correction is small (its position change is nearly linear in d) and the position form cost
-// half the solve time. Contacts are detected on the input (motion/quality.h thresholds,
+// half the solve time. A body that slides over planted feet (the skating of generated motion) is
+// fixed by moving the root, which costs w_root, rather than by bending the legs, which costs
+// w_data: the root is the cheaper of the two. Contacts are detected on the input (motion/quality.h thresholds,
 // "contacts" options) unless given. Upper body and hand rotations are untouched (their joints
 // move only by dr). Sparse normal Cholesky, bounded iterations; people are solved in parallel.
 #pragma once
@@ -36,11 +39,11 @@ class FootContactCeres : public Postprocess {
  public:
   struct Options {
     double data_weight = 1.0;
-    double root_weight = 1.0;
+    double root_weight = 0.3;
     double rotation_weight = 0.05;
     double contact_weight = 10.0;
     double floor_weight = 10.0;
-    double smooth_weight = 2.0;
+    double smooth_weight = 15.0;
     int64_t max_iterations = 30;
     int64_t threads = 0;  // people solved at once; 0: the process's thread setting
     motion::ContactOptions contacts;

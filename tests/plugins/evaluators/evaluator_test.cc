@@ -19,6 +19,7 @@
 #include "interact2ar/files.h"
 #include "interact2ar/job.h"
 #include "interact2ar/motion/representation.h"
+#include "interact2ar/motion/statistics.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/synth/dataset.h"
 #include "interact2ar/text/glove.h"
@@ -283,12 +284,30 @@ TEST(EvaluatorTraining, LearnsToMatchMotionsAndTextsAndReloads) {
       EXPECT_NEAR(moved[r].get<double>(), value.at("values")[r].get<double>(), 1e-4 * (1 + std::abs(value.at("values")[r].get<double>()))) << metric;
     }
   }
+  // Motion statistics beside the data's: the ground truth moves like the data (other crops of the
+  // same sequences), noise on the representation shakes it (acceleration up several times), and
+  // moving the sets in the room changes none of it (beyond the rounding that third differences of
+  // float32 positions amplify).
+  auto statistic = [&](const std::string& row, const std::string& key) { return results.at(row).at("motion").at(key).at("mean").get<double>(); };
+  const double data_speed = statistic("Data (real crops)", "mean_speed_m_per_s");
+  EXPECT_NEAR(statistic("GT", "mean_speed_m_per_s"), data_speed, 0.3 * data_speed);
+  EXPECT_GT(statistic("GT+noise", "mean_acceleration_m_per_s2"), 3 * statistic("GT", "mean_acceleration_m_per_s2"));
+  for (const std::string& key : motion::statistics_keys()) {
+    EXPECT_NEAR(statistic("elsewhere", key), statistic("GT", key), 1e-6 + 1e-4 * statistic("GT", key)) << key;
+  }
+  const json per_action = read_json_file(p.dir.path() / "table" / "results.json").at("motion_per_action");
+  int64_t motions = 0;
+  for (const auto& [action, stats] : per_action.at("GT").items()) motions += stats.at("motions").get<int64_t>();
+  EXPECT_EQ(motions, 5 * read_json_file(p.dir.path() / "table" / "results.json").at("sequences").get<int64_t>());  // every motion of every replication
+  EXPECT_TRUE(std::filesystem::exists(p.dir.path() / "table" / "motion_statistics" / "mean_speed_m_per_s.png"));
   const double gt = results.at("GT").at("full").at("fid").at("mean").get<double>();
   EXPECT_GT(results.at("GT+noise").at("full").at("fid").at("mean").get<double>(), gt);
   EXPECT_GT(results.at("GT").at("full").at("fid").at("ci95").get<double>(), 0.0);  // fresh crops per replication
   const std::string md = read_text_file(p.dir.path() / "table" / "table.md");
   EXPECT_NE(md.find("| GT+noise |"), std::string::npos) << md;
   EXPECT_NE(md.find("R-Prec. Top-1"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Motion statistics"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Data (real crops) |"), std::string::npos) << md;
   const std::string csv = read_text_file(p.dir.path() / "table" / "table.csv");
   EXPECT_NE(csv.find("\"swapped\",full,fid,"), std::string::npos) << csv;
   EXPECT_TRUE(std::filesystem::exists(p.dir.path() / "table" / "config.resolved.json"));
@@ -317,6 +336,9 @@ TEST(EvaluatorTraining, BadExperimentsFailBeforeAnythingRuns) {
   e = base;
   e["methods"] = {{{"name", "M"}, {"type", "checkpoint"}, {"checkpoint", "nope.pt"}}};
   fails_with(e, "no checkpoint at nope.pt");
+  e = base;
+  e["methods"][0]["name"] = "Data (real crops)";
+  fails_with(e, "motion statistics' data row");
   e = base;
   e["protocol"] = {{"replication", 3}};
   fails_with(e, "did you mean 'replications'");

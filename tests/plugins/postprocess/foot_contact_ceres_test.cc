@@ -96,6 +96,54 @@ TEST(FootContactCeres, RemovesInjectedSkatingAndPenetrationOnGroundTruth) {
   expect_repairs(21, 2, false, {{"contacts", {{"speed", 0.6}}}});
 }
 
+// Skating of the size generated motion shows (0.1-0.3 m/s): the root circles on the floor at
+// 1 Hz around where it was, radius speed / 2 pi, so every planted foot slides at `speed` m/s.
+at::Tensor inject_skating(const at::Tensor& clean, double speed) {
+  at::Tensor x = clean.clone();
+  at::Tensor r = motion::translation(x);
+  const double radius = speed / (2 * M_PI);
+  for (int64_t t = 0; t < x.size(0); ++t) {
+    const double phase = 2 * M_PI * static_cast<double>(t) / kFps;
+    r[t].select(1, 0).add_(radius * std::cos(phase));
+    r[t].select(1, 2).add_(radius * std::sin(phase));
+  }
+  return x;
+}
+
+// The feet the clean synthetic motion plants (it holds a stance foot still on the floor): low
+// and slower than 5 cm/s. Stricter than any detector's threshold, and taken on the clean motion,
+// so the skating below is measured where the feet truly stand, not where a detector looked.
+at::Tensor true_contacts(const at::Tensor& clean_positions) {
+  motion::ContactOptions strict;
+  strict.speed = 0.05;
+  strict.release_margin = 0;
+  strict.min_frames = 1;
+  strict.relative_speed = 0;
+  return motion::detect_foot_contacts(clean_positions, kFps, strict);
+}
+
+// With contacts detected on the skating motion (the defaults, nothing raised): skating on the
+// true contacts falls by at least 80%, the joints stay within 5 cm of the clean motion and the
+// jerk does not rise above the skating input's.
+TEST(FootContactCeres, DetectedContactsCatchTheSkatingOfGeneratedMotion) {
+  const std::vector<std::pair<int64_t, uint64_t>> clips = {{1, 3}, {13, 5}, {21, 2}, {29, 4}};  // Handshake, Walk towards, Dance, Chat
+  for (const auto& [action, seed] : clips) {
+    const at::Tensor clean = clean_motion(action, seed), pc = positions(clean), truth = true_contacts(pc);
+    ASSERT_GT(truth.to(at::kDouble).mean().item<double>(), 0.2) << "action " << action << " should stand on its feet";
+    for (double speed : {0.1, 0.2, 0.3}) {
+      SCOPED_TRACE("action " + std::to_string(action) + ", skating " + std::to_string(speed) + " m/s");
+      const at::Tensor noisy = inject_skating(clean, speed), pn = positions(noisy);
+      const PostprocessResult out = make()->apply(noisy, kFps, at::Tensor());
+      const at::Tensor pr = positions(out.motion);
+      const motion::QualityReport before = motion::measure_quality(pn, truth, kFps), after = motion::measure_quality(pr, truth, kFps);
+      ASSERT_NEAR(before.foot_skating, speed, 0.02);
+      EXPECT_LE(after.foot_skating, 0.2 * before.foot_skating) << "skating on true contacts " << before.foot_skating << " -> " << after.foot_skating;
+      EXPECT_LT(motion::mean_joint_displacement(pr, pc), 0.05) << "mean distance to the clean joints, m";
+      EXPECT_LE(after.jerk, before.jerk) << "jerk " << before.jerk << " -> " << after.jerk << " m/s^3";
+    }
+  }
+}
+
 TEST(FootContactCeres, TouchesOnlyRootTranslationAndLegRotations) {
   const at::Tensor noisy = corrupt(clean_motion(7, 1));
   const at::Tensor out = make()->apply(noisy, kFps, at::Tensor()).motion;
@@ -105,7 +153,9 @@ TEST(FootContactCeres, TouchesOnlyRootTranslationAndLegRotations) {
   const std::vector<int64_t> legs = {1, 2, 4, 5, 7, 8};
   for (int64_t j = 1; j <= 21; ++j) {
     const bool leg = std::find(legs.begin(), legs.end(), j) != legs.end();
-    if (!leg) EXPECT_TRUE(at::equal(motion::body_6d(out).select(2, j - 1), motion::body_6d(noisy).select(2, j - 1))) << "joint " << j;
+    if (!leg) {
+      EXPECT_TRUE(at::equal(motion::body_6d(out).select(2, j - 1), motion::body_6d(noisy).select(2, j - 1))) << "joint " << j;
+    }
   }
   EXPECT_FALSE(at::equal(motion::translation(out), motion::translation(noisy)));
 }

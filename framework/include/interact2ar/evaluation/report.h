@@ -37,6 +37,8 @@ struct INTERACT2AR_API ReportColumn {
 // MultiModality) and of the transition metrics (Peak Jerk, Area Under Jerk), in table order.
 INTERACT2AR_API const std::vector<ReportColumn>& distribution_columns();
 INTERACT2AR_API const std::vector<ReportColumn>& jerk_columns();
+// The columns of the motion statistics (motion/statistics.h keys), each best closest to the data.
+INTERACT2AR_API const std::vector<ReportColumn>& statistics_columns();
 
 // The best non-reference row of a column (-1 when no row has the metric).
 INTERACT2AR_API int best_row(const std::vector<ReportRow>& rows, const nlohmann::json& results, const std::string& group,

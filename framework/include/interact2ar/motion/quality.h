@@ -22,13 +22,21 @@ namespace interact2ar::motion {
 inline constexpr int64_t kFootJoints[4] = {7, 8, 10, 11};
 
 struct INTERACT2AR_API ContactOptions {
-  // A joint is in contact on frame t when it is lower than floor_height + its height threshold
-  // and slower than speed (central difference, m/s). The ankle sits about 6 cm above the toes in
-  // the SMPL-X rest pose, hence two thresholds.
-  double ankle_height = 0.12;  // m above the floor
-  double toe_height = 0.06;    // m above the floor
-  double speed = 0.25;         // m/s
-  double floor_height = 0.0;   // m, the floor's y
+  // A foot joint comes into contact on frame t when it is lower than floor_height + its height
+  // threshold and slower than the speed threshold; it stays in contact until it rises
+  // release_margin above that height or moves faster (hysteresis: a skating foot that bobs a
+  // centimetre stays one contact). The ankle sits about 6 cm above the toes in the SMPL-X rest
+  // pose, hence two heights. The speed threshold is max(speed, relative_speed x the person's
+  // horizontal pelvis speed): generated feet skate at 0.1-0.3 m/s, which must still count as
+  // contact, while a swing foot moves at about twice the body's speed. Runs shorter than
+  // min_frames are dropped (a swing foot passing low).
+  double ankle_height = 0.12;    // m above the floor
+  double toe_height = 0.06;      // m above the floor
+  double release_margin = 0.03;  // m
+  double speed = 0.5;            // m/s (central differences)
+  double relative_speed = 0.5;   // x the pelvis's horizontal speed
+  int64_t min_frames = 3;
+  double floor_height = 0.0;     // m, the floor's y
 
   static ContactOptions read(OptionReader& reader);
 };

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,12 @@ namespace interact2ar::text {
 
 // Splits `text` into tokens. With `vocabulary`, hyphenated words the vocabulary lacks are split.
 INTERACT2AR_API std::vector<std::string> tokenize(const std::string& text, const GloveVectors* vocabulary = nullptr);
+
+// The distinct tokens of `text`, and how many two such sets share: |a and b| / |a or b| (Jaccard;
+// 0 for two empty sets). How the retrieval baseline matches a prompt to the data's descriptions
+// without a learned encoder.
+INTERACT2AR_API std::set<std::string> word_set(const std::string& text);
+INTERACT2AR_API double word_overlap(const std::set<std::string>& a, const std::set<std::string>& b);
 
 struct INTERACT2AR_API EncodedText {
   std::vector<std::string> tokens;
