@@ -100,7 +100,12 @@ np.savez_compressed(")" + dir.path().string() + R"(/packed.npz", **kw)
 np.save(")" + dir.path().string() + R"(/fortran.npy", np.asfortranarray(np.ones((3, 2))))
 np.save(")" + dir.path().string() + R"(/object.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
 np.save(")" + dir.path().string() + R"(/half.npy", np.ones(3, dtype=np.float16))
-np.save(")" + dir.path().string() + R"(/bigendian.npy", np.ones(3, dtype=">f4"))
+np.save(")" + dir.path().string() + R"(/bigendian.npy", np.arange(3, dtype=">f4") - 1.5)
+np.save(")" + dir.path().string() + R"(/bigendian_i8.npy", np.arange(4, dtype=">i8").reshape(2, 2) * 10**12)
+np.save(")" + dir.path().string() + R"(/bigendian_u.npy", np.array(["ab", "ü"], dtype=">U2"))
+np.save(")" + dir.path().string() + R"(/transposed.npy", np.arange(24, dtype=np.int32).reshape(2, 3, 4).T)
+np.save(")" + dir.path().string() + R"(/fortran_big.npy", np.asfortranarray(np.arange(6, dtype=">f8").reshape(2, 3)))
+np.save(")" + dir.path().string() + R"(/fortran_u.npy", np.array([["a", "b", "c"], ["d", "e", "f"]]).T)
 with open(")" + dir.path().string() + R"(/v2.npy", "wb") as f:
     np.lib.format.write_array(f, np.arange(6, dtype=np.int32).reshape(2, 3), version=(2, 0))
 with open(")" + dir.path().string() + R"(/v3.npy", "wb") as f:
@@ -117,10 +122,20 @@ with open(")" + dir.path().string() + R"(/v3.npy", "wb") as f:
   }
   EXPECT_TRUE(at::equal(read_npy(dir.path() / "v2.npy").tensor, at::arange(6, at::kInt).view({2, 3})));
   EXPECT_EQ(read_npy(dir.path() / "v3.npy").strings, std::vector<std::string>{"gr\xc3\xbc\xc3\x9f"});
-  EXPECT_NE(data_error([&] { read_npy(dir.path() / "fortran.npy"); }).find("Fortran-order"), std::string::npos);
+  // Fortran order and big-endian data, as np.save writes them for a transpose or another
+  // machine's array: the values numpy holds, at the same indices.
+  EXPECT_TRUE(at::equal(read_npy(dir.path() / "fortran.npy").tensor, at::ones({3, 2}, at::kDouble)));
+  EXPECT_TRUE(at::equal(read_npy(dir.path() / "bigendian.npy").tensor, at::arange(3, at::kFloat) - 1.5));
+  EXPECT_TRUE(at::equal(read_npy(dir.path() / "bigendian_i8.npy").tensor, at::arange(4, at::kLong).view({2, 2}) * int64_t{1000000000000}));
+  EXPECT_EQ(read_npy(dir.path() / "bigendian_u.npy").strings, (std::vector<std::string>{"ab", "\xc3\xbc"}));
+  const NpyArray transposed = read_npy(dir.path() / "transposed.npy");
+  EXPECT_EQ(transposed.shape, (std::vector<int64_t>{4, 3, 2}));
+  EXPECT_TRUE(at::equal(transposed.tensor, at::arange(24, at::kInt).view({2, 3, 4}).permute({2, 1, 0})));
+  EXPECT_TRUE(transposed.tensor.is_contiguous());
+  EXPECT_TRUE(at::equal(read_npy(dir.path() / "fortran_big.npy").tensor, at::arange(6, at::kDouble).view({2, 3})));
+  EXPECT_EQ(read_npy(dir.path() / "fortran_u.npy").strings, (std::vector<std::string>{"a", "d", "b", "e", "c", "f"}));
   EXPECT_NE(data_error([&] { read_npy(dir.path() / "object.npy"); }).find("object arrays"), std::string::npos);
   EXPECT_NE(data_error([&] { read_npy(dir.path() / "half.npy"); }).find("unsupported dtype <f2"), std::string::npos);
-  EXPECT_NE(data_error([&] { read_npy(dir.path() / "bigendian.npy"); }).find("big-endian"), std::string::npos);
 }
 
 TEST(Npy, BadInputNamesTheFileAndKey) {
@@ -130,6 +145,14 @@ TEST(Npy, BadInputNamesTheFileAndKey) {
   const std::string good = serialize_npy(NpyArray::from_tensor(at::ones({100}, at::kDouble)));
   const auto truncated = dir.write("trunc.npy", good.substr(0, good.size() - 8));
   EXPECT_NE(data_error([&] { read_npy(truncated); }).find("truncated .npy data"), std::string::npos);
+  // A forged shape whose byte count overflows 64 bits (2^32 x 2^32 x 16 doubles wraps to 0):
+  // refused before anything is allocated, not read as an empty array.
+  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296, 16), }";
+  header.resize(117, ' ');
+  header += '\n';
+  const auto forged = dir.write("forged.npy", std::string("\x93NUMPY\x01\x00", 8) + std::string(1, static_cast<char>(header.size())) +
+                                                 std::string(1, '\0') + header + std::string(8, '\0'));
+  EXPECT_NE(data_error([&] { read_npy(forged); }).find("truncated .npy data"), std::string::npos);
   const auto bad_zip = dir.write("bad.npz", "PK this is not a zip");
   EXPECT_NE(data_error([&] { read_npz(bad_zip); }).find("not a readable .npz"), std::string::npos);
   EXPECT_THROW(read_npz(dir.path() / "absent.npz"), IoError);

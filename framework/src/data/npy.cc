@@ -5,6 +5,7 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cstring>
 #include <memory>
 
@@ -163,6 +164,33 @@ NpyArray NpyArray::from_strings(std::vector<std::string> strings, std::vector<in
   return a;
 }
 
+namespace {
+
+// Reverses the bytes of each of `count` items of `size` bytes (4 or 8; 1 needs nothing).
+void swap_bytes(void* data, int64_t count, int64_t size) {
+  auto* p = static_cast<unsigned char*>(data);
+  for (int64_t i = 0; i < count; ++i, p += size) std::reverse(p, p + size);
+}
+
+// A Fortran-order array read as if it were C-order holds the transpose: its data is the
+// C-order array of the reversed shape. Permuting that back gives the array numpy meant.
+void to_c_order(NpyArray& a) {
+  std::vector<int64_t> reversed(a.shape.rbegin(), a.shape.rend()), axes;
+  for (int64_t k = static_cast<int64_t>(a.shape.size()) - 1; k >= 0; --k) axes.push_back(k);
+  if (a.type == NpyType::kUnicode) {
+    // Strings: the same permutation applied to their positions.
+    const at::Tensor order = at::arange(a.numel(), at::kLong).view(reversed).permute(axes).contiguous().view({-1});
+    std::vector<std::string> strings;
+    const auto o = order.accessor<int64_t, 1>();
+    for (int64_t i = 0; i < order.size(0); ++i) strings.push_back(a.strings[static_cast<size_t>(o[i])]);
+    a.strings = std::move(strings);
+  } else {
+    a.tensor = a.tensor.view(reversed).permute(axes).contiguous();
+  }
+}
+
+}  // namespace
+
 NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   if (bytes.size() < 10 || bytes.compare(0, 6, kMagic, 6) != 0) bad(where, "not a .npy array (wrong magic)");
   const auto major = static_cast<unsigned char>(bytes[6]);
@@ -186,14 +214,18 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   if (descr.size() < 4 || (descr.front() != '\'' && descr.front() != '"')) bad(where, "unsupported dtype " + descr);
   const std::string d = descr.substr(1, descr.size() - 2);
   if (d.find('O') != std::string::npos) bad(where, "object arrays are not supported (they need pickle)");
-  if (d[0] == '>') bad(where, "big-endian arrays are not supported (dtype " + d + ")");
+  // Byte order: '<' little, '>' big (data from another machine: swapped on reading), '=' native
+  // (little here), '|' not applicable (one-byte types).
+  const char order = d[0];
+  if (order != '<' && order != '>' && order != '=' && order != '|') bad(where, "unsupported dtype " + d);
+  const bool swap = order == '>';
   const std::string code = d.substr(1);
-  if (d == "<f4") a.type = NpyType::kFloat32;
-  else if (d == "<f8") a.type = NpyType::kFloat64;
-  else if (d == "<i4") a.type = NpyType::kInt32;
-  else if (d == "<i8") a.type = NpyType::kInt64;
-  else if (d == "|b1") a.type = NpyType::kBool;
-  else if ((d[0] == '<' || d[0] == '|') && code.size() > 1 && code[0] == 'U') {
+  if (code == "f4" && order != '|') a.type = NpyType::kFloat32;
+  else if (code == "f8" && order != '|') a.type = NpyType::kFloat64;
+  else if (code == "i4" && order != '|') a.type = NpyType::kInt32;
+  else if (code == "i8" && order != '|') a.type = NpyType::kInt64;
+  else if (code == "b1" && order == '|') a.type = NpyType::kBool;
+  else if (code.size() > 1 && code[0] == 'U') {
     a.type = NpyType::kUnicode;
     try {
       a.max_chars = std::stoll(code.substr(1));
@@ -203,8 +235,8 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   } else {
     bad(where, "unsupported dtype " + d + " (float32, float64, int32, int64, bool and unicode are)");
   }
-  const std::string fortran = header_value(header, "fortran_order", where);
-  if (fortran.find("True") != std::string::npos) bad(where, "Fortran-order arrays are not supported");
+  const std::string fortran_value = header_value(header, "fortran_order", where);
+  const bool fortran = fortran_value.find("True") != std::string::npos;
   const std::string shape = header_value(header, "shape", where);
   std::string number;
   for (char c : shape.substr(1)) {
@@ -215,12 +247,22 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
       number.clear();
     }
   }
-  const int64_t count = a.numel();
   const size_t data_start = header_start + header_len;
-  const auto needed = static_cast<size_t>(count * item_size(a.type, a.max_chars));
-  if (bytes.size() < data_start + needed) {
-    bad(where, "truncated .npy data: " + std::to_string(bytes.size() - data_start) + " bytes, shape needs " + std::to_string(needed));
+  // A forged shape must not overflow into a small size: every step of the product is checked
+  // against what the file holds, before anything is allocated.
+  const auto available = static_cast<uint64_t>(bytes.size() - data_start);
+  uint64_t needed = static_cast<uint64_t>(std::max<int64_t>(1, item_size(a.type, a.max_chars)));
+  for (int64_t extent : a.shape) {
+    if (extent != 0 && needed > available / static_cast<uint64_t>(extent)) {
+      bad(where, "truncated .npy data: " + std::to_string(available) + " bytes, shape " + shape + " needs more");
+    }
+    needed *= static_cast<uint64_t>(extent);
   }
+  if (a.numel() == 0) needed = 0;
+  if (available < needed) {
+    bad(where, "truncated .npy data: " + std::to_string(available) + " bytes, shape needs " + std::to_string(needed));
+  }
+  const int64_t count = a.numel();
   const char* data = bytes.data() + data_start;
   if (a.type == NpyType::kUnicode) {
     for (int64_t i = 0; i < count; ++i) {
@@ -228,6 +270,7 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
       for (int64_t c = 0; c < a.max_chars; ++c) {
         uint32_t cp;
         std::memcpy(&cp, data + 4 * (i * a.max_chars + c), 4);
+        if (swap) cp = __builtin_bswap32(cp);
         if (cp == 0) break;
         append_utf8(s, cp);
       }
@@ -236,7 +279,9 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   } else {
     a.tensor = at::empty(a.shape, at::TensorOptions().dtype(scalar_type(a.type)));
     std::memcpy(a.tensor.data_ptr(), data, needed);
+    if (swap) swap_bytes(a.tensor.data_ptr(), count, item_size(a.type, a.max_chars));
   }
+  if (fortran && a.shape.size() > 1) to_c_order(a);
   return a;
 }
 

@@ -1,9 +1,12 @@
 // NumPy .npy and .npz files.
 //
 // .npy: format versions 1.0, 2.0 and 3.0 are read; 1.0 is written (2.0 when the header needs
-// it). Supported: little-endian float32, float64, int32, int64, bool and unicode strings
-// ('<U n', UTF-32 in the file, UTF-8 here), C order. Anything else — big-endian, Fortran order,
-// object (pickled) arrays, other dtypes, truncated data — is a DataError naming the file and key.
+// it). Read: float32, float64, int32, int64, bool and unicode strings ('U n', UTF-32 in the file,
+// UTF-8 here) in either byte order (big-endian data is swapped) and in C or Fortran order (a
+// Fortran array, e.g. a transpose np.save wrote, comes back in C order with the same values at
+// the same indices): everything np.save writes for these dtypes. Written: little-endian, C order.
+// Anything else — object (pickled) arrays, other dtypes, a shape the data cannot hold (checked
+// before anything is allocated) — is a DataError naming the file and key.
 //
 // .npz: a zip archive of "<key>.npy" members, stored or deflated, zip64 or not (numpy always
 // writes zip64 members), read and written with libzip. Writes go to a temporary file that is
