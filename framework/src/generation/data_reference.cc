@@ -18,13 +18,29 @@ nlohmann::json DataReference::to_json() const {
   return {{"action", action}, {"sequences", sequences}, {"frames", frames}, {"statistics", statistics.to_json()}};
 }
 
+namespace {
+
+// The words of a text, hyphenated ones also in their parts ("high-five" meets "high five").
+std::set<std::string> telling_words(const std::string& text) {
+  std::set<std::string> words = text::word_set(text);
+  for (const std::string& w : std::set<std::string>(words)) {
+    for (size_t start = 0, dash; w.find('-') != std::string::npos && start <= w.size(); start = dash + 1) {
+      dash = std::min(w.find('-', start), w.size());
+      if (dash > start) words.insert(w.substr(start, dash - start));
+    }
+  }
+  return words;
+}
+
+}  // namespace
+
 int64_t nearest_action(const data::DatasetSplit& split, const std::string& prompt) {
   // Each action's words over all its descriptions; a word counts by how few actions use it
   // (inverse document frequency), so "pushes" decides and "two people ... the other" does not.
   std::map<int64_t, std::set<std::string>> vocabulary;
   for (const data::MotionSequence& s : split.sequences)
     for (const std::string& d : s.texts) {
-      const std::set<std::string> words = text::word_set(d);
+      const std::set<std::string> words = telling_words(d);
       vocabulary[s.action].insert(words.begin(), words.end());
     }
   std::map<std::string, int64_t> actions_using;
@@ -33,7 +49,7 @@ int64_t nearest_action(const data::DatasetSplit& split, const std::string& promp
   const double actions = static_cast<double>(vocabulary.size());
   int64_t best = -1;
   double best_score = 0;
-  const std::set<std::string> query = text::word_set(prompt);
+  const std::set<std::string> query = telling_words(prompt);
   for (const auto& [action, words] : vocabulary) {
     double score = 0;
     for (const std::string& w : query)
