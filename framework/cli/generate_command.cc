@@ -206,7 +206,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   if (autoregressive && !r.scene) {
     // Seams between windows against the rest (1: as smooth), per sample, before any postprocess.
     const int64_t window = a.sampling.resolved_window(trained);
-    for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window);
+    for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window, model.fps);
   }
   if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
   write_json_atomic(fs::path(a.out) / "generate.json", summary);

@@ -294,7 +294,7 @@ TEST(Autoregressive, SeamsAreMeasuredAtWindowStartsAgainstTheInside) {
   x.narrow(-1, 9, 21 * 6).view({30, 2, 21, 6}).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
   x.narrow(-1, 135, 30 * 6).view({30, 2, 30, 6}).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
   for (int64_t t = 0; t < 30; ++t) x[t].select(-1, 0).fill_(0.02 * static_cast<double>(t) + (t >= 10 ? 0.05 : 0.0) + 0.001 * (t % 2));
-  const nlohmann::json seams = measure_seams(x, 10);
+  const nlohmann::json seams = measure_seams(x, 10, 30.0);
   EXPECT_EQ(seams.at("boundaries"), 2);
   // Frame 10: the 5 cm step less the wobble's 2 mm (opposite signs); frame 20: the wobble alone.
   EXPECT_NEAR(seams.at("boundary_mean_m").get<double>(), (0.048 + 0.002) / 2, 1e-4);
@@ -302,9 +302,16 @@ TEST(Autoregressive, SeamsAreMeasuredAtWindowStartsAgainstTheInside) {
   // A step shows again on the next frame (the velocity falls back): frames 11-13 and 21-23.
   EXPECT_NEAR(seams.at("after_mean_m").get<double>(), (0.048 + 5 * 0.002) / 6, 1e-4);
   EXPECT_GT(seams.at("after_ratio").get<double>(), 2.0);
+  // Jerk: the wobble's third difference is 4 mm every frame (108 m/s^3 at 30 fps); the three
+  // stencils over frame 10 see the step too (|5 - 0.4|, |-10 + 0.4|, |5 - 0.4| cm), those over
+  // frame 20 the wobble alone: (4.6 + 9.6 + 4.6 + 3 x 0.4) / 6 cm, 900 m/s^3.
+  EXPECT_NEAR(seams.at("jerk_inside_m_per_s3").get<double>(), 0.004 * 27000, 0.5);
+  EXPECT_NEAR(seams.at("jerk_seam_m_per_s3").get<double>(), 0.2 / 6 * 27000, 2.0);
+  EXPECT_NEAR(seams.at("jerk_ratio").get<double>(), (0.2 / 6) / 0.004, 0.05);
   // Without the step the seams are like the rest.
   for (int64_t t = 10; t < 30; ++t) x[t].select(-1, 0).sub_(0.05);
-  EXPECT_NEAR(measure_seams(x, 10).at("ratio").get<double>(), 1.0, 0.05);
+  EXPECT_NEAR(measure_seams(x, 10, 30.0).at("ratio").get<double>(), 1.0, 0.05);
+  EXPECT_NEAR(measure_seams(x, 10, 30.0).at("jerk_ratio").get<double>(), 1.0, 0.01);
 }
 
 TEST(Autoregressive, SeamBlendingContinuesTheHistoryAndFadesOut) {
@@ -337,8 +344,8 @@ TEST(Autoregressive, SeamBlendingContinuesTheHistoryAndFadesOut) {
   EXPECT_TRUE(at::equal(blend_seam(history, window, 0), window));
   EXPECT_TRUE(at::equal(blend_seam(history.narrow(1, 0, 1), window, 4), window));
   // Measured: the seam is gone, and what is spread over the next frames is well below the step.
-  const nlohmann::json raw = measure_seams(at::cat({history, window}, 1)[0], 6);
-  const nlohmann::json blended = measure_seams(at::cat({history, out}, 1)[0], 6);
+  const nlohmann::json raw = measure_seams(at::cat({history, window}, 1)[0], 6, 30.0);
+  const nlohmann::json blended = measure_seams(at::cat({history, out}, 1)[0], 6, 30.0);
   const double step = raw.at("boundary_mean_m").get<double>();
   EXPECT_GT(step, 0.05);
   EXPECT_LT(blended.at("boundary_mean_m").get<double>(), 0.05 * step);

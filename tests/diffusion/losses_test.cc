@@ -118,6 +118,39 @@ TEST(Losses, KinematicTermsSkipSamplesNoisedPastTheLimit) {
   EXPECT_THROW(diffusion_losses(p, target, kMean, kStd, {}, o, at::tensor({1, 2, 3}, at::kLong)), DataError);
 }
 
+// Min-SNR weighting of the representation term: a sample's weight is min(SNR(t), gamma) / its
+// mean over the schedule, with SNR = alpha_bar / (1 - alpha_bar) of the cosine schedule computed
+// here from its closed form (Nichol & Dhariwal's f): near 0 at the top, gamma / mean at the bottom.
+TEST(Losses, MinSnrWeightsTheRepresentationTermByTheStepsSignalToNoise) {
+  LossOptions o;
+  o.timestep_weighting = "min_snr";
+  const at::Tensor all = at::arange(1000, at::kLong);
+  const at::Tensor w = timestep_weights(all, o);
+  EXPECT_NEAR(w.mean().item<double>(), 1.0, 1e-5);
+  auto snr = [](double t) {
+    auto f = [](double u) { return std::pow(std::cos((u / 1000.0 + 0.008) / 1.008 * M_PI / 2), 2.0); };
+    const double ab = f(t + 1) / f(0);  // alpha_bar after step t (its betas are clipped at 0.999 only at the very end)
+    return ab / (1 - ab);
+  };
+  double mean = 0;
+  for (int t = 0; t < 1000; ++t) mean += std::min(snr(t), 5.0) / 1000;
+  EXPECT_NEAR(w[500].item<double>(), std::min(snr(500), 5.0) / mean, 1e-3);
+  EXPECT_NEAR(w[0].item<double>(), 5.0 / mean, 1e-4);
+  EXPECT_LT(w[990].item<double>(), 0.01);
+  // The same error weighs less at a high-noise step than at a low one; uniform weighs them alike.
+  const at::Tensor x = standing(3.0);
+  const at::Tensor target = at::cat({x, x});
+  at::Tensor p = target.clone();
+  p.select(0, 0).narrow(-1, 0, 1).add_(0.1f);
+  const at::Tensor high = at::tensor({900, 100}, at::kLong), low = at::tensor({100, 900}, at::kLong);
+  const double at_high = diffusion_losses(p, target, kMean, kStd, {}, o, high).terms.at("repr").item<double>();
+  const double at_low = diffusion_losses(p, target, kMean, kStd, {}, o, low).terms.at("repr").item<double>();
+  EXPECT_NEAR(at_low / at_high, std::min(snr(100), 5.0) / std::min(snr(900), 5.0), 1e-3 * at_low / at_high);
+  o.timestep_weighting = "uniform";
+  EXPECT_NEAR(diffusion_losses(p, target, kMean, kStd, {}, o, high).terms.at("repr").item<double>(),
+              diffusion_losses(p, target, kMean, kStd, {}, o, low).terms.at("repr").item<double>(), 1e-9);
+}
+
 TEST(Losses, PaddingFramesAreIgnoredAndWeightsScaleTerms) {
   const at::Tensor x = standing(0.5);
   at::Tensor valid = at::ones({1, 12}, at::kBool);

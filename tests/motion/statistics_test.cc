@@ -33,11 +33,13 @@ TEST(Statistics, ATranslationMovesAtItsSpeedWithoutAccelerating) {
   const MotionStatistics s = motion_statistics(p, kFps);
   EXPECT_NEAR(s.mean_speed, 1.2, 1e-9);
   EXPECT_NEAR(s.mean_acceleration, 0.0, 1e-9);
+  EXPECT_NEAR(s.mean_jerk, 0.0, 1e-6);
   EXPECT_NEAR(s.jerk_p95, 0.0, 1e-6);
 }
 
 TEST(Statistics, AnOscillationMovesAtTwoOverPiOfItsPeakSpeed) {
-  // x = A sin(w t) over whole periods: mean |v| = 2 A w / pi, mean |a| = 2 A w^2 / pi (up to the
+  // x = A sin(w t) over whole periods: mean |v| = 2 A w / pi, mean |a| = 2 A w^2 / pi, mean |j| =
+  // 2 A w^3 / pi (up to the
   // finite differences' error, below 0.1% here).
   const double A = 0.1, w = M_PI / 2;  // 0.25 Hz: 120 frames a period, fine enough for the quantiles
   at::Tensor p = rest_pose(241, 1);    // two periods and a frame
@@ -45,6 +47,7 @@ TEST(Statistics, AnOscillationMovesAtTwoOverPiOfItsPeakSpeed) {
   const MotionStatistics s = motion_statistics(p, kFps);
   EXPECT_NEAR(s.mean_speed, 2 * A * w / M_PI, 0.01 * 2 * A * w / M_PI);
   EXPECT_NEAR(s.mean_acceleration, 2 * A * w * w / M_PI, 0.02 * 2 * A * w * w / M_PI);
+  EXPECT_NEAR(s.mean_jerk, 2 * A * w * w * w / M_PI, 0.02 * 2 * A * w * w * w / M_PI);
   // Jerk A w^3 |cos w t| on every joint: its median is cos(pi / 4) of the peak, its 95th percentile
   // cos(0.05 pi / 2) of it.
   const double peak = A * w * w * w;

@@ -134,8 +134,11 @@ INTERACT2AR_API at::Tensor sample_four_person_scene(const AutoregressiveModel& m
 // {"boundary_mean_m", "inside_mean_m", "ratio", "after_mean_m", "after_ratio", "boundaries"};
 // ratio 1 means the seams are as smooth as the rest. "after" is the 3 frames following each seam
 // (a position step shows there too, and seam blending spreads a jump over them): a blend that only
-// moved the jump would show in after_ratio. motion: [T, P, 315].
-INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames);
+// moved the jump would show in after_ratio. The same for jerk, |p(t) - 3 p(t-1) + 3 p(t-2) -
+// p(t-3)| x fps^3 (m/s^3, mean over joints and people, as MotionStatistics::mean_jerk): on the
+// three frames whose difference spans a seam against those inside one window
+// ("jerk_seam_m_per_s3", "jerk_inside_m_per_s3", "jerk_ratio"). motion: [T, P, 315].
+INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps);
 
 // JSON forms (strict: unknown keys are errors naming `pointer`):
 //   schedule: [{"text": "...", "frames": N}, ...]

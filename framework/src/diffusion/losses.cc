@@ -2,6 +2,8 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
+
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/motion/kinematics.h"
@@ -31,6 +33,20 @@ at::Tensor kinematic_valid(const at::Tensor& valid, const at::Tensor& timesteps,
 
 }  // namespace
 
+at::Tensor timestep_weights(const at::Tensor& timesteps, const LossOptions& o) {
+  static const CosineSchedule schedule;
+  auto snr_weight = [&](int64_t t) {
+    const double ab = schedule.alpha_bar(t);
+    return std::min(ab / (1 - ab), o.min_snr_gamma);
+  };
+  double mean = 0;
+  for (int64_t t = 0; t < schedule.steps(); ++t) mean += snr_weight(t) / static_cast<double>(schedule.steps());
+  const at::Tensor steps = timesteps.to(at::kLong).contiguous();
+  at::Tensor w = at::empty({steps.size(0)}, at::kFloat);
+  for (int64_t b = 0; b < steps.size(0); ++b) w[b] = static_cast<float>(snr_weight(steps[b].item<int64_t>()) / mean);
+  return w;
+}
+
 LossOptions LossOptions::read(OptionReader& r) {
   LossOptions o;
   const Bounds weight = Bounds::at_least(0);
@@ -53,6 +69,9 @@ LossOptions LossOptions::read(OptionReader& r) {
   o.fps = r.get<double>("fps", o.fps, "frame rate of the motion", Bounds::greater_than(0));
   o.seam_velocity = r.get<double>("seam_velocity", o.seam_velocity,
                                   "weight of the velocity continuity across the memory/window seam (autoregressive training)", weight);
+  o.timestep_weighting = r.choice("timestep_weighting", o.timestep_weighting, {"uniform", "min_snr"},
+                                  "how the representation term weighs a sample's diffusion step: alike, or by min(SNR, min_snr_gamma) normalised to mean 1");
+  o.min_snr_gamma = r.get<double>("min_snr_gamma", o.min_snr_gamma, "the cap of the min_snr weighting", Bounds::greater_than(0));
   return o;
 }
 
@@ -68,7 +87,9 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
   const at::Tensor valid = frame_valid.defined() ? frame_valid : at::ones({B, T}, at::kBool);
   const at::Tensor v4 = valid.view({B, T, 1, 1});
   LossTerms out;
-  out.terms["repr"] = masked_mean((pred - target).square(), v4);
+  at::Tensor squared = (pred - target).square();
+  if (o.timestep_weighting == "min_snr" && timesteps.defined()) squared = squared * timestep_weights(timesteps, o).to(pred.scalar_type()).view({B, 1, 1, 1});
+  out.terms["repr"] = masked_mean(squared, v4);
 
   const at::Tensor pred_raw = pred * std + mean, target_raw = target * std + mean;
   out.terms["root_orientation"] = masked_mean(

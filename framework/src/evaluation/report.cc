@@ -68,8 +68,9 @@ const std::vector<ReportColumn>& statistics_columns() {
     const std::map<std::string, std::pair<std::string, std::string>> named = {
         {"mean_speed_m_per_s", {"Speed m/s →", "mean joint speed"}},
         {"mean_acceleration_m_per_s2", {"Accel. m/s² →", "mean joint acceleration"}},
-        {"jerk_median_m_per_s3", {"Jerk p50 m/s³ →", "median jerk"}},
-        {"jerk_p95_m_per_s3", {"Jerk p95 m/s³ →", "95th-percentile jerk"}},
+        {"mean_jerk_m_per_s3", {"Jerk m/s³ →", "mean joint jerk"}},
+        {"jerk_median_m_per_s3", {"Peak jerk p50 m/s³ →", "median of the per-frame largest jerk"}},
+        {"jerk_p95_m_per_s3", {"Peak jerk p95 m/s³ →", "95th percentile of the per-frame largest jerk"}},
         {"foot_skating_m_per_s", {"Skating m/s →", "foot skating"}},
         {"floor_penetration_m", {"Floor pen. m →", "floor penetration"}},
         {"person_penetration_m", {"Body pen. m →", "penetration between the people"}},

@@ -241,11 +241,34 @@ FourPersonScene read_four_person_scene(const nlohmann::json& j, const std::strin
   return scene;
 }
 
-nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames) {
+namespace {
+
+// Mean |third difference| x fps^3 over the frames whose stencil (t-3 .. t) spans a window seam,
+// and over those inside one window: {seam, inside}.
+std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, double fps) {
+  const int64_t T = p.size(0);
+  if (T < 4) return {0.0, 0.0};
+  const at::Tensor d3 = (p.narrow(0, 3, T - 3) - 3 * p.narrow(0, 2, T - 3) + 3 * p.narrow(0, 1, T - 3) - p.narrow(0, 0, T - 3)).norm(2, -1).mean({1, 2});
+  const auto J = d3.accessor<double, 1>();
+  double sum[2] = {0, 0};
+  int64_t count[2] = {0, 0};
+  for (int64_t t = 3; t < T; ++t) {
+    const bool spans = (t - 3) / window_frames != t / window_frames;  // frames t-3 and t in different windows
+    sum[spans ? 0 : 1] += J[t - 3];
+    ++count[spans ? 0 : 1];
+  }
+  const double f3 = fps * fps * fps;
+  return {count[0] > 0 ? f3 * sum[0] / static_cast<double>(count[0]) : 0.0, count[1] > 0 ? f3 * sum[1] / static_cast<double>(count[1]) : 0.0};
+}
+
+}  // namespace
+
+nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps) {
   constexpr int64_t kAfter = 3;  // frames after a seam reported on their own
   const int64_t T = motion.size(0);
   if (T < 3 || window_frames < 1) {
-    return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"after_mean_m", 0.0}, {"after_ratio", 0.0}, {"boundaries", 0}};
+    return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"after_mean_m", 0.0}, {"after_ratio", 0.0}, {"boundaries", 0},
+            {"jerk_seam_m_per_s3", 0.0}, {"jerk_inside_m_per_s3", 0.0}, {"jerk_ratio", 0.0}};
   }
   const at::Tensor p = motion::forward_kinematics(motion.to(at::kDouble)).positions;  // [T, P, 55, 3]
   const at::Tensor jump = (p.narrow(0, 2, T - 2) - 2 * p.narrow(0, 1, T - 2) + p.narrow(0, 0, T - 2)).norm(2, -1).mean({1, 2});  // [T-2], frame t = i + 2
@@ -270,8 +293,10 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames) {
   auto mean = [&](Kind k) { return count[k] > 0 ? sum[k] / static_cast<double>(count[k]) : 0.0; };
   const double inside = mean(kInside);
   auto ratio = [&](Kind k) { return inside > 0 ? mean(k) / inside : 0.0; };
+  const auto [jerk_seam, jerk_inside] = seam_jerk(p, window_frames, fps);
   return {{"boundary_mean_m", mean(kSeam)}, {"inside_mean_m", inside}, {"ratio", ratio(kSeam)},
-          {"after_mean_m", mean(kAfterSeam)}, {"after_ratio", ratio(kAfterSeam)}, {"boundaries", boundaries}};
+          {"after_mean_m", mean(kAfterSeam)}, {"after_ratio", ratio(kAfterSeam)}, {"boundaries", boundaries},
+          {"jerk_seam_m_per_s3", jerk_seam}, {"jerk_inside_m_per_s3", jerk_inside}, {"jerk_ratio", jerk_inside > 0 ? jerk_seam / jerk_inside : 0.0}};
 }
 
 AutoregressiveModel autoregressive_model(TrainedModel& model) {

@@ -805,7 +805,7 @@ class EvaluateJob : public Job {
   std::string statistics_report(const nlohmann::json& results, const nlohmann::json& per_action) const {
     std::ostringstream md;
     md << "## Motion statistics\n\nOn global joint positions of every set (" << kDataRow << ": the real reference crops of each replication): "
-       << "mean joint speed and acceleration over the 55 joints, the per-frame jerk's median and 95th percentile (largest joint, "
+       << "mean joint speed, acceleration and jerk over the 55 joints, the per-frame largest jerk's median and 95th percentile (largest joint, "
        << "L1 over xyz), horizontal foot speed on detected contact frames, the lowest joint's depth below the floor, the deepest "
        << "overlap of the two people's body capsules, the closest distance between their joints. Bold: closest to the data; "
        << "†: not significantly different from the bold value. Per action and per statistic in results.json (motion_per_action) and "

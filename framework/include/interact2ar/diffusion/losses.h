@@ -44,6 +44,14 @@ struct INTERACT2AR_API LossOptions {
   int64_t kinematic_max_timestep = 1000;
   double fps = 30.0;               // frame rate, for the contact speed threshold
   double seam_velocity = 1.0;      // autoregressive training: velocity continuity across the memory/window seam
+  // How the representation term weighs each sample's diffusion step t. "uniform": every step
+  // alike (the x0 loss as MDM and InterGen train it, which puts most of its weight where the
+  // noise is high and the best x0 is a blur of many motions). "min_snr": by min(SNR(t), gamma)
+  // with SNR = alpha_bar / (1 - alpha_bar) (Hang et al. 2023's Min-SNR-gamma for x0 prediction,
+  // which an epsilon loss would weigh by SNR uncapped), divided by its mean over the schedule so
+  // the term keeps its scale. Needs the timesteps; without them every sample weighs 1.
+  std::string timestep_weighting = "uniform";
+  double min_snr_gamma = 5.0;
 
   static LossOptions read(OptionReader& reader);
 };
@@ -52,6 +60,10 @@ struct INTERACT2AR_API LossTerms {
   at::Tensor total;                       // weighted sum, a scalar with gradient
   std::map<std::string, at::Tensor> terms; // "repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "joint_affinity"
 };
+
+// The min_snr weights of samples at diffusion steps `timesteps` [B]: min(SNR(t), gamma) over
+// its mean across the schedule's steps (so a uniform draw of t weighs 1 on average). [B] float.
+INTERACT2AR_API at::Tensor timestep_weights(const at::Tensor& timesteps, const LossOptions& options);
 
 // predicted, target: [B, T, P, 315] normalised; mean, std: [315]; frame_valid: [B, T] bool or
 // undefined (all valid); timesteps: [B] the diffusion step of each sample, or undefined (every

@@ -22,6 +22,7 @@ namespace interact2ar::motion {
 struct INTERACT2AR_API MotionStatistics {
   double mean_speed = 0;          // m/s: |first difference| x fps, mean over frames, people and the 55 joints
   double mean_acceleration = 0;   // m/s^2: |second difference| x fps^2, same mean
+  double mean_jerk = 0;           // m/s^3: |third difference| x fps^3, same mean (what measure_seams compares)
   double jerk_median = 0;         // m/s^3: median of the per-frame jerk (frame_jerk: largest joint, L1 over xyz)
   double jerk_p95 = 0;            // m/s^3: its 95th percentile
   double foot_skating = 0;        // m/s: horizontal foot speed on contact frames (detect_foot_contacts)

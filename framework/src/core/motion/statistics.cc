@@ -112,7 +112,9 @@ MotionStatistics motion_statistics(const at::Tensor& positions, double fps, cons
   MotionStatistics s;
   const at::Tensor velocity = p.narrow(0, 1, T - 1) - p.narrow(0, 0, T - 1);
   s.mean_speed = velocity.norm(2, -1).mean().item<double>() * fps;
-  s.mean_acceleration = (velocity.narrow(0, 1, T - 2) - velocity.narrow(0, 0, T - 2)).norm(2, -1).mean().item<double>() * fps * fps;
+  const at::Tensor acceleration = velocity.narrow(0, 1, T - 2) - velocity.narrow(0, 0, T - 2);
+  s.mean_acceleration = acceleration.norm(2, -1).mean().item<double>() * fps * fps;
+  s.mean_jerk = (acceleration.narrow(0, 1, T - 3) - acceleration.narrow(0, 0, T - 3)).norm(2, -1).mean().item<double>() * fps * fps * fps;
   const at::Tensor jerk = frame_jerk(p, fps).flatten();
   s.jerk_median = at::quantile(jerk, 0.5).item<double>();
   s.jerk_p95 = at::quantile(jerk, 0.95).item<double>();
@@ -127,7 +129,7 @@ MotionStatistics motion_statistics(const at::Tensor& positions, double fps, cons
 }
 
 const std::vector<std::string>& statistics_keys() {
-  static const std::vector<std::string> keys = {"mean_speed_m_per_s",  "mean_acceleration_m_per_s2", "jerk_median_m_per_s3",
+  static const std::vector<std::string> keys = {"mean_speed_m_per_s",  "mean_acceleration_m_per_s2", "mean_jerk_m_per_s3", "jerk_median_m_per_s3",
                                                 "jerk_p95_m_per_s3",   "foot_skating_m_per_s",       "floor_penetration_m",
                                                 "person_penetration_m", "closest_approach_m"};
   return keys;
@@ -137,7 +139,7 @@ namespace {
 
 // The fields in statistics_keys() order.
 std::vector<double MotionStatistics::*> fields() {
-  return {&MotionStatistics::mean_speed,   &MotionStatistics::mean_acceleration, &MotionStatistics::jerk_median,
+  return {&MotionStatistics::mean_speed,   &MotionStatistics::mean_acceleration, &MotionStatistics::mean_jerk, &MotionStatistics::jerk_median,
           &MotionStatistics::jerk_p95,     &MotionStatistics::foot_skating,      &MotionStatistics::floor_penetration,
           &MotionStatistics::person_penetration, &MotionStatistics::closest_approach};
 }
