@@ -513,7 +513,8 @@ TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
     EXPECT_EQ(p.at("check_passed").get<bool>(), all) << p.dump();
     if (p.at("check_max_right_wrist_distance_m").get<double>() > 0) passed += all ? 1 : 0, ++checks;
     // The energy check: the samples' mean joint speed over the data's for the nearest action,
-    // within 30% (the 2-step model barely moves, so it fails; what is checked is the rule).
+    // within 30%, and their acceleration at most twice the data's (the 2-step model barely moves,
+    // so it fails; what is checked is the rule).
     const json& energy = p.at("motion_energy");
     ASSERT_TRUE(energy.is_object()) << p.dump();
     double speed = 0;
@@ -521,7 +522,11 @@ TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
     EXPECT_NEAR(energy.at("sample_speed_m_per_s").get<double>(), speed, 1e-12);
     const double ratio = speed / energy.at("data_speed_m_per_s").get<double>();
     EXPECT_NEAR(energy.at("ratio").get<double>(), ratio, 1e-9);
-    EXPECT_EQ(energy.at("passed").get<bool>(), std::abs(ratio - 1) <= 0.3);
+    double acceleration = 0;
+    for (const json& s : p.at("samples")) acceleration += s.at("statistics").at("mean_acceleration_m_per_s2").get<double>() / 2;
+    const double acceleration_ratio = acceleration / energy.at("data_acceleration_m_per_s2").get<double>();
+    EXPECT_NEAR(energy.at("acceleration_ratio").get<double>(), acceleration_ratio, 1e-9);
+    EXPECT_EQ(energy.at("passed").get<bool>(), std::abs(ratio - 1) <= 0.3 && acceleration_ratio <= 2.0);
     passed += energy.at("passed").get<bool>() ? 1 : 0, ++checks;
   }
   EXPECT_EQ(q.at("checks"), checks);

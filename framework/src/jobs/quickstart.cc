@@ -53,17 +53,19 @@ struct GenerationSpec {
   nlohmann::json postprocess;  // array of steps
   double min_pelvis_distance = 0.2;  // a contact check also needs the people apart
   double motion_energy_tolerance = 0.3;  // samples' mean joint speed / the data's within 1 +/- this (0: no check)
+  double max_acceleration_ratio = 2.0;   // ... with their mean joint acceleration at most this times the data's (motion, not jitter)
 };
 
 // A prompt's motion-energy check: its samples' mean joint speed against the data's.
 struct EnergyCheck {
   std::optional<DataReference> reference;
-  double sample_speed = 0, ratio = 0;
+  double sample_speed = 0, ratio = 0, sample_acceleration = 0, acceleration_ratio = 0;
   bool passed = true;
   nlohmann::json to_json() const {
     if (!reference) return nullptr;
     return {{"action", reference->action}, {"data_sequences", reference->sequences}, {"data_speed_m_per_s", reference->statistics.mean_speed},
-            {"sample_speed_m_per_s", sample_speed}, {"ratio", ratio}, {"passed", passed}};
+            {"sample_speed_m_per_s", sample_speed}, {"ratio", ratio}, {"data_acceleration_m_per_s2", reference->statistics.mean_acceleration},
+            {"sample_acceleration_m_per_s2", sample_acceleration}, {"acceleration_ratio", acceleration_ratio}, {"passed", passed}};
   }
 };
 
@@ -111,6 +113,9 @@ GenerationSpec read_generation(OptionReader& experiment, const PluginRegistry& r
   spec.motion_energy_tolerance = g.get<double>("motion_energy_tolerance", spec.motion_energy_tolerance,
                                                "every prompt's samples move with a mean joint speed within 1 +/- this of the training data's for its nearest action (0: no check)",
                                                Bounds::in_range(0, 1));
+  spec.max_acceleration_ratio = g.get<double>("max_acceleration_ratio", spec.max_acceleration_ratio,
+                                              "an energy check also needs the samples' mean joint acceleration at most this times the data's: speed made of jitter does not count",
+                                              Bounds::greater_than(0));
   spec.postprocess = g.raw("postprocess", nlohmann::json::array(), "postprocess steps run on every sample (postprocess.h)");
   g.set_resolved("postprocess", PostprocessChain::build(registry, spec.postprocess, "/generation/postprocess").config());
   g.finish();
@@ -143,8 +148,8 @@ class QuickstartJob : public Job {
     write.postprocess = &chain;
     std::ostringstream md;
     md << report_header(model, train_row);
-    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check | mean joint speed (m/s): samples / data (action) | energy check |\n"
-       << "|---|---|---|---|---|---|---|\n";
+    md << "| prompt | samples | closest right wrists (m), per sample | closest pelvises (m) | check | mean joint speed (m/s): samples / data (action) | "
+       << "mean joint acceleration (m/s²): samples / data | energy check |\n|---|---|---|---|---|---|---|---|\n";
     const std::optional<data::DatasetSplit> train_split = generation_.motion_energy_tolerance > 0 ? training_split_of(model.config) : std::nullopt;
     nlohmann::json prompts = nlohmann::json::array();
     int checks = 0, passed = 0;
@@ -202,8 +207,11 @@ class QuickstartJob : public Job {
        << generation_.sampling.eta << "), guidance " << generation_.sampling.guidance << ". A check needs, in every sample, the right wrists within its distance and the pelvises never closer than "
        << generation_.min_pelvis_distance << " m.";
     if (generation_.motion_energy_tolerance > 0) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%.3g", generation_.max_acceleration_ratio);
       md << " An energy check needs the samples' mean joint speed within ±" << static_cast<int>(std::lround(100 * generation_.motion_energy_tolerance))
-         << "% of the training data's for the prompt's nearest action (crops of the same length).";
+         << "% of the training data's for the prompt's nearest action (crops of the same length), and their mean joint acceleration at most "
+         << text << "× the data's (speed made of jitter does not count).";
     }
     md << "\n\n";
     const std::string kernels = train_row.value("blas_kernels", std::string());
@@ -230,12 +238,18 @@ class QuickstartJob : public Job {
     if (train == nullptr) return c;
     c.reference = data_reference(*train, text, generation_.sampling.frames, fps, seed);
     if (!c.reference) return c;
-    for (const auto& s : samples) c.sample_speed += s.at("statistics").at("mean_speed_m_per_s").get<double>() / static_cast<double>(samples.size());
-    c.ratio = c.reference->statistics.mean_speed > 0 ? c.sample_speed / c.reference->statistics.mean_speed : 0.0;
-    c.passed = std::abs(c.ratio - 1) <= generation_.motion_energy_tolerance;
+    const double n = static_cast<double>(samples.size());
+    for (const auto& s : samples) {
+      c.sample_speed += s.at("statistics").at("mean_speed_m_per_s").get<double>() / n;
+      c.sample_acceleration += s.at("statistics").at("mean_acceleration_m_per_s2").get<double>() / n;
+    }
+    const motion::MotionStatistics& data = c.reference->statistics;
+    c.ratio = data.mean_speed > 0 ? c.sample_speed / data.mean_speed : 0.0;
+    c.acceleration_ratio = data.mean_acceleration > 0 ? c.sample_acceleration / data.mean_acceleration : 0.0;
+    c.passed = std::abs(c.ratio - 1) <= generation_.motion_energy_tolerance && c.acceleration_ratio <= generation_.max_acceleration_ratio;
     if (!c.passed) {
-      log_warn("quickstart: energy check failed for \"", text, "\": the samples move at ", c.sample_speed, " m/s, the data's ", c.reference->action,
-               " at ", c.reference->statistics.mean_speed, " m/s");
+      log_warn("quickstart: energy check failed for \"", text, "\": the samples move at ", c.sample_speed, " m/s and accelerate at ", c.sample_acceleration,
+               " m/s^2, the data's ", c.reference->action, " at ", data.mean_speed, " m/s and ", data.mean_acceleration, " m/s^2");
     }
     return c;
   }
@@ -270,16 +284,19 @@ class QuickstartJob : public Job {
       }
     }
     const EnergyCheck energy = check_energy(samples, p.text, train, model.fps, derive_seed(context.seed, "quickstart/data_reference/" + std::to_string(i)));
-    std::string speeds = "–", energy_verdict = "–";
+    std::string speeds = "–", accelerations = "–", energy_verdict = "–";
     if (energy.reference) {
       char buffer[128];
       std::snprintf(buffer, sizeof buffer, "%.3f / %.3f (%s): %.2f×", energy.sample_speed, energy.reference->statistics.mean_speed,
                     energy.reference->action.c_str(), energy.ratio);
       speeds = buffer;
+      std::snprintf(buffer, sizeof buffer, "%.2f / %.2f: %.2f×", energy.sample_acceleration, energy.reference->statistics.mean_acceleration,
+                    energy.acceleration_ratio);
+      accelerations = buffer;
       energy_verdict = energy.passed ? "pass" : "FAIL";
     }
     md << "| " << p.text << " | `samples/" << file_name_slug(p.text) << "/` | " << distances << " | " << pelvises << " | " << verdict << " | "
-       << speeds << " | " << energy_verdict << " |\n";
+       << speeds << " | " << accelerations << " | " << energy_verdict << " |\n";
     return {{"text", p.text}, {"folder", "samples/" + file_name_slug(p.text)}, {"seed", sampling.seed}, {"samples", samples},
             {"check_max_right_wrist_distance_m", p.max_right_wrist_distance}, {"check_passed", all_close}, {"motion_energy", energy.to_json()}};
   }
