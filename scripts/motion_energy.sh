@@ -25,4 +25,21 @@ for t in sampling training; do
   timed "$exe" evaluate "experiments/motion_energy/$t.json"
   cp "runs/motion_energy/$t/table.md" "docs/results/motion_energy_$t.md"
 done
+# The autoregressive models' raw seams: 150 frames of four prompts, four samples each, no blending;
+# the jerk across seams against inside windows, and inside windows against the data's.
+for m in runs/table2/autoregressive runs/motion_energy/autoregressive_velocity_loss; do
+  for prompt in "two people shake hands" "one person pushes the other" "two people hug" "two people dance together"; do
+    "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
+      --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
+    python3 - "$m" "$prompt" runs/motion_energy/seams/generate.json <<'PY'
+import json, statistics, sys
+g = json.load(open(sys.argv[3]))
+seams = [s["seams"] for s in g["samples"]]
+inside = statistics.mean(s["jerk_inside_m_per_s3"] for s in seams)
+data = g["data_reference"][0]["statistics"]["mean_jerk_m_per_s3"]
+print(f"{sys.argv[1]:45s} {sys.argv[2]:30s} seam/inside jerk {statistics.mean(s['jerk_ratio'] for s in seams):5.2f}  "
+      f"inside {inside:6.0f} m/s^3 = {inside / data:4.1f}x the data's")
+PY
+  done
+done
 echo "[motion_energy.sh] total $SECONDS s"
