@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# The motion-energy diagnosis of docs/results.md ("Why samples froze"), from a build and the
+# The motion-energy diagnosis of docs/motion_energy.md, from a build and the
 # quickstart's outputs (dataset, model, full-body evaluator; scripts/quickstart.sh makes them) and
 # Table 2's autoregressive model (scripts/evaluation.sh):
 #   1. the training variants of experiments/motion_energy/*.json, each trained unless its
 #      checkpoint exists (one change at a time to the quickstart recipe);
 #   2. experiments/motion_energy/sampling.json (guidance and eta on the trained models) and
 #      training.json (the variants), written to runs/motion_energy/{sampling,training}/;
-#   3. both tables copied to docs/results/motion_energy_{sampling,training}.md.
+#   3. both tables and their findings copied to docs/results/motion_energy_{sampling,training}*.md;
+#   4. the autoregressive models' raw seams, printed.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +25,7 @@ mkdir -p docs/results
 for t in sampling training; do
   timed "$exe" evaluate "experiments/motion_energy/$t.json"
   cp "runs/motion_energy/$t/table.md" "docs/results/motion_energy_$t.md"
+  cp "runs/motion_energy/$t/findings.md" "docs/results/motion_energy_${t}_findings.md"
 done
 # The autoregressive models' raw seams: 150 frames of four prompts, four samples each, no blending;
 # the jerk across seams against inside windows, and inside windows against the data's.
