@@ -18,7 +18,7 @@ timed() { local t0=$SECONDS; "$@"; echo "[motion_energy.sh] $((SECONDS - t0)) s:
 for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evaluator.pt runs/table2/autoregressive/checkpoint.pt; do
   [[ -f $needed ]] || { echo "motion_energy.sh: $needed is missing (scripts/quickstart.sh, then scripts/evaluation.sh make it)" >&2; exit 1; }
 done
-for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss; do
+for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -29,7 +29,7 @@ for t in sampling training; do
 done
 # The autoregressive models' raw seams: 150 frames of four prompts, four samples each, no blending;
 # the jerk across seams against inside windows, and inside windows against the data's.
-for m in runs/table2/autoregressive runs/motion_energy/autoregressive_velocity_loss; do
+for m in runs/table2/autoregressive runs/motion_energy/autoregressive_velocity_loss runs/motion_energy/autoregressive_memory_noise; do
   for prompt in "two people shake hands" "one person pushes the other" "two people hug" "two people dance together"; do
     "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
       --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null

@@ -10,6 +10,7 @@
 #include "interact2ar/data/interx.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/memory_strategy.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/training/diffusion_batch.h"
 #include "interact2ar/training/interrupt_guard.h"
@@ -158,6 +159,41 @@ TEST(DiffusionBatchSampler, CropsArePaddedAndMaskedAndCarryTheirOwnTexts) {
   const DiffusionBatch repeat = sampler.draw(torch::tensor({0, 1}, torch::kLong), again);
   EXPECT_TRUE(repeat.x_t.equal(batch.x_t));
   EXPECT_TRUE(repeat.keep_condition.equal(batch.keep_condition));
+}
+
+// The three frames before a window, as a memory plugin would pick them.
+class LastThreeFrames : public MemoryStrategy {
+ public:
+  std::vector<int64_t> offsets() const override { return {-3, -2, -1}; }
+};
+
+// memory_noise: the history that memory and seam term see gets Gaussian noise of that std; the
+// window (the target) stays clean, and without it the memory is the ground truth exactly.
+TEST(DiffusionBatchSampler, MemoryNoiseBlursTheHistoryNotTheWindow) {
+  const auto train = labelled_sequences({40});
+  DiffusionBatchOptions o;
+  o.window_frames = 5;
+  o.canonical_crops = false;
+  o.memory_dropout = 0;
+  const LastThreeFrames memory;
+  const diffusion::CosineSchedule schedule;
+  const at::Tensor mean = torch::zeros({motion::kFeatures}), std = torch::ones({motion::kFeatures});
+  const DiffusionBatchSampler clean(train, o, mean, std, schedule, &memory);
+  o.memory_noise = 0.5;
+  const DiffusionBatchSampler noisy(train, o, mean, std, schedule, &memory);
+  const at::Tensor rows = torch::zeros({16}, torch::kLong);
+  at::Generator g1 = at::detail::createCPUGenerator(5), g2 = at::detail::createCPUGenerator(5);
+  const DiffusionBatch a = clean.draw(rows, g1), b = noisy.draw(rows, g2);
+  // Row 0 draws its start before any noise: the same window, clean in both.
+  ASSERT_TRUE(a.memory_valid[0].all().item<bool>()) << "seed 5 should start row 0 after frame 3";
+  EXPECT_TRUE(a.x0[0].equal(b.x0[0]));
+  // Clean memory: frame start-1 is one below the window's first frame (labels count frames).
+  EXPECT_TRUE((a.x0[0][0] - a.memory[0][2]).eq(1).all().item<bool>());
+  EXPECT_TRUE(a.seam_frame[0].equal(a.memory[0][2]));
+  const at::Tensor difference = b.memory[0] - a.memory[0];
+  EXPECT_NEAR(difference.std().item<double>(), 0.5, 0.05);
+  EXPECT_NEAR(difference.mean().item<double>(), 0.0, 0.05);
+  EXPECT_TRUE(b.seam_frame[0].equal(b.memory[0][2]));  // the seam term sees the same blurred frame
 }
 
 TEST(DiffusionBatchSampler, RefusesSequencesWithDifferentPeople) {

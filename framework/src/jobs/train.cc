@@ -100,6 +100,9 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.memory_dropout = r.get<double>("memory_dropout", s.memory_dropout,
                                    "probability of masking a sample's whole memory (the model also learns to start without one)",
                                    Bounds::in_range(0, 1));
+  s.memory_noise = r.get<double>("memory_noise", s.memory_noise,
+                                 "std of Gaussian noise (normalised units) on the history before each window, as memory and seam term see it: memory as imperfect as generated memory (0: none)",
+                                 Bounds::at_least(0));
   if (s.window_frames > 0 && s.closest_approach_crops > 0) {
     r.fail("closest_approach_crops", "applies to whole crops only (window_frames 0): windows start uniformly so memory sees every history");
   }
@@ -324,6 +327,7 @@ class TrainJob : public Job {
     o.closest_approach_crops = s_.closest_approach_crops;
     o.closest_approach_margin = s_.closest_approach_margin;
     o.memory_dropout = s_.memory_dropout;
+    o.memory_noise = s_.memory_noise;
     o.condition_dropout = s_.condition_dropout;
     return o;
   }

@@ -68,6 +68,7 @@ struct TrainSettings {
   int64_t window_frames = 0;
   nlohmann::json memory;  // memory plugin (resolved); used when window_frames > 0
   double memory_dropout = 0.1;
+  double memory_noise = 0.0;  // noise on the history the memory sees (training/diffusion_batch.h)
   // Contrastive pretraining of the text encoder on the training descriptions before the
   // diffusion training (text/contrastive_pretraining.h; steps 0: none), then frozen unless
   // `freeze` is false. Skipped on --resume: the checkpoint holds the pretrained encoder.

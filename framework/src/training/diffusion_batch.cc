@@ -114,12 +114,14 @@ void DiffusionBatchSampler::draw_window(DiffusionBatch& batch, int64_t row, int6
     batch.memory_offsets[row].copy_(torch::tensor(memory_->offsets(), torch::kLong));  // all invalid: no memory
     return;
   }
-  const MemorySelection sel = memory_->select(full.narrow(0, 0, start).unsqueeze(0), torch::full({1}, start, torch::kLong));
+  torch::Tensor history = full.narrow(0, 0, start);
+  if (options_.memory_noise > 0 && start > 0) history = history + options_.memory_noise * torch::randn(history.sizes(), generator);
+  const MemorySelection sel = memory_->select(history.unsqueeze(0), torch::full({1}, start, torch::kLong));
   batch.memory[row].copy_(sel.frames[0]);
   batch.memory_offsets[row].copy_(sel.offsets[0]);
   batch.memory_valid[row].copy_(sel.valid[0]);
   if (start >= 1) {
-    batch.seam_frame[row].copy_(full[start - 1]);
+    batch.seam_frame[row].copy_(history[start - 1]);
     batch.seam_valid[row] = true;
   }
 }

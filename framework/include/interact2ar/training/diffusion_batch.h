@@ -33,6 +33,9 @@ struct INTERACT2AR_API DiffusionBatchOptions {
   double closest_approach_crops = 0.0;  // probability that a crop holds the people's closest approach
   int64_t closest_approach_margin = 0;  // ... at least this far from the crop's ends
   double memory_dropout = 0.1;     // windows: probability that the whole memory is masked
+  // windows: Gaussian noise (std, in normalised units) on the frames before the window that the
+  // memory and the seam term see, so that training memory is imperfect like generated memory
+  double memory_noise = 0.0;
   double condition_dropout = 0.1;  // probability that the text is dropped (classifier-free guidance)
 };
 
