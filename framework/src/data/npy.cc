@@ -251,14 +251,13 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   // A forged shape must not overflow into a small size: every step of the product is checked
   // against what the file holds, before anything is allocated.
   const auto available = static_cast<uint64_t>(bytes.size() - data_start);
-  uint64_t needed = static_cast<uint64_t>(std::max<int64_t>(1, item_size(a.type, a.max_chars)));
+  uint64_t needed = static_cast<uint64_t>(item_size(a.type, a.max_chars));
   for (int64_t extent : a.shape) {
     if (extent != 0 && needed > available / static_cast<uint64_t>(extent)) {
       bad(where, "truncated .npy data: " + std::to_string(available) + " bytes, shape " + shape + " needs more");
     }
     needed *= static_cast<uint64_t>(extent);
   }
-  if (a.numel() == 0) needed = 0;
   if (available < needed) {
     bad(where, "truncated .npy data: " + std::to_string(available) + " bytes, shape needs " + std::to_string(needed));
   }

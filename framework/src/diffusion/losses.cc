@@ -34,17 +34,14 @@ at::Tensor kinematic_valid(const at::Tensor& valid, const at::Tensor& timesteps,
 }  // namespace
 
 at::Tensor timestep_weights(const at::Tensor& timesteps, const LossOptions& o) {
-  static const CosineSchedule schedule;
-  auto snr_weight = [&](int64_t t) {
-    const double ab = schedule.alpha_bar(t);
-    return std::min(ab / (1 - ab), o.min_snr_gamma);
-  };
-  double mean = 0;
-  for (int64_t t = 0; t < schedule.steps(); ++t) mean += snr_weight(t) / static_cast<double>(schedule.steps());
-  const at::Tensor steps = timesteps.to(at::kLong).contiguous();
-  at::Tensor w = at::empty({steps.size(0)}, at::kFloat);
-  for (int64_t b = 0; b < steps.size(0); ++b) w[b] = static_cast<float>(snr_weight(steps[b].item<int64_t>()) / mean);
-  return w;
+  // SNR of every step, once: the weights are a lookup into it.
+  static const at::Tensor snr = [] {
+    const CosineSchedule schedule;
+    const at::Tensor ab = at::tensor(schedule.alpha_bars(), at::kDouble);
+    return ab / (1 - ab);
+  }();
+  const at::Tensor capped = snr.clamp_max(o.min_snr_gamma);
+  return (capped.index_select(0, timesteps.to(at::kLong)) / capped.mean()).to(at::kFloat);
 }
 
 LossOptions LossOptions::read(OptionReader& r) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <sstream>
 
 #include "interact2ar/errors.h"
 #include "interact2ar/logging.h"
@@ -24,10 +25,10 @@ namespace {
 std::set<std::string> telling_words(const std::string& text) {
   std::set<std::string> words = text::word_set(text);
   for (const std::string& w : std::set<std::string>(words)) {
-    for (size_t start = 0, dash; w.find('-') != std::string::npos && start <= w.size(); start = dash + 1) {
-      dash = std::min(w.find('-', start), w.size());
-      if (dash > start) words.insert(w.substr(start, dash - start));
-    }
+    if (w.find('-') == std::string::npos) continue;
+    std::istringstream parts(w);
+    for (std::string part; std::getline(parts, part, '-');)
+      if (!part.empty()) words.insert(part);
   }
   return words;
 }

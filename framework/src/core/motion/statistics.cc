@@ -35,11 +35,25 @@ double mean_person_penetration(const at::Tensor& positions) {
   const int64_t T = positions.size(0), P = positions.size(1);
   const at::Tensor p = positions.contiguous();
   const double* data = p.data_ptr<double>();
+  // Each body inside a sphere about its pelvis (its farthest body joint, plus the widest
+  // capsule): two people whose spheres do not meet cannot overlap, and most frames skip the
+  // capsule pairs.
+  double widest = 0;
+  for (const BodyCapsule& c : body_capsules()) widest = std::max(widest, c.radius);
+  const at::Tensor body = p.narrow(2, 0, 22);
+  const at::Tensor centre = body.select(2, 0).contiguous();                                               // [T, P, 3]
+  const at::Tensor reach = std::get<0>((body - centre.unsqueeze(2)).norm(2, -1).max(-1)).add(widest).contiguous();  // [T, P]
+  const auto C = centre.accessor<double, 3>();
+  const auto R = reach.accessor<double, 2>();
   double sum = 0;
   for (int64_t t = 0; t < T; ++t) {
     double deepest = 0;
     for (int64_t a = 0; a < P; ++a)
-      for (int64_t b = a + 1; b < P; ++b) deepest = std::max(deepest, capsule_overlap(data + t * P * kJoints * 3, a, b));
+      for (int64_t b = a + 1; b < P; ++b) {
+        const double dx = C[t][a][0] - C[t][b][0], dy = C[t][a][1] - C[t][b][1], dz = C[t][a][2] - C[t][b][2];
+        if (std::sqrt(dx * dx + dy * dy + dz * dz) > R[t][a] + R[t][b]) continue;
+        deepest = std::max(deepest, capsule_overlap(data + t * P * kJoints * 3, a, b));
+      }
     sum += deepest;
   }
   return sum / static_cast<double>(T);
@@ -138,10 +152,11 @@ const std::vector<std::string>& statistics_keys() {
 namespace {
 
 // The fields in statistics_keys() order.
-std::vector<double MotionStatistics::*> fields() {
-  return {&MotionStatistics::mean_speed,   &MotionStatistics::mean_acceleration, &MotionStatistics::mean_jerk, &MotionStatistics::jerk_median,
+const std::vector<double MotionStatistics::*>& fields() {
+  static const std::vector<double MotionStatistics::*> f = {&MotionStatistics::mean_speed,   &MotionStatistics::mean_acceleration, &MotionStatistics::mean_jerk, &MotionStatistics::jerk_median,
           &MotionStatistics::jerk_p95,     &MotionStatistics::foot_skating,      &MotionStatistics::floor_penetration,
           &MotionStatistics::person_penetration, &MotionStatistics::closest_approach};
+  return f;
 }
 
 }  // namespace
@@ -155,14 +170,14 @@ double statistic(const MotionStatistics& s, const std::string& key) {
 
 nlohmann::json MotionStatistics::to_json() const {
   nlohmann::json j = nlohmann::json::object();
-  const auto f = fields();
+  const auto& f = fields();
   for (size_t i = 0; i < f.size(); ++i) j[statistics_keys()[i]] = this->*f[i];
   return j;
 }
 
 MotionStatistics MotionStatistics::from_json(const nlohmann::json& j) {
   MotionStatistics s;
-  const auto f = fields();
+  const auto& f = fields();
   for (size_t i = 0; i < f.size(); ++i) s.*f[i] = j.at(statistics_keys()[i]).get<double>();
   return s;
 }
