@@ -165,5 +165,35 @@ TEST(Npy, BadInputNamesTheFileAndKey) {
   EXPECT_NE(data_error([&] { npz_tensor(a, "gender", "a.npz"); }).find("expected a numeric array"), std::string::npos);
 }
 
+// Little-endian field of `width` bytes at `at`.
+void patch_le(std::string& bytes, size_t at, uint64_t value, int width) {
+  for (int i = 0; i < width; ++i) bytes[at + static_cast<size_t>(i)] = static_cast<char>((value >> (8 * i)) & 0xff);
+}
+
+TEST(Npy, ZipEntryDeclaringMoreThanTheArchiveHoldsIsRefusedBeforeAllocating) {
+  TempDir dir;
+  write_npz(dir.path() / "stored.npz", sample(), /*compress=*/false);
+  std::string bytes = read_text_file(dir.path() / "stored.npz");
+  ASSERT_TRUE(parse_npz(bytes, "stored.npz").count("trans"));
+  // Every entry now claims 2 GB uncompressed in its local and central headers (the sizes
+  // libzip reports): a stored entry cannot hold more than the archive's few hundred bytes.
+  for (size_t at = 0; (at = bytes.find("PK\x01\x02", at)) != std::string::npos; at += 4) patch_le(bytes, at + 24, 0x7fffffff, 4);
+  for (size_t at = 0; (at = bytes.find("PK\x03\x04", at)) != std::string::npos; at += 4) patch_le(bytes, at + 22, 0x7fffffff, 4);
+  const std::string message = data_error([&] { (void)parse_npz(bytes, "forged.npz"); });
+  EXPECT_NE(message.find("declares 2147483647 bytes, more than the archive can hold"), std::string::npos) << message;
+  EXPECT_NE(message.find("forged.npz:"), std::string::npos) << message;
+}
+
+TEST(Npy, UnicodeArrayOfZeroWidthCannotClaimMoreItemsThanTheFileHolds) {
+  // '<U0' items take no bytes, so no byte count bounds the shape: a forged 10^15 items would
+  // otherwise be an endless loop of empty strings.
+  std::string header = "{'descr': '<U0', 'fortran_order': False, 'shape': (1000000000000000,), }";
+  header.resize(117, ' ');
+  header += '\n';
+  const std::string bytes = std::string("\x93NUMPY\x01\x00", 8) + std::string(1, static_cast<char>(header.size())) + std::string(1, '\0') + header;
+  const std::string message = data_error([&] { (void)parse_npy(bytes, "zero.npy"); });
+  EXPECT_NE(message.find("zero.npy"), std::string::npos) << message;
+}
+
 }  // namespace
 }  // namespace interact2ar::io

@@ -19,6 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr char kMagic[] = "\x93NUMPY";
+// Deflate cannot expand more than about 1032:1 (a 258-byte match in at most two bits).
+constexpr uint64_t kMaxDeflateRatio = 1032;
 
 [[noreturn]] void bad(const std::string& where, const std::string& what) {
   DataError e(what);
@@ -227,11 +229,11 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   else if (code == "b1" && order == '|') a.type = NpyType::kBool;
   else if (code.size() > 1 && code[0] == 'U') {
     a.type = NpyType::kUnicode;
-    try {
-      a.max_chars = std::stoll(code.substr(1));
-    } catch (const std::exception&) {
-      bad(where, "unsupported dtype " + d);
-    }
+    const std::string width = code.substr(1);
+    // 1 .. 2^24 characters: a zero width would let a shape claim items no byte count bounds.
+    if (width.size() > 8 || width.find_first_not_of("0123456789") != std::string::npos) bad(where, "unsupported dtype " + d);
+    a.max_chars = std::stoll(width);
+    if (a.max_chars < 1 || a.max_chars > (int64_t{1} << 24)) bad(where, "unsupported dtype " + d + " (unicode of 1 to 2^24 characters)");
   } else {
     bad(where, "unsupported dtype " + d + " (float32, float64, int32, int64, bool and unicode are)");
   }
@@ -243,10 +245,12 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
     if (std::isdigit(static_cast<unsigned char>(c))) {
       number += c;
     } else if (!number.empty()) {
+      if (number.size() > 18) bad(where, "shape " + shape + " has an extent beyond 10^18");
       a.shape.push_back(std::stoll(number));
       number.clear();
     }
   }
+  if (a.shape.size() > 64) bad(where, "shape of " + std::to_string(a.shape.size()) + " dimensions (numpy allows 64)");
   const size_t data_start = header_start + header_len;
   // A forged shape must not overflow into a small size: every step of the product is checked
   // against what the file holds, before anything is allocated.
@@ -347,65 +351,80 @@ NpyArray read_npy(const fs::path& path) { return parse_npy(read_text_file(path),
 
 void write_npy(const fs::path& path, const NpyArray& array) { write_file_atomic(path, serialize_npy(array)); }
 
-NpzArchive read_npz(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw IoError("no such file", path.string());
-  int code = 0;
-  std::unique_ptr<zip_t, ZipCloser> archive(zip_open(path.c_str(), ZIP_RDONLY, &code));
-  if (!archive) bad(path.string(), "not a readable .npz (zip) archive: " + zip_error_text(code));
+NpzArchive parse_npz(const std::string& bytes, const std::string& where) {
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* source = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &error);
+  if (source == nullptr) bad(where, std::string("cannot read the archive: ") + zip_error_strerror(&error));
+  std::unique_ptr<zip_t, ZipCloser> archive(zip_open_from_source(source, ZIP_RDONLY, &error));
+  if (!archive) {
+    zip_source_free(source);
+    const std::string text = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    bad(where, "not a readable .npz (zip) archive: " + text);
+  }
+  zip_error_fini(&error);
   NpzArchive out;
   const zip_int64_t n = zip_get_num_entries(archive.get(), 0);
   for (zip_int64_t i = 0; i < n; ++i) {
     zip_stat_t st;
     if (zip_stat_index(archive.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0) {
-      bad(path.string(), std::string("cannot read zip entry: ") + zip_strerror(archive.get()));
+      bad(where, std::string("cannot read zip entry: ") + zip_strerror(archive.get()));
     }
     std::string name = st.name;
+    // The sizes a zip entry declares are checked against the archive before anything is
+    // allocated: a stored entry holds at most the archive's bytes, a deflated one at most
+    // kMaxDeflateRatio times its compressed bytes (deflate's limit).
+    const bool stored = (st.valid & ZIP_STAT_COMP_METHOD) && st.comp_method == ZIP_CM_STORE;
+    const uint64_t bound = stored ? bytes.size() : std::min<uint64_t>(st.comp_size, bytes.size()) * kMaxDeflateRatio;
+    if (!(st.valid & ZIP_STAT_SIZE) || !(st.valid & ZIP_STAT_COMP_SIZE) || st.size > bound) {
+      bad(where + ":" + name, "zip entry declares " + std::to_string(st.size) + " bytes, more than the archive can hold");
+    }
     zip_file_t* f = zip_fopen_index(archive.get(), static_cast<zip_uint64_t>(i), 0);
-    if (f == nullptr) bad(path.string() + ":" + name, std::string("cannot open zip entry: ") + zip_strerror(archive.get()));
-    std::string bytes(static_cast<size_t>(st.size), '\0');
-    const zip_int64_t got = zip_fread(f, bytes.data(), st.size);
+    if (f == nullptr) bad(where + ":" + name, std::string("cannot open zip entry: ") + zip_strerror(archive.get()));
+    std::string entry(static_cast<size_t>(st.size), '\0');
+    const zip_int64_t got = zip_fread(f, entry.data(), st.size);
     zip_fclose(f);
-    if (got < 0 || static_cast<zip_uint64_t>(got) != st.size) bad(path.string() + ":" + name, "truncated or corrupt zip entry");
+    if (got < 0 || static_cast<zip_uint64_t>(got) != st.size) bad(where + ":" + name, "truncated or corrupt zip entry");
     if (name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0) name.resize(name.size() - 4);
-    out[name] = parse_npy(bytes, path.string() + ":" + name);
+    if (out.count(name) > 0) bad(where + ":" + name, "the archive holds two arrays of this name");
+    out[name] = parse_npy(entry, where + ":" + name);
   }
   return out;
 }
 
+NpzArchive read_npz(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw IoError("no such file", path.string());
+  return parse_npz(read_text_file(path), path.string());
+}
+
 void write_npz(const fs::path& path, const NpzArchive& arrays, bool compress, int level) {
   if (level < 0 || level > 9) throw IoError("deflate level must be 0 (default) .. 9, got " + std::to_string(level), path.string());
-  std::error_code ec;
-  if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
-  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  int code = 0;
-  zip_t* archive = zip_open(tmp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &code);
-  if (archive == nullptr) throw IoError("cannot create zip: " + zip_error_text(code), tmp.string());
-  std::vector<std::string> buffers;  // must outlive zip_close
-  buffers.reserve(arrays.size());
-  for (const auto& [key, array] : arrays) {
-    buffers.push_back(serialize_npy(array));
-    zip_source_t* src = zip_source_buffer(archive, buffers.back().data(), buffers.back().size(), 0);
-    const zip_int64_t index = src ? zip_file_add(archive, (key + ".npy").c_str(), src, ZIP_FL_ENC_UTF_8 | ZIP_FL_OVERWRITE) : -1;
-    if (index < 0) {
-      if (src) zip_source_free(src);
+  write_file_atomic_with(path, [&](const fs::path& tmp) {
+    int code = 0;
+    zip_t* archive = zip_open(tmp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &code);
+    if (archive == nullptr) throw IoError("cannot create zip: " + zip_error_text(code), tmp.string());
+    std::vector<std::string> buffers;  // must outlive zip_close
+    buffers.reserve(arrays.size());
+    for (const auto& [key, array] : arrays) {
+      buffers.push_back(serialize_npy(array));
+      zip_source_t* src = zip_source_buffer(archive, buffers.back().data(), buffers.back().size(), 0);
+      const zip_int64_t index = src ? zip_file_add(archive, (key + ".npy").c_str(), src, ZIP_FL_ENC_UTF_8 | ZIP_FL_OVERWRITE) : -1;
+      if (index < 0) {
+        if (src) zip_source_free(src);
+        const std::string why = zip_strerror(archive);
+        zip_discard(archive);
+        throw IoError("cannot add '" + key + "' to zip: " + why, tmp.string());
+      }
+      zip_set_file_compression(archive, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? static_cast<zip_uint32_t>(level) : 0);
+    }
+    if (zip_close(archive) != 0) {
       const std::string why = zip_strerror(archive);
       zip_discard(archive);
-      throw IoError("cannot add '" + key + "' to zip: " + why, tmp.string());
+      throw IoError("cannot write zip (disk full?): " + why, path.string());
     }
-    zip_set_file_compression(archive, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? static_cast<zip_uint32_t>(level) : 0);
-  }
-  if (zip_close(archive) != 0) {
-    const std::string why = zip_strerror(archive);
-    zip_discard(archive);
-    fs::remove(tmp, ec);
-    throw IoError("cannot write zip: " + why, tmp.string());
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot rename into place: " + ec.message(), path.string());
-  }
+  });
 }
 
 const NpyArray& npz_get(const NpzArchive& archive, const std::string& key, const fs::path& file) {

@@ -50,6 +50,10 @@ INTERACT2AR_API void write_npy(const std::filesystem::path& path, const NpyArray
 
 using NpzArchive = std::map<std::string, NpyArray>;
 
+// Parses the bytes of one .npz archive; `where` names it in errors. An entry whose declared size
+// the archive cannot hold (more than its bytes stored, or deflate's 1032:1 ratio compressed) is
+// refused before anything is allocated, as are two arrays of one name.
+INTERACT2AR_API NpzArchive parse_npz(const std::string& bytes, const std::string& where);
 INTERACT2AR_API NpzArchive read_npz(const std::filesystem::path& path);
 // `compress`: deflate (numpy.savez_compressed) instead of stored (numpy.savez).
 // `level`: deflate level 1 (fastest) .. 9 (smallest); 0 is zlib's default (6).
