@@ -18,16 +18,17 @@
 //   {"frames": 300}                                       change the total length (>= what exists)
 //   {"stop": true}                                        end after the window that is ready
 // A bad line is reported on stderr ({"error": ...} also on stdout) and ignored; the stream goes on.
-// A closed stdin is fine: the stream runs to --frames. The last line is {"done": true, ...} with
+// A line over 1 MiB is dropped the same way, and lengths stop at 216,000 frames (stream_io.h).
+// A closed stdin is fine: the stream runs to --frames. A client that stops reading stdout for
+// --stdout-timeout seconds (default 60), or closes it, ends the stream with an error; the
+// window files already written stay. The last line is {"done": true, ...} with
 // the latency summary.
-#include <poll.h>
 #include <unistd.h>
 
 #include <ATen/ATen.h>
 
 #include <algorithm>
 #include <chrono>
-#include <iostream>
 
 #include "autoregressive_args.h"
 #include "cli_util.h"
@@ -43,99 +44,13 @@
 #include "interact2ar/postprocess.h"
 #include "interact2ar/sampling.h"
 #include "sampling_args.h"
+#include "stream_io.h"
 
 namespace interact2ar::cli {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-// Complete lines available on stdin now (no waiting); `open` turns false at end of input.
-class StdinLines {
- public:
-  std::vector<std::string> poll_lines() {
-    std::vector<std::string> lines;
-    while (open_) {
-      pollfd p{STDIN_FILENO, POLLIN, 0};
-      if (::poll(&p, 1, 0) <= 0 || !(p.revents & (POLLIN | POLLHUP))) break;
-      char buffer[4096];
-      const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
-      if (n <= 0) {
-        open_ = false;
-        break;
-      }
-      pending_.append(buffer, static_cast<size_t>(n));
-    }
-    size_t at;
-    while ((at = pending_.find('\n')) != std::string::npos) {
-      lines.push_back(pending_.substr(0, at));
-      pending_.erase(0, at + 1);
-    }
-    if (!open_ && !pending_.empty()) {
-      lines.push_back(pending_);
-      pending_.clear();
-    }
-    return lines;
-  }
-
- private:
-  bool open_ = true;
-  std::string pending_;
-};
-
-// The schedule cut to its first `frames` frames.
-void truncate_schedule(std::vector<PromptSegment>& schedule, int64_t frames) {
-  std::vector<PromptSegment> out;
-  int64_t used = 0;
-  for (const auto& s : schedule) {
-    if (used >= frames) break;
-    out.push_back({s.text, std::min(s.frames, frames - used)});
-    used += out.back().frames;
-  }
-  schedule = std::move(out);
-}
-
-int64_t schedule_frames(const std::vector<PromptSegment>& schedule) {
-  int64_t n = 0;
-  for (const auto& s : schedule) n += s.frames;
-  return n;
-}
-
-// Applies one stdin command line before the window starting at `start`; ConfigError for a bad one.
-void apply_stdin_command(const std::string& line, int64_t start, int64_t persons, std::vector<PromptSegment>& schedule,
-                         std::vector<DisturbanceEvent>& events, bool& stop) {
-  const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-  if (!j.is_object()) throw ConfigError("a command is a JSON object, got: " + line);
-  for (const auto& [key, value] : j.items()) {
-    if (key != "prompt" && key != "disturbance" && key != "frames" && key != "stop") {
-      throw ConfigError("unknown command key '" + key + "' (prompt, disturbance, frames, stop)");
-    }
-  }
-  if (j.contains("frames")) {
-    if (!j["frames"].is_number_integer() || j["frames"].get<int64_t>() < start) {
-      throw ConfigError("frames must be an integer >= the frames already generated (" + std::to_string(start) + ")");
-    }
-    const int64_t wanted = j["frames"].get<int64_t>();
-    if (wanted < schedule_frames(schedule)) truncate_schedule(schedule, wanted);
-    else if (!schedule.empty()) schedule.back().frames += wanted - schedule_frames(schedule);
-  }
-  if (j.contains("prompt")) {
-    if (!j["prompt"].is_string() || j["prompt"].get<std::string>().empty()) throw ConfigError("prompt must be a non-empty string");
-    const int64_t total = schedule_frames(schedule);
-    truncate_schedule(schedule, start);
-    if (total > start) schedule.push_back({j["prompt"].get<std::string>(), total - start});
-  }
-  if (j.contains("disturbance")) {
-    nlohmann::json d = j["disturbance"];
-    if (d.is_object()) d["frame"] = start;
-    std::vector<DisturbanceEvent> parsed = read_disturbances(nlohmann::json::array({d}), "stdin/disturbance");
-    if (parsed[0].person >= persons) {
-      throw ConfigError("disturbance person " + std::to_string(parsed[0].person) + " is not one of the " + std::to_string(persons) + " people");
-    }
-    events.push_back(parsed[0]);
-  }
-  if (j.contains("stop") && j["stop"] == true) stop = true;
-}
 
 // The stdout line of one window (and its window-<k>.npz under `out_dir` when given).
 nlohmann::json window_line(const WindowRecord& r, double fps, const std::string& emit_kind, const std::string& out_dir) {
@@ -161,10 +76,6 @@ nlohmann::json window_line(const WindowRecord& r, double fps, const std::string&
   return line;
 }
 
-void emit(const nlohmann::json& line) {
-  std::cout << line.dump() << '\n';
-  std::cout.flush();
-}
 
 }  // namespace
 
@@ -189,6 +100,7 @@ nlohmann::json write_final_motion(const at::Tensor& motion, double fps, const st
 int stream_command(const GlobalOptions& global, const Args& args) {
   std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
   int64_t frames = 300, seed = 0;
+  double stdout_timeout = 60;
   SamplerSettings sampling;
   po::options_description options("stream options");
   options.add_options()
@@ -196,6 +108,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       ("prompt", po::value<std::string>(&prompt)->required(), "the first prompt (stdin {\"prompt\": ...} switches it)")
       ("frames", po::value<int64_t>(&frames)->default_value(frames), "total length unless stdin changes it")
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
+      ("stdout-timeout", po::value<double>(&stdout_timeout)->default_value(stdout_timeout), "seconds the reader of stdout may fall behind before the stream stops")
       ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
       ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
@@ -205,7 +118,10 @@ int stream_command(const GlobalOptions& global, const Args& args) {
                      args, options, {}, vm)) {
     return 0;
   }
-  if (frames < 1) throw UsageError("stream: --frames must be >= 1, got " + std::to_string(frames));
+  if (frames < 1 || frames > kMaxStreamFrames) {
+    throw UsageError("stream: --frames must be 1.." + std::to_string(kMaxStreamFrames) + ", got " + std::to_string(frames));
+  }
+  if (!(stdout_timeout > 0)) throw UsageError("stream: --stdout-timeout must be > 0 seconds");
   check_sampler_options("stream", vm, sampling);
   if (emit_kind != "joints" && emit_kind != "motion" && emit_kind != "none") {
     throw UsageError("stream: --emit must be joints, motion or none, got " + emit_kind);
@@ -223,18 +139,26 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const auto memory = registry.create_as<MemoryStrategy>(sampling.resolved_memory(trained), "--memory");
   if (!out_dir.empty()) fs::create_directories(out_dir);
   const AutoregressiveOptions o = sampling.window_options(trained, 1, static_cast<uint64_t>(seed));
-  StdinLines input;
+  CommandLines input(STDIN_FILENO);
+  LineWriter out(STDOUT_FILENO, stdout_timeout);
+  const auto emit = [&out](const nlohmann::json& line) { out.write_line(line.dump()); };
   bool stop = false;
   std::vector<double> latencies;
   AutoregressiveHooks hooks;
   hooks.before_window = [&](int64_t, int64_t start, std::vector<PromptSegment>& schedule, std::vector<DisturbanceEvent>& events) {
-    for (const std::string& line : input.poll_lines()) {
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    for (const CommandLines::Line& line : input.poll_lines()) {
+      if (line.dropped_bytes > 0) {
+        const std::string what = "a command line of " + std::to_string(line.dropped_bytes) + " bytes (over " + std::to_string(kMaxCommandBytes) + ")";
+        log_warn("stream: ignored ", what);
+        emit({{"error", "ignored " + what}});
+        continue;
+      }
+      if (line.text.find_first_not_of(" \t\r") == std::string::npos) continue;
       try {
-        apply_stdin_command(line, start, model.persons, schedule, events, stop);
+        apply_stream_command(line.text, start, model.persons, schedule, events, stop);
       } catch (const Error& e) {
         log_warn("stream: ignored stdin line: ", e.what());
-        emit({{"error", e.what()}, {"line", line}});
+        emit({{"error", e.what()}, {"line", line.text.substr(0, 200)}});
       }
     }
     if (stop) truncate_schedule(schedule, start);
