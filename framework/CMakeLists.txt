@@ -33,6 +33,7 @@ string(REGEX MATCH "[0-9]+" INTERACT2AR_PLUGIN_ABI_VERSION "${abi_line}")
 
 interact2ar_add_library(core
   SOURCES
+    src/core/archive_file.cc
     src/core/autocast.cc
     src/core/baseline.cc
     src/core/component.cc
@@ -136,6 +137,7 @@ find_package(benchmark REQUIRED)
 add_library(interact2ar_cli STATIC
   cli/bench_command.cc
   cli/bench_denoiser.cc
+  cli/checkpoint_command.cc
   cli/cli.cc
   cli/data_command.cc
   cli/export_command.cc
@@ -148,6 +150,7 @@ add_library(interact2ar_cli STATIC
   cli/render_command.cc
   cli/run_command.cc
   cli/stream_command.cc
+  cli/stream_io.cc
   cli/text_command.cc
 )
 target_include_directories(interact2ar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)

@@ -70,7 +70,7 @@ interact2ar_add_test(memory_plugin_tests
 add_dependencies(memory_plugin_tests interact2ar_plugins)
 
 interact2ar_add_test(cli_tests PER_TEST
-  SOURCES cli/cli_test.cc
+  SOURCES cli/cli_test.cc cli/stream_io_test.cc
   LIBRARIES interact2ar_cli
   DEFINITIONS
     INTERACT2AR_EXE="$<TARGET_FILE:interact2ar>"
@@ -164,3 +164,7 @@ interact2ar_add_test(baseline_plugin_tests
   SOURCES plugins/baselines/retrieval_test.cc
   DEFINITIONS BASELINE_RETRIEVAL_PLUGIN="$<TARGET_FILE:interact2ar_baseline_retrieval>")
 add_dependencies(baseline_plugin_tests interact2ar_plugins)
+
+# Crash drills (scripts/crash_drill.sh): 3 kills at random moments here, 20 in the documented run.
+add_test(NAME crash_drill COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_drill.sh 3 ${CMAKE_BINARY_DIR})
+set_tests_properties(crash_drill PROPERTIES ${INTERACT2AR_TEST_PROPERTIES})

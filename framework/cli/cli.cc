@@ -38,6 +38,7 @@ const CommandInfo kCommands[] = {
     {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
     {"stream", "generate window by window, one JSON line per window; prompt changes and disturbances from stdin (stream --checkpoint C --prompt \"...\")", cli::stream_command},
     {"refine", "clean up foot skating and floor penetration (refine <motion> --out OUT.npz [--postprocess P])", cli::refine_command},
+    {"checkpoint", "load a trained model's checkpoint and show what it holds (checkpoint <checkpoint.pt>)", cli::checkpoint_command},
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
     {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},
     {"bench", "speed benchmarks (bench fk | data | synth)", cli::bench_command},

@@ -4,6 +4,11 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
 #include <thread>
 
 #include "interact2ar/autocast.h"
@@ -74,6 +79,75 @@ TEST(Files, FailedWriteKeepsTheOldFile) {
   EXPECT_EQ(read_text_file(p), "old");
   EXPECT_THROW(read_text_file(dir.path() / "missing"), IoError);
   EXPECT_THROW(read_text_file(dir.path()), IoError);
+}
+
+TEST(Files, LineLogNeverLeavesATornLineWhenTheDiskRefusesPartOfIt) {
+  TempDir dir;
+  const auto log = dir.path() / "log.jsonl";
+  {
+    LineLog l(log);
+    l.write_line(R"({"step":1})");
+  }
+  const auto before = std::filesystem::file_size(log);
+  // In a child: a file-size limit 5 bytes past the log's end lets only part of the next line in.
+  const pid_t child = ::fork();
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit{static_cast<rlim_t>(before + 5), static_cast<rlim_t>(before + 5)};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      LineLog l(log);
+      l.write_line(R"({"step":2,"total":0.5})");
+      ::_exit(1);  // the write should have failed
+    } catch (const IoError& e) {
+      ::_exit(std::string(e.what()).find("disk full or a file-size limit") != std::string::npos ? 0 : 2);
+    }
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(read_text_file(log), "{\"step\":1}\n");  // the part that got in was cut off again
+}
+
+TEST(Files, TrimmedLogKeepsLinesUpToTheCheckpointAndDropsATornEnd) {
+  TempDir dir;
+  const auto log = dir.write("log.jsonl", "{\"text_step\":9}\n{\"step\":1}\n{\"step\":2}\n{\"step\":3}\n{\"step\":4,\"to");
+  trim_log_after_step(log, 2);
+  EXPECT_EQ(read_text_file(log), "{\"text_step\":9}\n{\"step\":1}\n{\"step\":2}\n");
+  const auto whole = dir.write("whole.jsonl", "{\"step\":1}\n");
+  const auto time = std::filesystem::last_write_time(whole);
+  trim_log_after_step(whole, 5);
+  EXPECT_EQ(std::filesystem::last_write_time(whole), time);  // nothing to drop: not rewritten
+  trim_log_after_step(dir.path() / "absent.jsonl", 1);
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "absent.jsonl"));
+}
+
+TEST(Files, FolderLockRefusesASecondHolderUntilTheFirstLetsGo) {
+  TempDir dir;
+  {
+    const FolderLock first(dir.path());
+    try {
+      const FolderLock second(dir.path());
+      FAIL() << "a second lock on a held folder";
+    } catch (const IoError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("another interact2ar job (pid " + std::to_string(::getpid()) + ")"), std::string::npos) << what;
+      EXPECT_NE(what.find(dir.path().string()), std::string::npos) << what;
+    }
+  }
+  EXPECT_NO_THROW(const FolderLock again(dir.path()));
+}
+
+TEST(Files, StaleTemporariesAreTheWritersOwnNamesOnly) {
+  TempDir dir;
+  for (const char* name : {"checkpoint.pt.tmp.4242", "sub/config.json.tmp.17", "loss.tmp.99.png"}) dir.write(name, "x");
+  for (const char* name : {"notes.tmp.txt", "tmp.5", "run.tmp.", "a.tmp.12.b.c"}) dir.write(name, "x");
+  EXPECT_EQ(remove_stale_temporaries(dir.path()), 3);
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "checkpoint.pt.tmp.4242"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "sub" / "config.json.tmp.17"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "loss.tmp.99.png"));
+  for (const char* name : {"notes.tmp.txt", "tmp.5", "run.tmp.", "a.tmp.12.b.c"}) EXPECT_TRUE(std::filesystem::exists(dir.path() / name)) << name;
 }
 
 TEST(Logging, LevelsParseAndFilter) {

@@ -2,8 +2,10 @@
 
 #include <torch/torch.h>
 
+#include "interact2ar/archive_file.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
+#include "interact2ar/motion/representation.h"
 #include "interact2ar/plugin_registry.h"
 
 namespace interact2ar {
@@ -16,6 +18,22 @@ namespace {
 int64_t optional_integer(torch::serialize::InputArchive& archive, const std::string& key, int64_t fallback) {
   torch::Tensor value;
   return archive.try_read(key, value) ? value.item<int64_t>() : fallback;
+}
+
+// What a damaged archive could hold that the modules would not catch: the normalisation, frame
+// rate, people and step are checked before anything uses them.
+void check_model_values(const TrainedModel& m, const fs::path& file) {
+  const auto bad = [&](const std::string& what) { throw IoError("damaged checkpoint: " + what, file.string()); };
+  for (const at::Tensor* t : {&m.mean, &m.std}) {
+    if (!t->defined() || t->dim() != 1 || t->size(0) != motion::kFeatures || !t->is_floating_point()) {
+      bad("the normalisation is not " + std::to_string(motion::kFeatures) + " values per person");
+    }
+    if (!at::isfinite(*t).all().item<bool>()) bad("the normalisation holds NaN or infinite values");
+  }
+  if (!(m.std > 0).all().item<bool>()) bad("a normalisation scale is not positive");
+  if (!(m.fps > 0 && m.fps <= 1000)) bad("frame rate " + std::to_string(m.fps) + " is not in (0, 1000]");
+  if (m.persons < 1 || m.persons > 64) bad(std::to_string(m.persons) + " people per motion (1..64)");
+  if (m.step < 0) bad("negative step " + std::to_string(m.step));
 }
 
 }  // namespace
@@ -45,7 +63,7 @@ void save_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser&
   archive.write("std", state.std);
   archive.write("fps", torch::tensor(state.fps, torch::kDouble));
   archive.write("persons", torch::tensor(state.persons, torch::kLong));
-  write_file_atomic_with(file, [&](const fs::path& tmp) { archive.save_to(tmp.string()); });
+  write_archive_atomic(file, archive, "checkpoint");
 }
 
 int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, std::vector<at::Tensor>& averages,
@@ -87,14 +105,24 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   } catch (const c10::Error& e) {
     throw IoError(std::string("not a checkpoint of interact2ar train: ") + e.what_without_backtrace(), file.string());
   }
+  if (!config.isString()) throw IoError("damaged checkpoint: its configuration is not text", file.string());
   out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
-  if (!out.config.is_object() || !out.config.contains("model")) throw IoError("checkpoint has no model configuration", file.string());
+  if (!out.config.is_object() || !out.config.contains("model") || !out.config["model"].is_object()) {
+    throw IoError("checkpoint has no model configuration", file.string());
+  }
   const nlohmann::json& model = out.config.at("model");
+  if (!model.contains("text_encoder") || !model.contains("denoiser")) throw IoError("checkpoint has no model configuration", file.string());
   // Trained before canonical crops existed (no key): in the stored frame.
   const nlohmann::json training = out.config.value("training", nlohmann::json::object());
-  out.canonical_crops = training.is_object() && training.value("canonical_crops", false);
-  out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
-  out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
+  out.canonical_crops = training.is_object() && training.contains("canonical_crops") && training["canonical_crops"].is_boolean() &&
+                        training["canonical_crops"].get<bool>();
+  try {
+    out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
+    out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
+  } catch (Error& e) {
+    e.set_file(file.string());
+    throw;
+  }
   try {
     archive.read("text_encoder", text);
     archive.read("denoiser", denoiser);
@@ -108,6 +136,7 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
     out.step = step.item<int64_t>();
     out.fps = fps.item<double>();
     out.persons = optional_integer(archive, "persons", out.persons);
+    check_model_values(out, file);
     if (ema) {
       archive.read("ema", averages);
       std::vector<torch::Tensor> params = checkpoint_parameters(*out.text, *out.denoiser);
@@ -115,6 +144,7 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
       for (size_t i = 0; i < params.size(); ++i) {
         torch::Tensor average;
         averages.read(std::to_string(i), average);
+        if (!average.sizes().equals(params[i].sizes())) throw IoError("damaged checkpoint: moving average " + std::to_string(i) + " has the wrong shape", file.string());
         params[i].copy_(average);
       }
     }

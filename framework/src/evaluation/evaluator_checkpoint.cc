@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include "interact2ar/archive_file.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/plugin_registry.h"
@@ -21,7 +22,7 @@ void save_evaluator_checkpoint(const fs::path& file, Evaluator& evaluator, const
   archive.write("config", c10::IValue(state.config.dump()));
   archive.write("fps", torch::tensor(state.fps, torch::kDouble));
   archive.write("frames", torch::tensor(state.frames, torch::kLong));
-  write_file_atomic_with(file, [&](const fs::path& tmp) { archive.save_to(tmp.string()); });
+  write_archive_atomic(file, archive, "evaluator checkpoint");
 }
 
 int64_t load_evaluator_training_state(const fs::path& file, Evaluator& evaluator, torch::optim::Optimizer& optimizer, at::Generator& generator) {

@@ -136,6 +136,14 @@ ExperimentResult run_experiment(const fs::path& file, const PluginRegistry& regi
   if (options.dry_run) return result;
 
   const bool swept = result.runs.size() > 1 || !result.runs.front().sweep_values.empty();
+  std::error_code ec;
+  fs::create_directories(result.output_dir, ec);
+  if (ec) throw IoError("cannot create folder: " + ec.message(), result.output_dir.string());
+  // One job per output folder; with the folder held, temporaries in it are a killed job's.
+  const FolderLock lock(result.output_dir);
+  if (const int stale = remove_stale_temporaries(result.output_dir)) {
+    log_info("experiment: removed ", stale, " temporary file(s) a stopped job left in ", result.output_dir.string());
+  }
   write_json_atomic(result.output_dir / "experiment.json", composed);
   log_info("experiment ", result.runs.front().config.value("name", std::string()), ": ",
            result.runs.size(), " run(s), job ", headers.front().job->name, ", output ",
@@ -149,7 +157,6 @@ ExperimentResult run_experiment(const fs::path& file, const PluginRegistry& regi
     context.seed = headers[i].seed;
     context.registry = &registry;
     context.resume = options.resume;
-    std::error_code ec;
     fs::create_directories(context.output_dir, ec);
     if (ec) throw IoError("cannot create folder: " + ec.message(), context.output_dir.string());
     nlohmann::json resolved = run.config;

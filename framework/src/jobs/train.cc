@@ -153,14 +153,13 @@ nlohmann::json pretrain_text(TextEncoder& encoder, const std::vector<data::Motio
                              const text::ContrastivePretrainingOptions& options, const RunContext& context, const fs::path& log_file) {
   const text::DescribedItems items = described_items(train);
   const text::TextSeparation before = text::measure_separation(encoder, items);
-  std::ofstream log(log_file, std::ios::app);
+  LineLog log(log_file);
   at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/text_pretraining"));
   const double loss = text::pretrain_text_encoder(encoder, items, options, gen, [&](int64_t step, double value) {
-    log << nlohmann::json{{"text_step", step}, {"contrastive", value}}.dump() << "\n";
-    log.flush();
+    log.write_line(nlohmann::json{{"text_step", step}, {"contrastive", value}}.dump());
   });
   const text::TextSeparation after = text::measure_separation(encoder, items);
-  log << nlohmann::json{{"text_separation_before", separation_json(before)}, {"text_separation_after", separation_json(after)}}.dump() << "\n";
+  log.write_line(nlohmann::json{{"text_separation_before", separation_json(before)}, {"text_separation_after", separation_json(after)}}.dump());
   log_info("train: text pretraining (", options.steps, " steps, positives \"", options.positives, "\"): descriptions nearest their own action's mean ",
            static_cast<int>(std::lround(100 * before.nearest_own_mean)), "% -> ", static_cast<int>(std::lround(100 * after.nearest_own_mean)), "%",
            options.freeze ? "; the encoder is frozen from here" : "");
@@ -232,6 +231,7 @@ class TrainJob : public Job {
       std::error_code ec;
       if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no checkpoint in the run folder", checkpoint.string());
       step = load_training_checkpoint(checkpoint, *m.text, *m.denoiser, ema.averages(), optimizer, gen);
+      trim_log_after_step(log_file, step);  // lines a killed run logged after its last checkpoint
       log_info("train: resuming ", context.name, " at step ", step);
     }
     // A frozen encoder gets no gradients, so AdamW skips its weights (and their decay) and the
@@ -341,7 +341,7 @@ class TrainJob : public Job {
     if (losses_.joint_affinity == 0) not_curves.insert("joint_affinity");
     training::LossCurves curves("total", not_curves);
     curves.read(loop.log_file, step);
-    std::ofstream log(loop.log_file, std::ios::app);
+    LineLog log(loop.log_file);
     const training::InterruptGuard interrupt;
     ProgressOptions po;
     po.unit = "step";
@@ -375,8 +375,7 @@ class TrainJob : public Job {
       bar.advance();
       if (end.step % s_.log_every == 0 || end.step == s_.steps) {
         const nlohmann::json line = log_line(end.step, end.last_total, lr, grad_norm, loss, loop.steps_per_epoch);
-        log << line.dump() << "\n";
-        log.flush();
+        log.write_line(line.dump());
         curves.add(line);
       }
       end.interrupted = interrupt.requested();

@@ -127,6 +127,7 @@ class TrainEvaluatorJob : public Job {
       std::error_code ec;
       if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no evaluator checkpoint in the run folder", checkpoint.string());
       step = load_evaluator_training_state(checkpoint, *ev, optimizer, gen);
+      trim_log_after_step(log_file, step);  // lines a killed run logged after its last checkpoint
       log_info("train_evaluator: resuming ", context.name, " at step ", step);
     } else {
       std::ofstream(log_file, std::ios::trunc);
@@ -158,7 +159,7 @@ class TrainEvaluatorJob : public Job {
                      EvaluatorTrainingState& state, int64_t step, const fs::path& checkpoint, const fs::path& log_file) {
     training::LossCurves curves("loss", {"batch_accuracy"});  // the accuracy is no loss: it rises
     curves.read(log_file, step);
-    std::ofstream log(log_file, std::ios::app);
+    LineLog log(log_file);
     const training::InterruptGuard interrupt;
     ProgressOptions po;
     po.unit = "step";
@@ -188,8 +189,7 @@ class TrainEvaluatorJob : public Job {
       bar.advance();
       if (end.step % s_.log_every == 0 || end.step == s_.steps) {
         const nlohmann::json line = {{"step", end.step}, {"loss", end.loss}, {"batch_accuracy", end.accuracy}};
-        log << line.dump() << "\n";
-        log.flush();
+        log.write_line(line.dump());
         curves.add(line);
       }
       const bool interrupted = interrupt.requested();

@@ -1,0 +1,37 @@
+// `interact2ar checkpoint <checkpoint.pt>`: loads a trained model as generate and stream do
+// (every check a damaged file fails, with its one-line error) and prints what it holds as JSON.
+#include <ATen/ATen.h>
+
+#include <iostream>
+
+#include "cli_util.h"
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/plugin_registry.h"
+
+namespace interact2ar::cli {
+
+int checkpoint_command(const GlobalOptions& global, const Args& args) {
+  std::string file;
+  po::options_description options("checkpoint options");
+  po::variables_map vm;
+  if (!parse_command("checkpoint", "checkpoint <checkpoint.pt>", args, options, {{"checkpoint", &file}}, vm)) return 0;
+  if (file.empty()) throw UsageError("checkpoint: which file?");
+  PluginRegistry registry;
+  load_plugins(registry, global.plugin_dirs);
+  const TrainedModel model = load_trained_model(file, registry);
+  int64_t parameters = 0;
+  for (const auto& p : checkpoint_parameters(*model.text, *model.denoiser)) parameters += p.numel();
+  const nlohmann::json out = {{"file", file},
+                              {"experiment", model.config.value("name", std::string())},
+                              {"step", model.step},
+                              {"parameters", parameters},
+                              {"persons", model.persons},
+                              {"fps", model.fps},
+                              {"canonical_crops", model.canonical_crops},
+                              {"text_encoder", model.config["model"]["text_encoder"]},
+                              {"denoiser", model.config["model"]["denoiser"]}};
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace interact2ar::cli
