@@ -40,6 +40,9 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 # referenced directly.
 pkg_check_modules(TCMALLOC REQUIRED libtcmalloc_minimal)
 set(INTERACT2AR_MALLOC_LIBS -Wl,--no-as-needed ${TCMALLOC_LINK_LIBRARIES} -Wl,--as-needed)
+if(INTERACT2AR_SANITIZER_FLAGS)
+  set(INTERACT2AR_MALLOC_LIBS "")  # the sanitizers bring their own allocator
+endif()
 
 include(cmake/Interact2ArPlugin.cmake)
 
@@ -50,4 +53,7 @@ if(INTERACT2AR_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(INTERACT2AR_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -18,3 +18,40 @@ function(interact2ar_project_warnings target)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
 endfunction()
+
+# INTERACT2AR_SANITIZE: "address" (ASan + UBSan, the default sanitizer build) or "thread"
+# (TSan), applied to every target of the project (scripts/sanitize.sh). Third-party libraries
+# (libtorch, TBB, OpenMP) stay uninstrumented; docs/reliability.md lists what that hides.
+# INTERACT2AR_FUZZ: clang's libFuzzer targets under tests/fuzz (scripts/fuzz.sh); their code is
+# built with coverage instrumentation, and with ASan + UBSan so that a fuzzer sees memory errors.
+set(INTERACT2AR_SANITIZE "" CACHE STRING "Sanitizer build: address (ASan+UBSan), thread (TSan) or empty")
+set_property(CACHE INTERACT2AR_SANITIZE PROPERTY STRINGS "" address thread)
+option(INTERACT2AR_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+set(INTERACT2AR_SANITIZER_FLAGS "")
+if(INTERACT2AR_SANITIZE STREQUAL "address")
+  list(APPEND INTERACT2AR_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+elseif(INTERACT2AR_SANITIZE STREQUAL "thread")
+  list(APPEND INTERACT2AR_SANITIZER_FLAGS -fsanitize=thread)
+elseif(NOT INTERACT2AR_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "INTERACT2AR_SANITIZE must be address, thread or empty, got '${INTERACT2AR_SANITIZE}'")
+endif()
+if(INTERACT2AR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "INTERACT2AR_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  if(INTERACT2AR_SANITIZE STREQUAL "")
+    list(APPEND INTERACT2AR_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  endif()
+  list(APPEND INTERACT2AR_SANITIZER_FLAGS -fsanitize=fuzzer-no-link)
+endif()
+if(INTERACT2AR_SANITIZER_FLAGS)
+  add_compile_options(${INTERACT2AR_SANITIZER_FLAGS} -fno-omit-frame-pointer -g)
+  # fuzzer-no-link instruments only; it has no runtime to link (the fuzz targets add -fsanitize=fuzzer).
+  list(REMOVE_ITEM INTERACT2AR_SANITIZER_FLAGS -fsanitize=fuzzer-no-link)
+  # clang links a static sanitizer runtime into executables only, which leaves the shared
+  # libraries' (-Wl,--no-undefined) and the plugins' sanitizer symbols unresolved: share it.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    list(APPEND INTERACT2AR_SANITIZER_FLAGS -shared-libsan)
+  endif()
+  add_link_options(${INTERACT2AR_SANITIZER_FLAGS})
+endif()

@@ -14,8 +14,9 @@ void LossCurves::add(const nlohmann::json& line) {
   const double step = line["step"].get<double>();
   for (const auto& [key, value] : line.items()) {
     if (key == "step" || excluded_.count(key) > 0 || !value.is_number()) continue;
-    auto it = std::find_if(series_.begin(), series_.end(), [&](const render::PlotSeries& s) { return s.name == key; });
-    if (it == series_.end()) it = series_.insert(series_.end(), render::PlotSeries{key, {}});
+    const std::string& name = key;  // a structured binding cannot be captured before C++20
+    auto it = std::find_if(series_.begin(), series_.end(), [&name](const render::PlotSeries& s) { return s.name == name; });
+    if (it == series_.end()) it = series_.insert(series_.end(), render::PlotSeries{name, {}});
     it->points.emplace_back(step, value.get<double>());
   }
 }

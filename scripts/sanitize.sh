@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Builds the toolkit and its tests with ASan + UBSan (clang, build-sanitize/, shared with
+# scripts/fuzz.sh) and runs the whole test suite there; with --thread, a TSan build
+# (build-tsan/) of the threaded paths' suites (training shards, TBB data loading and the cache,
+# plugin loading) and runs those. Any sanitizer report fails the test that made it.
+#
+# Usage: bash scripts/sanitize.sh [--thread]
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$repo/scripts/sanitizer_env.sh"
+bash "$repo/scripts/setup.sh" >/dev/null 2>&1 || INTERACT2AR_SKIP_BUILD=1 bash "$repo/scripts/setup.sh"
+install_sanitizer_packages
+export INTERACT2AR_PROGRESS=plain
+start=$(date +%s)
+if [ "${1:-}" = "--thread" ]; then
+  build="${BUILD_DIR:-$repo/build-tsan}"
+  suites=(training_parts_tests data_tests plugin_registry_tests)
+  sanitizer_build "$build" thread "${suites[@]}" interact2ar_plugins
+  # Run as the suites' executables (some are split per test for ctest).
+  cd "$build/tests"
+  for s in "${suites[@]}"; do
+    echo "[sanitize] TSan: $s" >&2
+    OMP_NUM_THREADS=1 "$build/bin/$s"
+  done
+else
+  build="${BUILD_DIR:-$repo/build-sanitize}"
+  sanitizer_build "$build" address
+  cd "$build"
+  ctest -j "${JOBS:-2}" --output-on-failure --timeout 1800
+fi
+echo "[sanitize] clean in $(( $(date +%s) - start )) s" >&2
