@@ -14,15 +14,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace interact2ar;
 
-const PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* made = new PluginRegistry;  // plugins stay loaded for the process's life
-    load_plugins(*made, {});
-    return made;
-  }();
-  return *r;
-}
-
 // A two-step training of the smallest model on a six-sequence dataset.
 std::string tiny_checkpoint() {
   const fs::path dir = fuzz::scratch_dir() / "train";
@@ -43,14 +34,14 @@ std::string tiny_checkpoint() {
   fuzz::write_bytes(dir / "tiny.json", experiment.dump());
   ExperimentRunOptions o;
   o.output_dir = (dir / "run").string();
-  (void)run_experiment(dir / "tiny.json", registry(), o);
+  (void)run_experiment(dir / "tiny.json", fuzz::registry(), o);
   return fuzz::read_bytes(dir / "run" / "checkpoint.pt");
 }
 
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  (void)registry();
+  (void)fuzz::registry();
   if (!fuzz::seed_dir().empty()) fuzz::write_seed("seed-0", tiny_checkpoint());
   return 0;
 }
@@ -58,6 +49,6 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const fs::path file = fuzz::scratch_dir() / "checkpoint.pt";
   fuzz::write_bytes(file, std::string(reinterpret_cast<const char*>(data), size));
-  fuzz::expect_clean_outcome([&] { (void)load_trained_model(file, registry()); });
+  fuzz::expect_clean_outcome([&] { (void)load_trained_model(file, fuzz::registry()); });
   return 0;
 }

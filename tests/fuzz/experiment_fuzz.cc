@@ -16,15 +16,6 @@ using namespace interact2ar;
 
 const std::string kSeparator = "\n#---\n";
 
-const PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* made = new PluginRegistry;  // plugins stay loaded for the process's life
-    load_plugins(*made, {});
-    return made;
-  }();
-  return *r;
-}
-
 // The repository's experiments as seeds: each file, and the file it extends (when one) as base.json.
 void write_seeds() {
   if (fuzz::seed_dir().empty()) return;
@@ -47,7 +38,7 @@ void write_seeds() {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  (void)registry();
+  (void)fuzz::registry();
   write_seeds();
   return 0;
 }
@@ -62,7 +53,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (size_t i = 2; i < parts.size(); ++i) o.overrides.push_back(Override::parse(parts[i]));
     o.dry_run = true;
     o.output_dir = (dir / "out").string();
-    (void)run_experiment(dir / "experiment.json", registry(), o);
+    (void)run_experiment(dir / "experiment.json", fuzz::registry(), o);
   });
   return 0;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "interact2ar/errors.h"
+#include "interact2ar/plugin_registry.h"
 
 namespace interact2ar::fuzz {
 
@@ -77,6 +78,21 @@ inline void write_seed(const std::string& name, const std::string& bytes) {
 inline std::string read_bytes(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+}  // namespace interact2ar::fuzz
+
+namespace interact2ar::fuzz {
+
+// The toolkit's plugins, found as the CLI finds them (../plugins beside the executable), loaded
+// once and kept for the process's life (no object a plugin made may outlive its library).
+inline const PluginRegistry& registry() {
+  static PluginRegistry* r = [] {
+    auto* made = new PluginRegistry;
+    load_plugins(*made, {});
+    return made;
+  }();
+  return *r;
 }
 
 }  // namespace interact2ar::fuzz

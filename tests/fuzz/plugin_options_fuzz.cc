@@ -10,17 +10,8 @@ namespace {
 
 using namespace interact2ar;
 
-const PluginRegistry& registry() {
-  static PluginRegistry* r = [] {
-    auto* made = new PluginRegistry;  // plugins stay loaded for the process's life
-    load_plugins(*made, {});
-    return made;
-  }();
-  return *r;
-}
-
 const std::vector<std::string>& plugin_ids() {
-  static const std::vector<std::string> ids = registry().ids();
+  static const std::vector<std::string> ids = fuzz::registry().ids();
   return ids;
 }
 
@@ -30,7 +21,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // Seeds: each plugin with its default options.
   for (size_t i = 0; i < plugin_ids().size(); ++i) {
     nlohmann::json defaults = nlohmann::json::object();
-    for (const auto& [key, doc] : registry().describe_options(plugin_ids()[i]).items()) {
+    for (const auto& [key, doc] : fuzz::registry().describe_options(plugin_ids()[i]).items()) {
       if (doc.contains("default")) defaults[key] = doc["default"];
     }
     fuzz::write_seed("seed-" + std::to_string(i), std::string(1, static_cast<char>(i)) + defaults.dump());
@@ -46,11 +37,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   nlohmann::json config = options.is_object() ? options : nlohmann::json::object();
   config["type"] = id;
   fuzz::expect_clean_outcome([&] {
-    const nlohmann::json resolved = registry().resolve(config, "/fuzz", std::nullopt);
-    const PluginKind kind = registry().find(id).spec.kind;
+    const nlohmann::json resolved = fuzz::registry().resolve(config, "/fuzz", std::nullopt);
+    const PluginKind kind = fuzz::registry().find(id).spec.kind;
     if (kind == PluginKind::kMemory || kind == PluginKind::kPostprocess) {
-      const std::unique_ptr<Component> made = registry().create(resolved, "/fuzz", kind);
-      (void)registry().resolve(made->config(), "/fuzz (config() read back)", kind);
+      const std::unique_ptr<Component> made = fuzz::registry().create(resolved, "/fuzz", kind);
+      (void)fuzz::registry().resolve(made->config(), "/fuzz (config() read back)", kind);
     }
   });
   return 0;
