@@ -1,7 +1,5 @@
 // `interact2ar checkpoint <checkpoint.pt>`: loads a trained model as generate and stream do
 // (every check a damaged file fails, with its one-line error) and prints what it holds as JSON.
-#include <ATen/ATen.h>
-
 #include <iostream>
 
 #include "cli_util.h"

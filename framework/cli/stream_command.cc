@@ -76,7 +76,6 @@ nlohmann::json window_line(const WindowRecord& r, double fps, const std::string&
   return line;
 }
 
-
 }  // namespace
 
 // motion.npz of the whole stream (refined by `chain` when it has steps); returns the chain's report.

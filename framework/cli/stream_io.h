@@ -22,8 +22,8 @@ constexpr size_t kMaxCommandBytes = 1 << 20;
 // Two hours at 30 fps: the whole motion is kept (motion.npz), about 2.5 KB per frame for two people.
 constexpr int64_t kMaxStreamFrames = 216000;
 
-// Complete lines available on a file descriptor now (no waiting); open() turns false at end of
-// input. A line longer than kMaxCommandBytes comes back with `dropped_bytes` > 0 and no text.
+// Complete lines available on a file descriptor now (no waiting); after the end of input there
+// are none. A line longer than kMaxCommandBytes comes back with `dropped_bytes` > 0 and no text.
 class CommandLines {
  public:
   struct Line {
@@ -34,7 +34,6 @@ class CommandLines {
   std::vector<Line> poll_lines();
   // The same splitting on bytes already read (what poll_lines() does with each read).
   std::vector<Line> feed(const char* data, size_t size, bool end_of_input);
-  bool open() const { return open_; }
 
  private:
   int fd_;

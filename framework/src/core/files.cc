@@ -4,7 +4,6 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -102,12 +101,11 @@ LineLog::~LineLog() {
 
 void LineLog::write_line(const std::string& line) {
   const std::string bytes = line + "\n";
-  struct stat before {};
-  ::fstat(fd_, &before);
   const ssize_t n = ::write(fd_, bytes.data(), bytes.size());
   if (n == static_cast<ssize_t>(bytes.size())) return;
   const std::string why = n < 0 ? errno_text() : "only " + std::to_string(n) + " of " + std::to_string(bytes.size()) + " bytes written";
-  if (n > 0 && ::ftruncate(fd_, before.st_size) != 0) {
+  // The part that got in is the last n bytes of the file (appends only): cut it off again.
+  if (n > 0 && ::ftruncate(fd_, ::lseek(fd_, 0, SEEK_END) - n) != 0) {
     throw IoError("log line torn (" + why + ") and cannot be cut off: " + errno_text(), path_.string());
   }
   throw IoError("cannot append to the log (disk full or a file-size limit?): " + why, path_.string());

@@ -1,6 +1,5 @@
 #include "interact2ar/io/npy.h"
 
-#include <unistd.h>
 #include <zip.h>
 
 #include <ATen/ATen.h>

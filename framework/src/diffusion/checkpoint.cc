@@ -107,11 +107,10 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   }
   if (!config.isString()) throw IoError("damaged checkpoint: its configuration is not text", file.string());
   out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
-  if (!out.config.is_object() || !out.config.contains("model") || !out.config["model"].is_object()) {
-    throw IoError("checkpoint has no model configuration", file.string());
-  }
+  const bool has_model = out.config.is_object() && out.config.contains("model") && out.config["model"].is_object() &&
+                         out.config["model"].contains("text_encoder") && out.config["model"].contains("denoiser");
+  if (!has_model) throw IoError("checkpoint has no model configuration", file.string());
   const nlohmann::json& model = out.config.at("model");
-  if (!model.contains("text_encoder") || !model.contains("denoiser")) throw IoError("checkpoint has no model configuration", file.string());
   // Trained before canonical crops existed (no key): in the stored frame.
   const nlohmann::json training = out.config.value("training", nlohmann::json::object());
   out.canonical_crops = training.is_object() && training.contains("canonical_crops") && training["canonical_crops"].is_boolean() &&
