@@ -8,6 +8,7 @@
 #include "../framework/test_util.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
@@ -172,6 +173,34 @@ TEST_F(InterXTest, SecondLoadComesFromTheCacheAndAChangedFileInvalidatesIt) {
   const InterXDataset third = load_interx(options());
   EXPECT_FALSE(third.from_cache);
   EXPECT_EQ(third.splits.at("test").sequences[0].motion.size(0), 70);
+}
+
+// A cache whose header still matches but whose records were damaged is rebuilt, not trusted.
+TEST_F(InterXTest, ADamagedCacheWithAMatchingHeaderIsRebuilt) {
+  add("G001T000A003R000", 200);
+  splits({"G001T000A003R000"});
+  const InterXDataset first = load_interx(options());
+  std::filesystem::path cache;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "cache")) {
+    if (e.path().filename() == "train.cache") cache = e.path();
+  }
+  ASSERT_FALSE(cache.empty());
+  const std::string original = read_text_file(cache);
+  // Header (24 bytes), id length (8), the 16-letter id, then the action.
+  std::string bad_action = original;
+  bad_action[48] = static_cast<char>(200);
+  // The meta record's counters of the wrong JSON type, same length.
+  std::string bad_meta = original;
+  const size_t at = bad_meta.rfind("\"problems\":{}");
+  ASSERT_NE(at, std::string::npos);
+  bad_meta.replace(at + 11, 2, "\"\"");
+  for (const std::string* damaged : {&bad_action, &bad_meta}) {
+    write_file_atomic(cache, *damaged);
+    const InterXDataset again = load_interx(options());
+    EXPECT_FALSE(again.from_cache);
+    EXPECT_EQ(again.splits.at("train").sequences[0].action, 3);
+    EXPECT_TRUE(at::equal(again.splits.at("train").sequences[0].motion, first.splits.at("train").sequences[0].motion));
+  }
 }
 
 TEST_F(InterXTest, MissingFoldersAndSplitsAreClearErrors) {

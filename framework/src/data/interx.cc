@@ -232,11 +232,30 @@ void write_split_cache(const fs::path& path, const DatasetSplit& split, uint64_t
 }
 
 // Sequences share the mapping: each tensor keeps it alive, nothing is copied.
-bool deserialize_split(const std::shared_ptr<MappedFile>& file, uint64_t key, DatasetSplit* split) {
+// A record's fixed part: id length, action, source frames, text count, T, P (8 bytes each).
+constexpr uint64_t kMinCacheRecordBytes = 6 * 8;
+
+// The meta record's counters, each of its expected type; false when any is not.
+bool read_cache_meta(const std::string& text, DatasetSplit* split) {
+  const nlohmann::json meta = nlohmann::json::parse(text, nullptr, false);
+  if (!meta.is_object()) return false;
+  try {
+    split->problems.counts = meta.at("problems").get<std::map<std::string, int64_t>>();
+    split->problems.examples = meta.at("examples").get<std::vector<std::string>>();
+    split->excluded_short = meta.at("excluded_short").get<int64_t>();
+    split->cropped = meta.at("cropped").get<int64_t>();
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+  return true;
+}
+
+bool deserialize_split(const std::shared_ptr<MappedFile>& file, uint64_t key, size_t action_count,
+                       DatasetSplit* split) {
   Reader r{file->data, file->size};
   if (r.u64() != ((static_cast<uint64_t>(kCacheVersion) << 32) | kCacheMagic) || r.u64() != key) return false;
   const uint64_t n = r.u64();
-  if (!r.ok || n > file->size) return false;
+  if (!r.ok || n > file->size / kMinCacheRecordBytes) return false;
   auto keep = [file](void*) {};
   split->sequences.resize(n);
   for (MotionSequence& s : split->sequences) {
@@ -244,7 +263,9 @@ bool deserialize_split(const std::shared_ptr<MappedFile>& file, uint64_t key, Da
     s.action = static_cast<int64_t>(r.u64());
     s.source_frames = static_cast<int64_t>(r.u64());
     const uint64_t texts = r.u64();
-    if (!r.ok || texts > 1000) return false;
+    if (!r.ok || texts > 1000 || s.action < 0 || s.action >= static_cast<int64_t>(action_count) ||
+        s.source_frames <= 0)
+      return false;
     for (uint64_t i = 0; i < texts; ++i) s.texts.push_back(r.str());
     const auto T = static_cast<int64_t>(r.u64()), P = static_cast<int64_t>(r.u64());
     if (!r.ok || T <= 0 || P <= 0 || T > (1 << 24) || P > 64) return false;
@@ -255,14 +276,7 @@ bool deserialize_split(const std::shared_ptr<MappedFile>& file, uint64_t key, Da
     s.motion = at::from_blob(const_cast<char*>(motion), {T, P, motion::kFeatures}, keep, at::kFloat);
   }
   const std::string meta_text = r.str();
-  if (!r.ok) return false;
-  const nlohmann::json meta = nlohmann::json::parse(meta_text, nullptr, false);
-  if (meta.is_discarded()) return false;
-  split->problems.counts = meta.value("problems", std::map<std::string, int64_t>{});
-  split->problems.examples = meta.value("examples", std::vector<std::string>{});
-  split->excluded_short = meta.value("excluded_short", int64_t{0});
-  split->cropped = meta.value("cropped", int64_t{0});
-  return true;
+  return r.ok && read_cache_meta(meta_text, split);
 }
 
 // The cache key: the options that change preprocessing, and size + mtime of every input file.
@@ -569,7 +583,7 @@ InterXDataset load_interx(const InterXOptions& options) {
       DatasetSplit cached;
       cached.name = name;
       const std::shared_ptr<MappedFile> mapped = map_file(cache_file);
-      if (mapped && deserialize_split(mapped, key, &cached)) {
+      if (mapped && deserialize_split(mapped, key, ds.actions.size(), &cached)) {
         log_debug("data: ", name, " from cache ", cache_file.string());
         ds.splits[name] = std::move(cached);
         continue;
