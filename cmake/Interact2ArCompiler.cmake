@@ -50,8 +50,13 @@ if(INTERACT2AR_SANITIZER_FLAGS)
   list(REMOVE_ITEM INTERACT2AR_SANITIZER_FLAGS -fsanitize=fuzzer-no-link)
   # clang links a static sanitizer runtime into executables only, which leaves the shared
   # libraries' (-Wl,--no-undefined) and the plugins' sanitizer symbols unresolved: share it.
+  # The shared runtime lives in clang's own folder, which the loader does not search: each
+  # binary carries it in its run path.
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     list(APPEND INTERACT2AR_SANITIZER_FLAGS -shared-libsan)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-runtime-dir
+                    OUTPUT_VARIABLE INTERACT2AR_SANITIZER_RUNTIME_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND INTERACT2AR_SANITIZER_FLAGS "-Wl,-rpath,${INTERACT2AR_SANITIZER_RUNTIME_DIR}")
   endif()
   add_link_options(${INTERACT2AR_SANITIZER_FLAGS})
 endif()

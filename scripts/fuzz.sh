@@ -22,37 +22,48 @@ install_sanitizer_packages
 sanitizer_build "$build" address interact2ar_fuzzers
 export INTERACT2AR_PROGRESS=plain OMP_WAIT_POLICY=PASSIVE OMP_NUM_THREADS=1
 # A fuzzer's malloc limit catches a single allocation a forged size asks for.
-fuzz_flags=(-rss_limit_mb=4096 -malloc_limit_mb=2048 -timeout=30 -max_len=1048576 -print_final_stats=1)
+# Fork mode keeps a target running after a finding (each is saved), so one run finds them all.
+fuzz_flags=(-rss_limit_mb=4096 -malloc_limit_mb=2048 -timeout=30 -max_len=1048576
+            -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
 
 run_target() {
   local t="$1" corpus="$build/fuzz/corpus/$1" findings="$build/fuzz/findings/$1"
   mkdir -p "$corpus" "$findings"
   # Seeds: the target writes its own from the data it generates (one empty run).
-  INTERACT2AR_FUZZ_SEEDS="$corpus" "$build/fuzz/${t}_fuzz" -runs=0 "$corpus" >"$build/fuzz/$t.seed.log" 2>&1
+  if ! INTERACT2AR_FUZZ_SEEDS="$corpus" "$build/fuzz/${t}_fuzz" -runs=0 "$corpus" >"$build/fuzz/$t.seed.log" 2>&1; then
+    echo "[fuzz] $t: the seed run failed ($build/fuzz/$t.seed.log):" >&2
+    tail -n 5 "$build/fuzz/$t.seed.log" >&2
+    return 1
+  fi
   "$build/fuzz/${t}_fuzz" "${fuzz_flags[@]}" -max_total_time="$seconds" -artifact_prefix="$findings/" "$corpus" \
     >"$build/fuzz/$t.log" 2>&1 || true
 }
 
+status=0
 echo "[fuzz] ${#targets[@]} target(s), ${seconds} s each, ${JOBS:-2} at a time" >&2
 start=$(date +%s)
 running=0
 for t in "${targets[@]}"; do
   run_target "$t" &
   running=$((running + 1))
-  if [ "$running" -ge "${JOBS:-2}" ]; then wait -n; running=$((running - 1)); fi
+  if [ "$running" -ge "${JOBS:-2}" ]; then wait -n || status=1; running=$((running - 1)); fi
 done
-wait
+while [ "$running" -gt 0 ]; do wait -n || status=1; running=$((running - 1)); done
 
-status=0
+# The last number a fork-mode status line ("#<execs>: cov: N ft: N corp: N exec/s N ...") has
+# after `label` ("?" when the log has none).
+last_number() {
+  local n
+  n=$( (grep -oE "$1 ?[0-9]+" "$2" 2>/dev/null || true) | tail -n 1 | grep -oE '[0-9]+$' || true)
+  echo "${n:-?}"
+}
+
 printf '%-16s %12s %8s %8s %8s %s\n' target executions exec/s cov ft findings
 for t in "${targets[@]}"; do
   log="$build/fuzz/$t.log"
-  execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
-  rate=$(grep -o 'stat::average_exec_per_sec: [0-9]*' "$log" | awk '{print $2}' | tail -1)
-  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
-  ft=$(grep -o 'ft: [0-9]*' "$log" | tail -1 | awk '{print $2}')
-  found=$(find "$build/fuzz/findings/$t" -type f | wc -l)
-  printf '%-16s %12s %8s %8s %8s %s\n' "$t" "${execs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$found"
+  found=$(find "$build/fuzz/findings/$t" -type f 2>/dev/null | wc -l)
+  printf '%-16s %12s %8s %8s %8s %s\n' "$t" "$(last_number '^#' "$log")" "$(last_number 'exec/s' "$log")" \
+    "$(last_number 'cov:' "$log")" "$(last_number 'ft:' "$log")" "$found"
   [ "$found" -eq 0 ] || status=1
 done
 echo "[fuzz] done in $(( $(date +%s) - start )) s" >&2

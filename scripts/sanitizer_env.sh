@@ -34,6 +34,8 @@ sanitizer_build() {
 # Leaks inside libtorch's and OpenMP's start-up (thread pools, registries kept for the process's
 # life) are theirs, not ours; a leak with a frame of the project's code is still reported.
 export LSAN_OPTIONS="suppressions=$repo/tests/sanitizers/lsan.supp:print_suppressions=0"
-export ASAN_OPTIONS="detect_odr_violation=0:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
+# The runtime is shared (-shared-libsan) and loaded as a dependency, after libc: its link-order
+# check would refuse that.
+export ASAN_OPTIONS="verify_asan_link_order=0:detect_odr_violation=0:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="suppressions=$repo/tests/sanitizers/tsan.supp:halt_on_error=1:second_deadlock_stack=1"

@@ -59,10 +59,6 @@ void expect_clean_outcome(Body&& body) {
   }
 }
 
-}  // namespace interact2ar::fuzz
-
-namespace interact2ar::fuzz {
-
 // Where a target writes its seed inputs: $INTERACT2AR_FUZZ_SEEDS (scripts/fuzz.sh sets it for a
 // first run that only writes them), or empty.
 inline std::filesystem::path seed_dir() {
@@ -79,10 +75,6 @@ inline std::string read_bytes(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
-
-}  // namespace interact2ar::fuzz
-
-namespace interact2ar::fuzz {
 
 // The toolkit's plugins, found as the CLI finds them (../plugins beside the executable), loaded
 // once and kept for the process's life (no object a plugin made may outlive its library).

@@ -43,6 +43,7 @@ NpzArchive sample() {
   a["mask"] = NpyArray::from_tensor(at::tensor({1, 0, 1}, at::kLong).to(at::kBool));
   a["gender"] = NpyArray::from_strings({"neutral"}, {});
   a["names"] = NpyArray::from_strings({"a", "b\xc3\xa9", "ccc"});
+  a["empty"] = NpyArray::from_tensor(at::zeros({0, 3}, at::kFloat));  // no data bytes at all
   return a;
 }
 
@@ -84,6 +85,7 @@ for name in ["ours.npz", "stored.npz"]:
     assert d["mask"].dtype == np.bool_ and list(d["mask"]) == [True, False, True]
     assert d["gender"].shape == () and str(d["gender"]) == "neutral", repr(d["gender"])
     assert list(d["names"]) == ["a", "b\u00e9", "ccc"]
+    assert d["empty"].dtype == np.float32 and d["empty"].shape == (0, 3)
 )", dir), 0);
 }
 
@@ -99,6 +101,7 @@ np.savez(")" + dir.path().string() + R"(/plain.npz", **kw)
 np.savez_compressed(")" + dir.path().string() + R"(/packed.npz", **kw)
 np.save(")" + dir.path().string() + R"(/fortran.npy", np.asfortranarray(np.ones((3, 2))))
 np.save(")" + dir.path().string() + R"(/object.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
+np.save(")" + dir.path().string() + R"(/empty.npy", np.zeros((0, 3), dtype=np.float32))
 np.save(")" + dir.path().string() + R"(/half.npy", np.ones(3, dtype=np.float16))
 np.save(")" + dir.path().string() + R"(/bigendian.npy", np.arange(3, dtype=">f4") - 1.5)
 np.save(")" + dir.path().string() + R"(/bigendian_i8.npy", np.arange(4, dtype=">i8").reshape(2, 2) * 10**12)
@@ -120,6 +123,7 @@ with open(")" + dir.path().string() + R"(/v3.npy", "wb") as f:
     EXPECT_EQ(a.at("flags").tensor[0].item<bool>(), true);
     EXPECT_EQ(a.at("big").tensor.scalar_type(), at::kLong);
   }
+  EXPECT_EQ(read_npy(dir.path() / "empty.npy").tensor.sizes(), (std::vector<int64_t>{0, 3}));
   EXPECT_TRUE(at::equal(read_npy(dir.path() / "v2.npy").tensor, at::arange(6, at::kInt).view({2, 3})));
   EXPECT_EQ(read_npy(dir.path() / "v3.npy").strings, std::vector<std::string>{"gr\xc3\xbc\xc3\x9f"});
   // Fortran order and big-endian data, as np.save writes them for a transpose or another
@@ -163,6 +167,31 @@ TEST(Npy, BadInputNamesTheFileAndKey) {
   const std::string shape = data_error([&] { npz_tensor(a, "trans", dir.path() / "a.npz", {-1, 4}); });
   EXPECT_NE(shape.find("a.npz:trans: wrong shape (4, 3), expected (*, 4)"), std::string::npos) << shape;
   EXPECT_NE(data_error([&] { npz_tensor(a, "gender", "a.npz"); }).find("expected a numeric array"), std::string::npos);
+}
+
+// A version 1.0 .npy of `header` (padded as numpy pads it) and `data`.
+std::string npy_with_header(std::string header, const std::string& data) {
+  header.resize(117, ' ');
+  header += '\n';
+  return std::string("\x93NUMPY\x01\x00", 8) + std::string(1, static_cast<char>(header.size())) + std::string(1, '\0') + header + data;
+}
+
+TEST(Npy, HeaderValuesAreReadAsNumpyWritesThemAndAnythingElseIsRefused) {
+  const std::string four(16, '\0');
+  EXPECT_EQ(parse_npy(npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 2), }", four), "ok.npy").shape,
+            (std::vector<int64_t>{2, 2}));
+  EXPECT_EQ(parse_npy(npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4L,), }", four), "py2.npy").shape,
+            (std::vector<int64_t>{4}));
+  EXPECT_TRUE(parse_npy(npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (), }", four), "scalar.npy").shape.empty());
+  // Found by the npy fuzz target: a shape with no value at all.
+  for (const char* header : {"{'descr': '<f4', 'fortran_order': False, 'shape':", "{'descr': '<f4', 'fortran_order': False, 'shape': , }",
+                             "{'descr': '<f4', 'fortran_order': False, 'shape': (2 2), }",
+                             "{'descr': '<f4', 'fortran_order': False, 'shape': (2,,2), }",
+                             "{'descr': '<f4', 'fortran_order': False, 'shape': (-4,), }",
+                             "{'descr': '<f4', 'fortran_order': Maybe, 'shape': (4,), }"}) {
+    const std::string message = data_error([&] { (void)parse_npy(npy_with_header(header, four), "bad.npy"); });
+    EXPECT_NE(message.find("bad.npy: malformed .npy header"), std::string::npos) << header << " -> " << message;
+  }
 }
 
 // Little-endian field of `width` bytes at `at`.

@@ -77,6 +77,43 @@ std::string header_value(const std::string& header, const std::string& key, cons
   bad(where, "malformed .npy header: no '" + key + "' in " + header);
 }
 
+// numpy writes `True` or `False`.
+bool parse_fortran_order(const std::string& value, const std::string& where) {
+  const size_t end = value.find_last_not_of(' ');
+  const std::string v = end == std::string::npos ? "" : value.substr(0, end + 1);
+  if (v == "True") return true;
+  if (v == "False") return false;
+  bad(where, "malformed .npy header: fortran_order is '" + value + "', not True or False");
+}
+
+// A Python tuple of extents: "()", "(3,)", "(2, 3)", Python 2's "(3L,)"; at most 18 digits each (below 10^18).
+std::vector<int64_t> parse_shape(const std::string& value, const std::string& where) {
+  auto malformed = [&] { bad(where, "malformed .npy header: shape " + value + " is not a tuple of sizes"); };
+  if (value.size() < 2 || value.front() != '(' || value.back() != ')') malformed();
+  std::vector<int64_t> shape;
+  std::string number;
+  bool expect_number = true;  // after '(' or ','
+  for (size_t i = 1; i + 1 < value.size(); ++i) {
+    const char c = value[i];
+    if (std::isdigit(static_cast<unsigned char>(c))) {
+      if (!expect_number) malformed();
+      number += c;
+      if (number.size() > 18) bad(where, "shape " + value + " has an extent beyond 10^18");
+    } else if (c == ',') {
+      if (number.empty()) malformed();
+      shape.push_back(std::stoll(number));
+      number.clear();
+      expect_number = true;
+    } else if (c == ' ' || (c == 'L' && !number.empty() && expect_number)) {  // Python 2 wrote "3L"
+      if (!number.empty()) expect_number = false;
+    } else {
+      malformed();
+    }
+  }
+  if (!number.empty()) shape.push_back(std::stoll(number));
+  return shape;
+}
+
 void append_utf8(std::string& out, uint32_t c) {
   if (c < 0x80) {
     out += static_cast<char>(c);
@@ -236,19 +273,9 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
   } else {
     bad(where, "unsupported dtype " + d + " (float32, float64, int32, int64, bool and unicode are)");
   }
-  const std::string fortran_value = header_value(header, "fortran_order", where);
-  const bool fortran = fortran_value.find("True") != std::string::npos;
+  const bool fortran = parse_fortran_order(header_value(header, "fortran_order", where), where);
   const std::string shape = header_value(header, "shape", where);
-  std::string number;
-  for (char c : shape.substr(1)) {
-    if (std::isdigit(static_cast<unsigned char>(c))) {
-      number += c;
-    } else if (!number.empty()) {
-      if (number.size() > 18) bad(where, "shape " + shape + " has an extent beyond 10^18");
-      a.shape.push_back(std::stoll(number));
-      number.clear();
-    }
-  }
+  a.shape = parse_shape(shape, where);
   if (a.shape.size() > 64) bad(where, "shape of " + std::to_string(a.shape.size()) + " dimensions (numpy allows 64)");
   const size_t data_start = header_start + header_len;
   // A forged shape must not overflow into a small size: every step of the product is checked
@@ -280,7 +307,7 @@ NpyArray parse_npy(const std::string& bytes, const std::string& where) {
     }
   } else {
     a.tensor = at::empty(a.shape, at::TensorOptions().dtype(scalar_type(a.type)));
-    std::memcpy(a.tensor.data_ptr(), data, needed);
+    if (needed > 0) std::memcpy(a.tensor.data_ptr(), data, needed);  // an empty tensor has no data pointer
     if (swap) swap_bytes(a.tensor.data_ptr(), count, item_size(a.type, a.max_chars));
   }
   if (fortran && a.shape.size() > 1) to_c_order(a);
