@@ -238,7 +238,11 @@ int bench_command(const GlobalOptions& global, const Args& args) {
   std::vector<std::string> storage = {"interact2ar bench " + suite};
   for (size_t i = 1; i < args.size(); ++i) {
     if (suite == "data" && args[i].rfind("--sequences=", 0) == 0) {
-      data_bench().sequences = std::stoll(args[i].substr(12));
+      const std::string value = args[i].substr(12);
+      if (value.empty() || value.size() > 9 || value.find_first_not_of("0123456789") != std::string::npos || value == "0") {
+        throw UsageError("bench data: --sequences must be a positive count, got '" + value + "'");
+      }
+      data_bench().sequences = std::stoll(value);
     } else if (suite == "data" && args[i].rfind("--dir=", 0) == 0) {
       data_bench().dir = args[i].substr(6);
     } else if (args[i].rfind("--benchmark_", 0) == 0) {

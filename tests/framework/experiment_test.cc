@@ -28,6 +28,7 @@ TEST(SetDotted, CreatesObjectsAndRejectsPathsThroughScalars) {
   EXPECT_EQ(j["list"][1]["k"], "v");
   EXPECT_THROW(set_dotted(j, "a.b", 1), ConfigError);
   EXPECT_THROW(set_dotted(j, "list.7.k", 1), ConfigError);
+  EXPECT_THROW(set_dotted(j, "list.99999999999999999999.k", 1), ConfigError);  // not std::out_of_range
 }
 
 TEST(Override, ParsesJsonOrFallsBackToString) {

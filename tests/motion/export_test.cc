@@ -63,6 +63,31 @@ TEST(Bvh, MalformedFilesAreDataErrors) {
   EXPECT_THROW(parse_bvh("nothing", "x.bvh"), DataError);
 }
 
+// A header's counts are checked before they size anything: forged counts give one clear error,
+// never an allocation the file cannot fill, a negative size or an undefined conversion.
+TEST(Bvh, CountsAndNumbersTheFileCannotHoldAreRefused) {
+  auto error = [](const std::string& channels, const std::string& frames, const std::string& time, const std::string& values) {
+    try {
+      (void)parse_bvh("HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS " + channels + "\n}\nMOTION\nFrames: " + frames +
+                          "\nFrame Time: " + time + "\n" + values,
+                      "x.bvh");
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("1 Xrotation", "2", "0.1", "1 2\n"), "");
+  EXPECT_NE(error("1 Xrotation", "1000000000000000", "0.1", "1\n").find("Frames must be a whole number"), std::string::npos);
+  EXPECT_NE(error("6 Xposition Yposition Zposition Xrotation Yrotation Zrotation", "40", "0.1", "1\n").find("more values than the file holds"),
+            std::string::npos);
+  EXPECT_NE(error("1 Xrotation", "1e300", "0.1", "1\n").find("Frames must be a whole number"), std::string::npos);
+  EXPECT_NE(error("1 Xrotation", "-3", "0.1", "1\n").find("Frames must be a whole number"), std::string::npos);
+  EXPECT_NE(error("-2 Xrotation", "1", "0.1", "1\n").find("CHANNELS must be a whole number"), std::string::npos);
+  EXPECT_NE(error("nan Xrotation", "1", "0.1", "1\n").find("expected a finite number, got 'nan'"), std::string::npos);
+  EXPECT_NE(error("1 Xrotation", "1", "0", "1\n").find("Frame Time must be positive"), std::string::npos);
+  EXPECT_NE(error("1 Xrotation", "1", "0.1", "inf\n").find("expected a finite number"), std::string::npos);
+}
+
 TEST(Export, InterXNpzJointsAndBvhFilesAgreeWithTheClip) {
   TempDir dir;
   const MotionClip clip = random_clip(8, 2, 3);

@@ -96,11 +96,19 @@ BvhMotion parse_bvh(const std::string& text, const std::string& where) {
     try {
       size_t used = 0;
       const double v = std::stod(s, &used);
-      if (used != s.size()) throw std::invalid_argument(s);
+      if (used != s.size() || !std::isfinite(v)) throw std::invalid_argument(s);
       return v;
     } catch (const std::exception&) {
-      throw fail("expected a number, got '" + s + "'");
+      throw fail("expected a finite number, got '" + s + "'");
     }
+  };
+  // A count (channels of a joint, frames): a whole number in [low, high].
+  auto count = [&](const std::string& what, int64_t low, int64_t high) {
+    const double v = number();
+    if (v != std::floor(v) || v < static_cast<double>(low) || v > static_cast<double>(high)) {
+      throw fail(what + " must be a whole number from " + std::to_string(low) + " to " + std::to_string(high) + ", got " + tok);
+    }
+    return static_cast<int64_t>(v);
   };
   BvhMotion bvh;
   if (next() != "HIERARCHY") throw fail("missing HIERARCHY");
@@ -129,7 +137,7 @@ BvhMotion parse_bvh(const std::string& text, const std::string& where) {
     } else if (t == "CHANNELS") {
       if (stack.empty() || stack.back() < 0) throw fail("CHANNELS outside a joint");
       BvhJoint& j = bvh.joints[static_cast<size_t>(stack.back())];
-      const auto n = static_cast<int64_t>(number());
+      const int64_t n = count("CHANNELS", 0, 6);
       j.channel_start = channels;
       for (int64_t c = 0; c < n; ++c) {
         const std::string name = next();
@@ -152,9 +160,16 @@ BvhMotion parse_bvh(const std::string& text, const std::string& where) {
   }
   if (bvh.joints.empty()) throw fail("no joints");
   if (next() != "Frames:") throw fail("expected 'Frames:'");
-  const auto frames = static_cast<int64_t>(number());
+  // Each value takes at least two characters (a digit and a separator): a count the text cannot
+  // hold is refused before anything is allocated.
+  const auto most_values = static_cast<int64_t>(text.size() / 2 + 1);
+  const int64_t frames = count("Frames", 1, most_values);
+  if (channels > 0 && frames > most_values / channels) {
+    throw fail("Frames: " + std::to_string(frames) + " of " + std::to_string(channels) + " channels is more values than the file holds");
+  }
   if (next() != "Frame" || next() != "Time:") throw fail("expected 'Frame Time:'");
   bvh.frame_time = number();
+  if (bvh.frame_time <= 0) throw fail("Frame Time must be positive, got " + tok);
   std::vector<double> values(static_cast<size_t>(frames * channels));
   for (double& v : values) v = number();
   bvh.frames = at::tensor(values, at::kDouble).view({frames, channels});

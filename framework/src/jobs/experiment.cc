@@ -49,7 +49,8 @@ void set_dotted(nlohmann::json& root, const std::string& dotted, nlohmann::json 
   for (const std::string& part : split_dotted(dotted)) {
     if (node->is_null()) *node = nlohmann::json::object();
     if (node->is_array()) {
-      const bool numeric = std::all_of(part.begin(), part.end(), ::isdigit);
+      // Nine digits at most: no array of a configuration is that long, and stoul cannot overflow.
+      const bool numeric = !part.empty() && part.size() <= 9 && std::all_of(part.begin(), part.end(), ::isdigit);
       const size_t index = numeric ? std::stoul(part) : 0;
       if (!numeric || index >= node->size()) {
         throw ConfigError("path '" + dotted + "': '" + part + "' is no index of the array at " + pointer_or_root(walked));
