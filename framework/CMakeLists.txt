@@ -58,6 +58,7 @@ interact2ar_add_library(core
     src/core/motion/representation.cc
     src/core/motion/rotations.cc
     src/core/motion/skeleton.cc
+    src/core/utf8.cc
   PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
   PRIVATE TBB::tbb Boost::filesystem ${CMAKE_DL_LIBS})
 set_target_properties(interact2ar_core PROPERTIES VERSION ${INTERACT2AR_PLUGIN_ABI_VERSION} SOVERSION ${INTERACT2AR_PLUGIN_ABI_VERSION})

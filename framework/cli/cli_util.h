@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/utf8.h"
 
 namespace interact2ar::cli {
 
@@ -20,6 +21,10 @@ inline bool parse_args(const std::string& command, const std::string& usage, con
                        const po::options_description& options,
                        const po::positional_options_description& positional,
                        po::variables_map& vm) {
+  // Arguments reach JSON outputs (prompts, paths, --set values), which must be valid UTF-8.
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (!is_valid_utf8(args[i])) throw UsageError(command + ": argument " + std::to_string(i + 1) + " is not valid UTF-8");
+  }
   po::options_description all(options);
   all.add_options()("help,h", "show this help");
   try {

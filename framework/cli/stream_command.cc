@@ -140,7 +140,11 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const AutoregressiveOptions o = sampling.window_options(trained, 1, static_cast<uint64_t>(seed));
   CommandLines input(STDIN_FILENO);
   LineWriter out(STDOUT_FILENO, stdout_timeout);
-  const auto emit = [&out](const nlohmann::json& line) { out.write_line(line.dump()); };
+  // A rejected line is echoed back in part: its bytes (maybe not UTF-8, maybe cut inside a
+  // character) must not make the reply invalid JSON or throw.
+  const auto emit = [&out](const nlohmann::json& line) {
+    out.write_line(line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  };
   bool stop = false;
   std::vector<double> latencies;
   AutoregressiveHooks hooks;

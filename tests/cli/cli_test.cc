@@ -143,6 +143,9 @@ TEST(Cli, UnknownThingsAreOneLineErrorsWithSuggestions) {
   expect_one_line_error(run_cli({"plugins", "--kind", "memry"}), 2, "did you mean 'memory'");
   expect_one_line_error(run_cli({"--log-level", "loud", "plugins"}), 2, "unknown log level 'loud'");
   expect_one_line_error(run_cli({"run", "x.json", "--bogus"}), 2, "bogus");
+  // Arguments end up in JSON outputs, which must be UTF-8: refused before anything runs.
+  expect_one_line_error(run_cli({"generate", "--checkpoint", "c.pt", "--prompt", "two people h\xffg", "--out", "o"}), 2,
+                        "generate: argument 4 is not valid UTF-8");
 }
 
 TEST(Cli, MemoryInspectPrintsTheChosenFrames) {
@@ -367,6 +370,7 @@ TEST(Cli, BenchSuitesRunAndRejectBadArguments) {
   expect_one_line_error(run_cli({"bench", "denoiser", "--preset=huge"}), 2, "small or paper");
   expect_one_line_error(run_cli({"bench", "denoiser", "--model=intergne"}), 2, "did you mean 'intergen'");
   expect_one_line_error(run_cli({"bench", "fkk"}), 2, "did you mean 'fk'");
+  expect_one_line_error(run_cli({"bench", "data", "--sequences=many"}), 2, "--sequences must be a positive count, got 'many'");
 }
 
 // A tiny training set-up: 40 synthetic sequences, a 3-word GloVe cache, tiny models.

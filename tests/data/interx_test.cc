@@ -124,6 +124,7 @@ TEST_F(InterXTest, BrokenSequencesStopTheLoadOrAreSkippedAndCounted) {
   add("G001T000A000R002", 200);
   add("G001T000A000R003", 200);
   add("G001T000A000R004", 200);
+  add("G001T000A000R005", 200, {"two people hug.", "a h\xffg"});  // a description that is not UTF-8
   const auto motions = dir.path() / "interx/motions";
   {  // P2 shorter than P1
     io::NpzArchive a = io::read_npz(motions / "G001T000A000R002/P2.npz");
@@ -138,7 +139,7 @@ TEST_F(InterXTest, BrokenSequencesStopTheLoadOrAreSkippedAndCounted) {
     io::write_npz(motions / "G001T000A000R003/P1.npz", a);
   }
   std::filesystem::remove(motions / "G001T000A000R004/P2.npz");
-  splits({"G001T000A000R000", "G001T000A000R001", "G001T000A000R002", "G001T000A000R003", "G001T000A000R004"});
+  splits({"G001T000A000R000", "G001T000A000R001", "G001T000A000R002", "G001T000A000R003", "G001T000A000R004", "G001T000A000R005"});
 
   EXPECT_THROW(load_interx(options()), DataError);
   try {
@@ -155,7 +156,8 @@ TEST_F(InterXTest, BrokenSequencesStopTheLoadOrAreSkippedAndCounted) {
   EXPECT_EQ(train.problems.counts.at("length_mismatch"), 1);
   EXPECT_EQ(train.problems.counts.at("non_finite"), 1);
   EXPECT_EQ(train.problems.counts.at("missing_motion"), 1);
-  EXPECT_EQ(train.problems.total(), 4);
+  EXPECT_EQ(train.problems.counts.at("bad_text"), 1);
+  EXPECT_EQ(train.problems.total(), 5);
 }
 
 TEST_F(InterXTest, SecondLoadComesFromTheCacheAndAChangedFileInvalidatesIt) {

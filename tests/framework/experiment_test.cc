@@ -38,6 +38,9 @@ TEST(Override, ParsesJsonOrFallsBackToString) {
   EXPECT_EQ(Override::parse("a=x=y").value, "x=y");
   EXPECT_THROW(Override::parse("novalue"), UsageError);
   EXPECT_THROW(Override::parse("=3"), UsageError);
+  // Found by the experiment fuzz target: bytes that are not UTF-8 made every later dump() throw.
+  EXPECT_THROW(Override::parse("name=\xff\xfe"), UsageError);
+  EXPECT_THROW(Override::parse("na\xc3me=x"), UsageError);
 }
 
 TEST(ApplyOverrides, SetsPathsInOrderAndReportsBadPathsAsUsageErrors) {

@@ -89,5 +89,10 @@ TEST(Bounds, DescribeAndViolation) {
   EXPECT_EQ(Bounds::at_least(0).violation(std::nan("")), "must be a finite number");
 }
 
+// An error message quoting a value never throws, even for bytes that are not UTF-8.
+TEST(JsonExcerpt, QuotesBytesThatAreNotUtf8AsReplacementCharacters) {
+  EXPECT_EQ(json_excerpt(nlohmann::json("a\xff" "b")), "\"a\xef\xbf\xbd" "b\"");
+}
+
 }  // namespace
 }  // namespace interact2ar

@@ -18,6 +18,7 @@
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/threads.h"
+#include "interact2ar/utf8.h"
 #include "test_util.h"
 
 namespace interact2ar {
@@ -191,6 +192,24 @@ TEST(Autocast, Bf16GuardIsPerThreadAndRestores) {
     EXPECT_EQ(at::linear(x, w).scalar_type(), at::kBFloat16);
   }
   EXPECT_EQ(at::linear(x, w).scalar_type(), at::kFloat);
+}
+
+// Byte sequences from RFC 3629 and Unicode's table 3-7: each invalid one is invalid for the
+// reason named, and the valid ones cover every sequence length and the table's edge rows.
+TEST(Utf8, AcceptsWellFormedTextAndRejectsEveryKindOfMalformedSequence) {
+  for (const char* ok : {"", "two people hug", "caf\xc3\xa9", "\xe2\x82\xac 5", "\xf0\x9f\x98\x80", "\xed\x9f\xbf",
+                         "\xee\x80\x80", "\xf4\x8f\xbf\xbf", "\xe0\xa0\x80", "\xf0\x90\x80\x80"}) {
+    EXPECT_TRUE(is_valid_utf8(ok)) << ok;
+  }
+  const std::pair<const char*, const char*> bad[] = {
+      {"\xff", "never in UTF-8"},          {"\x80", "a lone continuation byte"},
+      {"\xc3", "cut off"},                 {"\xe2\x82", "cut off"},
+      {"\xc0\xaf", "overlong '/'"},        {"\xc1\xbf", "overlong"},
+      {"\xe0\x80\xaf", "overlong"},        {"\xf0\x80\x80\xaf", "overlong"},
+      {"\xed\xa0\x80", "a surrogate"},     {"\xf4\x90\x80\x80", "above U+10FFFF"},
+      {"\xf5\x80\x80\x80", "above U+10FFFF"}, {"a\xc3(b", "a bad continuation"},
+      {"\xe2\x82\x41", "a bad last continuation"}};
+  for (const auto& [bytes, why] : bad) EXPECT_FALSE(is_valid_utf8(bytes)) << why;
 }
 
 }  // namespace

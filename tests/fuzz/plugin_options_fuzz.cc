@@ -21,7 +21,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // Seeds: each plugin with its default options.
   for (size_t i = 0; i < plugin_ids().size(); ++i) {
     nlohmann::json defaults = nlohmann::json::object();
-    for (const auto& [key, doc] : fuzz::registry().describe_options(plugin_ids()[i]).items()) {
+    const nlohmann::json described = fuzz::registry().describe_options(plugin_ids()[i]);  // items() does not keep a temporary alive
+    for (const auto& [key, doc] : described.items()) {
       if (doc.contains("default")) defaults[key] = doc["default"];
     }
     fuzz::write_seed("seed-" + std::to_string(i), std::string(1, static_cast<char>(i)) + defaults.dump());

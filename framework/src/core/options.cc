@@ -31,7 +31,8 @@ template <> struct TypeName<std::vector<std::string>> { static constexpr const c
 }  // namespace
 
 std::string json_excerpt(const nlohmann::json& value, size_t max_chars) {
-  std::string text = value.dump();
+  // An error message must not throw: bytes that are not UTF-8 become U+FFFD.
+  std::string text = value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   if (text.size() > max_chars) text = text.substr(0, max_chars - 3) + "...";
   return text;
 }

@@ -22,6 +22,7 @@
 #include <utility>
 
 #include "interact2ar/files.h"
+#include "interact2ar/utf8.h"
 #include "interact2ar/io/npy.h"
 #include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/logging.h"
@@ -407,6 +408,11 @@ MotionSequence load_interx_sequence(const fs::path& root, const std::string& id,
   if (!fs::exists(text_file, ec)) throw SequenceProblem("missing_text", "no text file", text_file.string());
   seq.texts = read_lines(text_file);
   if (seq.texts.empty()) throw SequenceProblem("missing_text", "text file has no description", text_file.string());
+  for (size_t i = 0; i < seq.texts.size(); ++i) {
+    if (!is_valid_utf8(seq.texts[i])) {
+      throw SequenceProblem("bad_text", "description " + std::to_string(i + 1) + " is not valid UTF-8", text_file.string());
+    }
+  }
 
   seq.source_frames = aa1.size(0);
   const int64_t step = options.source_fps / options.target_fps;

@@ -6,6 +6,7 @@
 #include "interact2ar/files.h"
 #include "interact2ar/json_pointer.h"
 #include "interact2ar/options.h"
+#include "interact2ar/utf8.h"
 
 namespace interact2ar {
 
@@ -17,6 +18,7 @@ Override Override::parse(const std::string& text) {
     throw UsageError("--set expects path=value (e.g. generation.memory.short_frames=30), got '" +
                      text + "'");
   }
+  if (!is_valid_utf8(text)) throw UsageError("--set: the argument is not valid UTF-8");
   Override o;
   o.path = text.substr(0, eq);
   const std::string value = text.substr(eq + 1);

@@ -91,7 +91,7 @@ struct INTERACT2AR_API InterXDataset {
 INTERACT2AR_API InterXDataset load_interx(const InterXOptions& options);
 
 // What is wrong with one sequence; kind() is "length_mismatch", "non_finite", "missing_motion",
-// "bad_motion", "missing_text" or "bad_id".
+// "bad_motion", "missing_text", "bad_text" (a description that is not UTF-8) or "bad_id".
 class INTERACT2AR_API SequenceProblem : public DataError {
  public:
   SequenceProblem(std::string kind, std::string message, const std::string& file);
