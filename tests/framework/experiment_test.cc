@@ -41,6 +41,9 @@ TEST(Override, ParsesJsonOrFallsBackToString) {
   // Found by the experiment fuzz target: bytes that are not UTF-8 made every later dump() throw.
   EXPECT_THROW(Override::parse("name=\xff\xfe"), UsageError);
   EXPECT_THROW(Override::parse("na\xc3me=x"), UsageError);
+  // A number beyond a double stays text (found by the fuzz target: it escaped as out_of_range);
+  // the option's own type check then names it.
+  EXPECT_EQ(Override::parse("training.lr=6e8036").value, "6e8036");
 }
 
 TEST(ApplyOverrides, SetsPathsInOrderAndReportsBadPathsAsUsageErrors) {

@@ -70,6 +70,22 @@ TEST(Files, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
   EXPECT_EQ(files, 1);
 }
 
+// Found by the experiment fuzz target: a number beyond a double is nlohmann's out_of_range, not
+// a parse_error, and escaped as an internal error.
+TEST(Files, JsonThatIsNotJsonOrHoldsANumberBeyondADoubleIsAConfigErrorNamingTheFile) {
+  TempDir dir;
+  for (const char* text : {"{\"steps\": 3,}", "{\"lr\": 6e8036}"}) {
+    const auto p = dir.write("bad.json", text);
+    try {
+      (void)read_json_file(p);
+      ADD_FAILURE() << text;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("invalid JSON"), std::string::npos) << e.what();
+      EXPECT_EQ(e.file(), p.string());
+    }
+  }
+}
+
 TEST(Files, FailedWriteKeepsTheOldFile) {
   TempDir dir;
   const auto p = dir.write("keep.txt", "old");

@@ -174,10 +174,12 @@ nlohmann::json read_json_file(const fs::path& path) {
   const std::string text = read_text_file(path);
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // e.what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
+  } catch (const nlohmann::json::exception& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ..." or, for
+    // a number beyond a double, "[json.exception.out_of_range.406] number overflow parsing '1e999'".
     std::string what = e.what();
-    const size_t start = what.find("parse error");
+    size_t start = what.find("parse error");
+    if (start == std::string::npos) start = what.find("] ") == std::string::npos ? std::string::npos : what.find("] ") + 2;
     ConfigError error("invalid JSON: " + (start == std::string::npos ? what : what.substr(start)));
     error.set_file(path.string());
     throw error;

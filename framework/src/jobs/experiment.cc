@@ -24,7 +24,7 @@ Override Override::parse(const std::string& text) {
   const std::string value = text.substr(eq + 1);
   try {
     o.value = nlohmann::json::parse(value);
-  } catch (const nlohmann::json::parse_error&) {
+  } catch (const nlohmann::json::exception&) {  // a syntax error or a number beyond a double
     o.value = value;  // a bare word is a string: --set generation.memory.type=memory.none
   }
   return o;
