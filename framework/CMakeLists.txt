@@ -60,7 +60,7 @@ interact2ar_add_library(core
     src/core/motion/skeleton.cc
     src/core/utf8.cc
   PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
-  PRIVATE TBB::tbb Boost::filesystem ${CMAKE_DL_LIBS})
+  PRIVATE TBB::tbb Boost::filesystem PkgConfig::LIBZIP ${CMAKE_DL_LIBS})
 set_target_properties(interact2ar_core PROPERTIES VERSION ${INTERACT2AR_PLUGIN_ABI_VERSION} SOVERSION ${INTERACT2AR_PLUGIN_ABI_VERSION})
 # Boost.DLL is header-only in 1.74 and uses Boost.Filesystem paths.
 target_compile_definitions(interact2ar_core PRIVATE INTERACT2AR_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

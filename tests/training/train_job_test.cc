@@ -8,6 +8,7 @@
 
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/files.h"
 #include "interact2ar/threads.h"
 #include "tiny_training.h"
 
@@ -68,6 +69,22 @@ TEST(TrainJob, StopsOnADivergedLossAndKeepsTheLastGoodCheckpoint) {
 TEST(TrainJob, ResumeWithoutACheckpointIsAnIoError) {
   TinyTraining t;
   EXPECT_NE(error_of<IoError>([&] { t.train("none", {}, true); }).find("no checkpoint"), std::string::npos);
+}
+
+// One byte changed on disk: torch's loader would read it (a weight silently different, or a
+// crash in its type parser, as the checkpoint fuzz target found); the CRC check refuses it.
+TEST(TrainJob, ACheckpointWithAByteChangedIsRefusedNamingTheFile) {
+  TinyTraining t;
+  t.train("run", {"training.steps=2"});
+  const std::filesystem::path file = t.out("run") / "checkpoint.pt";
+  std::string bytes = read_text_file(file);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x10);
+  const std::filesystem::path damaged = t.out("run") / "damaged.pt";
+  write_file_atomic(damaged, bytes);
+  const std::string message = error_of<IoError>([&] { (void)load_trained_model(damaged, t.registry()); });
+  EXPECT_NE(message.find("damaged checkpoint"), std::string::npos) << message;
+  EXPECT_NE(message.find(damaged.string()), std::string::npos) << message;
+  EXPECT_NO_THROW((void)load_trained_model(file, t.registry()));
 }
 
 // Epochs: floor(sequences / batch) steps each, every line labelled with its epoch; one epoch

@@ -4,9 +4,11 @@
 #include <unistd.h>
 
 #include <torch/serialize/output-archive.h>
+#include <zip.h>
 
 #include <cerrno>
 #include <cstring>
+#include <vector>
 
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
@@ -36,6 +38,42 @@ void write_archive_atomic(const fs::path& file, torch::serialize::OutputArchive&
                     file.string());
     }
   });
+}
+
+std::string archive_error_text(const std::exception& error) {
+  const std::string what = error.what();
+  return what.substr(0, what.find('\n'));
+}
+
+void check_archive_integrity(const fs::path& file, const std::string& what) {
+  int code = 0;
+  zip_t* archive = zip_open(file.c_str(), ZIP_RDONLY | ZIP_CHECKCONS, &code);
+  if (archive == nullptr) {
+    zip_error_t error;
+    zip_error_init_with_code(&error, code);
+    const std::string text = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    throw IoError("damaged " + what + " (not a readable archive: " + text + ")", file.string());
+  }
+  std::string problem;
+  std::vector<char> buffer(1 << 16);
+  const zip_int64_t n = zip_get_num_entries(archive, 0);
+  for (zip_int64_t i = 0; problem.empty() && i < n; ++i) {
+    const char* name = zip_get_name(archive, static_cast<zip_uint64_t>(i), 0);
+    zip_file_t* entry = zip_fopen_index(archive, static_cast<zip_uint64_t>(i), 0);
+    if (entry == nullptr) {
+      problem = std::string("cannot open entry ") + (name ? name : "?") + ": " + zip_strerror(archive);
+      break;
+    }
+    // libzip compares the CRC-32 when a read reaches the entry's end: read until it reports that.
+    zip_int64_t got = 0;
+    while ((got = zip_fread(entry, buffer.data(), buffer.size())) > 0) {
+    }
+    if (got < 0) problem = std::string("entry ") + (name ? name : "?") + ": " + zip_file_strerror(entry);
+    zip_fclose(entry);
+  }
+  zip_discard(archive);
+  if (!problem.empty()) throw IoError("damaged " + what + " (" + problem + ")", file.string());
 }
 
 }  // namespace interact2ar

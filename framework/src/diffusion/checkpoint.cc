@@ -68,6 +68,7 @@ void save_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser&
 
 int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, std::vector<at::Tensor>& averages,
                                  torch::optim::Optimizer& optimizer, at::Generator& generator) {
+  check_archive_integrity(file, "checkpoint");
   torch::serialize::InputArchive archive, text_archive, denoiser_archive, optimizer_archive, averages_archive;
   try {
     archive.load_from(file.string());
@@ -87,23 +88,23 @@ int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denois
     at::Generator global = at::detail::getDefaultCPUGenerator();  // a handle: shares the global state
     global.set_state(default_state);
     return step.item<int64_t>();
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("cannot resume from checkpoint (does it belong to this experiment?): ") + e.what_without_backtrace(),
-                  file.string());
+  } catch (const std::exception& e) {  // c10::Error, or torch::jit's errors reading the archive's types
+    throw IoError(std::string("cannot resume from checkpoint (does it belong to this experiment?): ") + archive_error_text(e), file.string());
   }
 }
 
 TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
+  check_archive_integrity(file, "checkpoint");
   TrainedModel out;
   torch::serialize::InputArchive archive, text, denoiser, averages;
   c10::IValue config;
   try {
     archive.load_from(file.string());
     archive.read("config", config);
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("not a checkpoint of interact2ar train: ") + e.what_without_backtrace(), file.string());
+  } catch (const std::exception& e) {
+    throw IoError(std::string("not a checkpoint of interact2ar train: ") + archive_error_text(e), file.string());
   }
   if (!config.isString()) throw IoError("damaged checkpoint: its configuration is not text", file.string());
   out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
@@ -147,8 +148,9 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
         params[i].copy_(average);
       }
     }
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("checkpoint does not match its own configuration: ") + e.what_without_backtrace(), file.string());
+  } catch (const std::exception& e) {
+    if (dynamic_cast<const Error*>(&e)) throw;
+    throw IoError(std::string("checkpoint does not match its own configuration: ") + archive_error_text(e), file.string());
   }
   out.text->module().eval();
   out.denoiser->module().eval();

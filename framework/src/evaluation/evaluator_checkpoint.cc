@@ -26,6 +26,7 @@ void save_evaluator_checkpoint(const fs::path& file, Evaluator& evaluator, const
 }
 
 int64_t load_evaluator_training_state(const fs::path& file, Evaluator& evaluator, torch::optim::Optimizer& optimizer, at::Generator& generator) {
+  check_archive_integrity(file, "evaluator checkpoint");
   try {
     torch::serialize::InputArchive archive, net, opt;
     archive.load_from(file.string());
@@ -38,23 +39,25 @@ int64_t load_evaluator_training_state(const fs::path& file, Evaluator& evaluator
     archive.read("generator", state);
     generator.set_state(state);
     return t.item<int64_t>();
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("cannot resume from the evaluator checkpoint: ") + e.what_without_backtrace(), file.string());
+  } catch (const std::exception& e) {
+    throw IoError(std::string("cannot resume from the evaluator checkpoint: ") + archive_error_text(e), file.string());
   }
 }
 
 TrainedEvaluator load_trained_evaluator(const fs::path& file, const PluginRegistry& registry) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw IoError("evaluator checkpoint not found", file.string());
+  check_archive_integrity(file, "evaluator checkpoint");
   TrainedEvaluator out;
   torch::serialize::InputArchive archive, net;
   c10::IValue config;
   try {
     archive.load_from(file.string());
     archive.read("config", config);
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("not an evaluator checkpoint of interact2ar train-evaluator: ") + e.what_without_backtrace(), file.string());
+  } catch (const std::exception& e) {
+    throw IoError(std::string("not an evaluator checkpoint of interact2ar train-evaluator: ") + archive_error_text(e), file.string());
   }
+  if (!config.isString()) throw IoError("damaged evaluator checkpoint: its configuration is not text", file.string());
   out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
   if (!out.config.is_object() || !out.config.contains("evaluator")) {
     throw IoError("not an evaluator checkpoint (its configuration has no \"evaluator\"; a model checkpoint?)", file.string());
@@ -70,8 +73,8 @@ TrainedEvaluator load_trained_evaluator(const fs::path& file, const PluginRegist
     out.step = step.item<int64_t>();
     out.fps = fps.item<double>();
     out.frames = frames.item<int64_t>();
-  } catch (const c10::Error& e) {
-    throw IoError(std::string("evaluator checkpoint does not match its own configuration: ") + e.what_without_backtrace(), file.string());
+  } catch (const std::exception& e) {
+    throw IoError(std::string("evaluator checkpoint does not match its own configuration: ") + archive_error_text(e), file.string());
   }
   out.evaluator->module().eval();
   return out;
