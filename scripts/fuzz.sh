@@ -62,8 +62,10 @@ printf '%-16s %12s %8s %8s %8s %s\n' target executions exec/s cov ft findings
 for t in "${targets[@]}"; do
   log="$build/fuzz/$t.log"
   found=$(find "$build/fuzz/findings/$t" -type f 2>/dev/null | wc -l)
-  printf '%-16s %12s %8s %8s %8s %s\n' "$t" "$(last_number '^#' "$log")" "$(last_number 'exec/s' "$log")" \
-    "$(last_number 'cov:' "$log")" "$(last_number 'ft:' "$log")" "$found"
+  execs=$(last_number '^#' "$log")
+  rate="?"
+  [ "$execs" = "?" ] || rate=$((execs / seconds))  # the run's mean (the log's exec/s is the last job's)
+  printf '%-16s %12s %8s %8s %8s %s\n' "$t" "$execs" "$rate" "$(last_number 'cov:' "$log")" "$(last_number 'ft:' "$log")" "$found"
   [ "$found" -eq 0 ] || status=1
 done
 echo "[fuzz] done in $(( $(date +%s) - start )) s" >&2
