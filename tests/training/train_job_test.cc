@@ -71,14 +71,24 @@ TEST(TrainJob, ResumeWithoutACheckpointIsAnIoError) {
   EXPECT_NE(error_of<IoError>([&] { t.train("none", {}, true); }).find("no checkpoint"), std::string::npos);
 }
 
-// One byte changed on disk: torch's loader would read it (a weight silently different, or a
-// crash in its type parser, as the checkpoint fuzz target found); the CRC check refuses it.
+// One byte of a weight changed on disk: torch's loader would read it as a silently different
+// weight (other bytes can crash its type parser, as the checkpoint fuzz target found); the CRC
+// check refuses it.
 TEST(TrainJob, ACheckpointWithAByteChangedIsRefusedNamingTheFile) {
   TinyTraining t;
   t.train("run", {"training.steps=2"});
   const std::filesystem::path file = t.out("run") / "checkpoint.pt";
   std::string bytes = read_text_file(file);
-  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x10);
+  // A byte of the first tensor's data: after its zip local header (30 bytes, then the name and
+  // the extra field, whose lengths sit at offsets 26 and 28), where torch would read it unchecked.
+  const size_t name = bytes.find("/data/0");
+  ASSERT_NE(name, std::string::npos);
+  const size_t header = bytes.rfind("PK\x03\x04", name);
+  ASSERT_NE(header, std::string::npos);
+  auto u16 = [&](size_t at) { return static_cast<size_t>(static_cast<unsigned char>(bytes[at])) | (static_cast<size_t>(static_cast<unsigned char>(bytes[at + 1])) << 8); };
+  const size_t data = header + 30 + u16(header + 26) + u16(header + 28);
+  ASSERT_LT(data + 1, bytes.size());
+  bytes[data + 1] = static_cast<char>(bytes[data + 1] ^ 0x10);
   const std::filesystem::path damaged = t.out("run") / "damaged.pt";
   write_file_atomic(damaged, bytes);
   const std::string message = error_of<IoError>([&] { (void)load_trained_model(damaged, t.registry()); });
