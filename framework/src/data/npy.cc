@@ -150,14 +150,6 @@ struct ZipCloser {
   void operator()(zip_t* z) const { if (z) zip_discard(z); }
 };
 
-std::string zip_error_text(int code) {
-  zip_error_t error;
-  zip_error_init_with_code(&error, code);
-  std::string text = zip_error_strerror(&error);
-  zip_error_fini(&error);
-  return text;
-}
-
 }  // namespace
 
 const char* to_string(NpyType type) {
@@ -425,32 +417,61 @@ NpzArchive read_npz(const fs::path& path) {
   return parse_npz(read_text_file(path), path.string());
 }
 
+namespace {
+
+// Reads a whole (closed) libzip source into memory.
+std::string read_zip_source(zip_source_t* source, const fs::path& path) {
+  zip_stat_t st;
+  zip_stat_init(&st);
+  if (zip_source_stat(source, &st) != 0 || (st.valid & ZIP_STAT_SIZE) == 0 || zip_source_open(source) != 0) {
+    throw IoError(std::string("cannot read the zip written in memory: ") + zip_error_strerror(zip_source_error(source)), path.string());
+  }
+  std::string bytes(st.size, '\0');
+  const zip_int64_t got = zip_source_read(source, bytes.data(), st.size);
+  zip_source_close(source);
+  if (got < 0 || static_cast<zip_uint64_t>(got) != st.size) throw IoError("cannot read the zip written in memory", path.string());
+  return bytes;
+}
+
+}  // namespace
+
+// The archive is made in memory and written by write_file_atomic, as every other file: libzip's
+// own file writer (a temporary of its own, renamed over the path) is not used.
 void write_npz(const fs::path& path, const NpzArchive& arrays, bool compress, int level) {
   if (level < 0 || level > 9) throw IoError("deflate level must be 0 (default) .. 9, got " + std::to_string(level), path.string());
-  write_file_atomic_with(path, [&](const fs::path& tmp) {
-    int code = 0;
-    zip_t* archive = zip_open(tmp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &code);
-    if (archive == nullptr) throw IoError("cannot create zip: " + zip_error_text(code), tmp.string());
-    std::vector<std::string> buffers;  // must outlive zip_close
-    buffers.reserve(arrays.size());
-    for (const auto& [key, array] : arrays) {
-      buffers.push_back(serialize_npy(array));
-      zip_source_t* src = zip_source_buffer(archive, buffers.back().data(), buffers.back().size(), 0);
-      const zip_int64_t index = src ? zip_file_add(archive, (key + ".npy").c_str(), src, ZIP_FL_ENC_UTF_8 | ZIP_FL_OVERWRITE) : -1;
-      if (index < 0) {
-        if (src) zip_source_free(src);
-        const std::string why = zip_strerror(archive);
-        zip_discard(archive);
-        throw IoError("cannot add '" + key + "' to zip: " + why, tmp.string());
-      }
-      zip_set_file_compression(archive, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? static_cast<zip_uint32_t>(level) : 0);
-    }
-    if (zip_close(archive) != 0) {
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* memory = zip_source_buffer_create(nullptr, 0, 0, &error);
+  if (memory == nullptr) throw IoError(std::string("cannot create zip: ") + zip_error_strerror(&error), path.string());
+  zip_source_keep(memory);  // read back after zip_close
+  std::unique_ptr<zip_source_t, void (*)(zip_source_t*)> keep(memory, zip_source_free);
+  zip_t* archive = zip_open_from_source(memory, ZIP_TRUNCATE, &error);
+  if (archive == nullptr) {
+    const std::string why = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    throw IoError("cannot create zip: " + why, path.string());
+  }
+  zip_error_fini(&error);
+  std::vector<std::string> buffers;  // must outlive zip_close
+  buffers.reserve(arrays.size());
+  for (const auto& [key, array] : arrays) {
+    buffers.push_back(serialize_npy(array));
+    zip_source_t* src = zip_source_buffer(archive, buffers.back().data(), buffers.back().size(), 0);
+    const zip_int64_t index = src ? zip_file_add(archive, (key + ".npy").c_str(), src, ZIP_FL_ENC_UTF_8 | ZIP_FL_OVERWRITE) : -1;
+    if (index < 0) {
+      if (src) zip_source_free(src);
       const std::string why = zip_strerror(archive);
       zip_discard(archive);
-      throw IoError("cannot write zip (disk full?): " + why, path.string());
+      throw IoError("cannot add '" + key + "' to zip: " + why, path.string());
     }
-  });
+    zip_set_file_compression(archive, static_cast<zip_uint64_t>(index), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? static_cast<zip_uint32_t>(level) : 0);
+  }
+  if (zip_close(archive) != 0) {
+    const std::string why = zip_strerror(archive);
+    zip_discard(archive);
+    throw IoError("cannot write zip: " + why, path.string());
+  }
+  write_file_atomic(path, read_zip_source(memory, path));
 }
 
 const NpyArray& npz_get(const NpzArchive& archive, const std::string& key, const fs::path& file) {
