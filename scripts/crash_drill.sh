@@ -21,7 +21,8 @@ work="$(mktemp -d "${TMPDIR:-/tmp}/interact2ar-drill.XXXXXX")"
 trap 'kill -9 $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 export INTERACT2AR_PROGRESS=plain OMP_WAIT_POLICY=PASSIVE
 fail() { echo "crash_drill: FAIL: $*" >&2; exit 1; }
-steps=1200
+# A killed run gets about 240 steps further before each kill: room for every trial's kill.
+steps=$(( trials * 400 > 1200 ? trials * 400 : 1200 ))
 
 # A 12-sequence dataset, two-word vectors and the smallest model: about 20 steps a second.
 "$exe" --log-level warn data synth --out "$work/data" --preset custom --sequences 12 --seed 3 >/dev/null
@@ -92,6 +93,8 @@ echo "[drill] $kills kill(s), $loads checkpoint load(s); the resumed run logs ev
 [ -n "$(find "$run" -name '*.tmp.*')" ] && fail "temporary files left in $run"
 
 echo "[drill] a file-size limit below the checkpoint's size" >&2
+# The long run's log may be larger than that limit: set it aside, so the checkpoint meets it first.
+mv "$run/train_log.jsonl" "$work/killed_log.jsonl"
 size_kb=$(( $(stat -c %s "$run/checkpoint.pt") / 1024 / 2 ))
 if (ulimit -f "$size_kb"; train "$run" --resume --set training.steps=$((steps + 4)) >/dev/null 2>"$work/stderr"); then
   fail "training past a file-size limit succeeded"
