@@ -58,6 +58,7 @@ interact2ar_add_library(core
     src/core/motion/representation.cc
     src/core/motion/rotations.cc
     src/core/motion/skeleton.cc
+    src/core/npm_packages.cc
     src/core/utf8.cc
   PUBLIC ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
   PRIVATE TBB::tbb Boost::filesystem PkgConfig::LIBZIP ${CMAKE_DL_LIBS})
@@ -66,7 +67,7 @@ set_target_properties(interact2ar_core PROPERTIES VERSION ${INTERACT2AR_PLUGIN_A
 target_compile_definitions(interact2ar_core PRIVATE INTERACT2AR_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 interact2ar_add_library(data
-  SOURCES src/data/bvh.cc src/data/exporters.cc src/data/interx.cc src/data/motion_file.cc src/data/npy.cc
+  SOURCES src/data/bvh.cc src/data/exporters.cc src/data/gltf.cc src/data/interx.cc src/data/motion_file.cc src/data/npy.cc
   PUBLIC interact2ar::core
   PRIVATE TBB::tbb PkgConfig::LIBZIP)
 
@@ -75,7 +76,7 @@ interact2ar_add_library(text
   PUBLIC interact2ar::core)
 
 interact2ar_add_library(render
-  SOURCES src/render/bar_chart.cc src/render/line_plot.cc src/render/memory_plot.cc src/render/stick_figure.cc
+  SOURCES src/render/bar_chart.cc src/render/line_plot.cc src/render/memory_plot.cc src/render/stick_figure.cc src/render/viewer.cc
   PUBLIC interact2ar::core
   PRIVATE interact2ar::data PkgConfig::CAIRO)
 
@@ -121,10 +122,14 @@ target_link_libraries(interact2ar_framework INTERFACE
   interact2ar::core interact2ar::data interact2ar::text interact2ar::render interact2ar::synth interact2ar::diffusion
   interact2ar::evaluation interact2ar::generation interact2ar::training interact2ar::jobs)
 
-# Data files the toolkit reads at run time (skeleton, action names): <build>/share/interact2ar/.
+# Data files the toolkit reads at run time (skeleton, action names, the npm packages it uses, the
+# viewer page): <build>/share/interact2ar/.
 set(INTERACT2AR_DATA_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/data/smplx_neutral_skeleton.json
-  ${CMAKE_CURRENT_SOURCE_DIR}/data/interx_actions.json)
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/interx_actions.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/npm_packages.txt
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/viewer.html
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/viewer.js)
 add_custom_target(interact2ar_data_files ALL
   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/share/interact2ar
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${INTERACT2AR_DATA_FILES} ${CMAKE_BINARY_DIR}/share/interact2ar/
@@ -153,6 +158,7 @@ add_library(interact2ar_cli STATIC
   cli/stream_command.cc
   cli/stream_io.cc
   cli/text_command.cc
+  cli/view_command.cc
 )
 target_include_directories(interact2ar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(interact2ar_cli PUBLIC

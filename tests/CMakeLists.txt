@@ -101,9 +101,10 @@ interact2ar_add_test(motion_tests
     motion/quality_test.cc
     motion/statistics_test.cc
     motion/ground_frame_test.cc
-  DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}")
+  DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}" GLTF_CHECK_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/motion/gltf_check.py"
+              GLTF_VALIDATE_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/motion/gltf_validate.js")
 
-interact2ar_add_test(render_tests SOURCES render/render_test.cc)
+interact2ar_add_test(render_tests SOURCES render/render_test.cc render/viewer_test.cc)
 
 interact2ar_add_test(synth_tests
   SOURCES

@@ -35,11 +35,12 @@ const CommandInfo kCommands[] = {
     {"generate", "sample interactions from a checkpoint (generate --checkpoint C --prompt \"...\" --out DIR)", cli::generate_command},
     {"data", "datasets: data inspect | synth | stats | sheet", cli::data_command},
     {"text", "word vectors and tokens: text build-cache | tokenize", cli::text_command},
-    {"export", "export a motion as npz / bvh / joints (export <motion> --format F --out DIR)", cli::export_command},
+    {"export", "export a motion as npz / bvh / glb / joints (export <motion> --format F --out DIR)", cli::export_command},
     {"stream", "generate window by window, one JSON line per window; prompt changes and disturbances from stdin (stream --checkpoint C --prompt \"...\")", cli::stream_command},
     {"refine", "clean up foot skating and floor penetration (refine <motion> --out OUT.npz [--postprocess P])", cli::refine_command},
     {"checkpoint", "load a trained model's checkpoint and show what it holds (checkpoint <checkpoint.pt>)", cli::checkpoint_command},
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
+    {"view", "a self-contained HTML page that plays motions in 3-D, side by side (view <motion | sample folder>... --out F.html)", cli::view_command},
     {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},
     {"bench", "speed benchmarks (bench fk | data | synth)", cli::bench_command},
 };

@@ -38,6 +38,7 @@ int export_command(const GlobalOptions& global, const Args& args);
 int refine_command(const GlobalOptions& global, const Args& args);
 int stream_command(const GlobalOptions& global, const Args& args);
 int render_command(const GlobalOptions& global, const Args& args);
+int view_command(const GlobalOptions& global, const Args& args);
 int checkpoint_command(const GlobalOptions& global, const Args& args);
 int new_plugin_command(const GlobalOptions& global, const Args& args);
 

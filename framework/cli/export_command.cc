@@ -13,7 +13,7 @@ int export_command(const GlobalOptions& global, const Args& args) {
   std::vector<std::string> formats;
   po::options_description options("export options");
   options.add_options()
-      ("format", po::value<std::vector<std::string>>(&formats)->composing(), "npz, bvh or joints (repeatable; default npz)")
+      ("format", po::value<std::vector<std::string>>(&formats)->composing(), "npz, bvh, glb or joints (repeatable; default npz)")
       ("out", po::value<std::string>(&out)->required(), "output folder")
       ("fps", po::value<double>(&o.fps)->default_value(0.0), "frame rate of the files (0 = the motion's own)")
       ("world", po::value<std::string>(&o.world)->default_value("normalised"),

@@ -11,7 +11,8 @@
 // --postprocess runs the given steps (postprocess.h) on every sample before it is written.
 // Per sample, in DIR/sample-<k>/: the exports of the motion module (P1.npz, P2.npz in Inter-X
 // and AMASS form, P1.bvh, P2.bvh, joints.npy, export.json), motion.npz (the toolkit's own
-// file, for `render` and `export`), render.mp4 and sheet.png; in DIR/: generate.json with the
+// file, for `render` and `export`), render.mp4 and sheet.png; in DIR/: viewer.html (the first
+// samples side by side in the browser viewer, where three.js is fetched), generate.json with the
 // prompt, the settings, the checkpoint's step and, per sample, the files, the closest distance
 // between the two people's right wrists (a handshake's check) and the motion statistics; beside
 // them the data's statistics for each prompt's nearest action (data_reference.h), where the
@@ -35,6 +36,7 @@
 #include "interact2ar/postprocess.h"
 #include "interact2ar/sampling.h"
 #include "sampling_args.h"
+#include "view_panels.h"
 
 namespace interact2ar::cli {
 
@@ -210,7 +212,8 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   }
   if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
   write_json_atomic(fs::path(a.out) / "generate.json", summary);
-  std::cout << "wrote " << a.samples << " sample(s) to " << a.out << " (generate.json)\n";
+  const bool viewer = render::write_viewer_if_available(fs::path(a.out) / "viewer.html", viewer_panels_of(a.out), caption);
+  std::cout << "wrote " << a.samples << " sample(s) to " << a.out << " (generate.json" << (viewer ? ", viewer.html" : "") << ")\n";
   return 0;
 }
 

@@ -7,9 +7,10 @@
 // line to stdout: {"window", "start", "frames", "text", "seconds" (its latency), "fps", and the
 // window's frames: "joints" [n][P][55][3] global positions (metres) or "motion" [n][P][315]}.
 // With --out-dir each window also goes to DIR/window-<k>.npz (a toolkit motion file) and the
-// whole motion to DIR/motion.npz at the end; --postprocess P refines that whole motion (the
-// windows themselves go out raw, as soon as they are ready) and its report goes into the last
-// line. Log lines go to stderr, so stdout stays JSON lines.
+// whole motion to DIR/motion.npz at the end, with DIR/stream.json (the last line, the windows
+// and their prompts) and DIR/viewer.html (render/viewer.h); --postprocess P refines that whole
+// motion (the windows themselves go out raw, as soon as they are ready) and its report goes
+// into the last line. Log lines go to stderr, so stdout stays JSON lines.
 //
 // Between windows, stdin is read without waiting: each line is a JSON command that takes effect
 // from the next window on:
@@ -45,6 +46,7 @@
 #include "interact2ar/sampling.h"
 #include "sampling_args.h"
 #include "stream_io.h"
+#include "view_panels.h"
 
 namespace interact2ar::cli {
 
@@ -166,8 +168,10 @@ int stream_command(const GlobalOptions& global, const Args& args) {
     }
     if (stop) truncate_schedule(schedule, start);
   };
+  nlohmann::json windows = nlohmann::json::array();
   hooks.on_window = [&](const WindowRecord& r) {
     latencies.push_back(r.seconds);
+    windows.push_back({{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}});
     emit(window_line(r, model.fps, emit_kind, out_dir));
   };
   const auto start = std::chrono::steady_clock::now();
@@ -182,9 +186,19 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const double frames_per_second = seconds > 0 ? static_cast<double>(x.size(1)) / seconds : 0.0;
   log_info("stream: ", latencies.size(), " windows, ", x.size(1), " frames in ", seconds, " s; latency per window mean ", mean, " s, max ",
            worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, ")");
-  emit({{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
+  const nlohmann::json done = {{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
         {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
-        {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}});
+        {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}};
+  if (!out_dir.empty() && x.size(1) > 0) {
+    nlohmann::json summary = done;
+    summary["windows"] = windows;
+    summary["prompt"] = prompt;
+    summary["checkpoint"] = fs::absolute(checkpoint).string();
+    summary["seed"] = seed;
+    write_json_atomic(fs::path(out_dir) / "stream.json", summary);
+    render::write_viewer_if_available(fs::path(out_dir) / "viewer.html", viewer_panels_of(out_dir), prompt);
+  }
+  emit(done);
   return 0;
 }
 

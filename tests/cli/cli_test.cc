@@ -20,6 +20,7 @@
 #include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
 #include "interact2ar/plugin_registry.h"
+#include "interact2ar/render/viewer.h"
 #include "interact2ar/synth/dataset.h"
 #include "interact2ar/text/glove.h"
 #include <ATen/ATen.h>
@@ -110,6 +111,15 @@ void expect_one_line_error(const CliResult& r, int code, const std::string& need
   EXPECT_EQ(r.err.rfind("interact2ar: ", 0), 0u) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+}
+
+// The data block of a viewer page (render/viewer.h); null when the page is not there.
+json viewer_data(const std::string& page_file) {
+  if (!std::filesystem::exists(page_file)) return nullptr;
+  const std::string page = read_text_file(page_file);
+  const std::string open = "<script type=\"application/json\" id=\"viewer-data\">";
+  const size_t begin = page.find(open) + open.size();
+  return json::parse(page.substr(begin, page.find("</script>", begin) - begin));
 }
 
 TEST(Cli, PluginsListsTheThreeMemoryPluginsWithTheirLibraries) {
@@ -503,6 +513,11 @@ TEST(Cli, QuickstartJobWritesDatasetCheckpointSamplesAndChecks) {
   EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/checkpoint.pt"));
   EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_shake_hands/sample-1/motion.npz"));
   EXPECT_TRUE(std::filesystem::exists(t.out("qs") + "/samples/two_people_hug/sample-0/P1.bvh"));
+  if (render::viewer_available()) {
+    const json page = viewer_data(t.out("qs") + "/viewer.html");
+    ASSERT_FALSE(page.is_null()) << "the quickstart wrote no viewer.html";
+    EXPECT_EQ(page.at("panels")[0].at("title"), "two people shake hands · sample-0");
+  }
   const json q = read_json_file(t.out("qs") + "/quickstart.json");
   // A check passes when every sample's closest right-wrist distance is within its limit and its
   // pelvises stay 0.2 m apart (an untrained model puts both people on the mean pose, so the
@@ -719,6 +734,21 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   EXPECT_EQ(summary.at("disturbances")[0].at("dx"), 0.5);
   const io::NpyArray joints = io::read_npy(t.out("ar_gen") + "/sample-1/joints.npy");
   EXPECT_EQ(joints.shape.at(0), 14);
+  // The viewer: both samples side by side, the schedule's segments and the window seams.
+  if (render::viewer_available()) {
+    const json page = viewer_data(t.out("ar_gen") + "/viewer.html");
+    ASSERT_FALSE(page.is_null()) << "generate wrote no viewer.html";
+    ASSERT_EQ(page.at("panels").size(), 2u);
+    EXPECT_EQ(page.at("panels")[1].at("title"), "sample-1");
+    EXPECT_EQ(page.at("panels")[0].at("seams"), json({6, 12}));
+    EXPECT_EQ(page.at("panels")[0].at("segments")[1], json({{"text", "two people wave"}, {"start", 9}, {"frames", 5}}));
+    // `view` of one sample folder finds the same timeline in the folder above.
+    const std::string one = t.out("one.html");
+    ASSERT_EQ(run_cli({"view", t.out("ar_gen") + "/sample-1", "--out", one}).code, 0);
+    EXPECT_EQ(viewer_data(one).at("panels")[0].at("segments"), page.at("panels")[0].at("segments"));
+  }
+  expect_one_line_error(run_cli({"view", "--out", t.out("x.html")}), 2, "which motion");
+  expect_one_line_error(run_cli({"view", t.out("missing.npz"), "--out", t.out("x.html")}), 6, "missing.npz");
 
   const CliResult none = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people hug", "--frames", "12", "--memory", "memory.none",
                                   "--steps", "2", "--out", t.out("ar_none"), "--no-render"});
@@ -769,6 +799,14 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   EXPECT_TRUE(lines[3].at("postprocess_report")[0].contains("after")) << lines[3].dump();  // the final motion.npz was refined
   EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/window-1.npz"));
   EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/motion.npz"));
+  EXPECT_EQ(read_json_file(t.out("stream") + "/stream.json").at("windows")[1].at("start"), 6);
+  if (render::viewer_available()) {
+    // The stream's page: one segment per prompt run, a seam where the second window starts.
+    const json page = viewer_data(t.out("stream") + "/viewer.html");
+    ASSERT_FALSE(page.is_null()) << "stream wrote no viewer.html";
+    EXPECT_EQ(page.at("panels")[0].at("seams"), json({6}));
+    EXPECT_EQ(page.at("panels")[0].at("segments"), json({{{"text", "two people wave"}, {"start", 0}, {"frames", 10}}}));
+  }
   const std::string stop = t.dir.write("stop.jsonl", "{\"stop\": true}\n").string();
   const CliResult stopped = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--emit", "none"}, "", stop);
   ASSERT_EQ(stopped.code, 0) << stopped.err;
@@ -819,10 +857,10 @@ TEST(Cli, ExportAndRenderAnInterXSequence) {
   data::write_texts(root, id, {"two people shake hands"});
   const std::string sequence = (root / "motions" / id).string();
   const auto out = dir.path() / "export";
-  const CliResult r = run_cli({"export", sequence, "--format", "bvh", "--format", "joints", "--format", "npz",
+  const CliResult r = run_cli({"export", sequence, "--format", "bvh", "--format", "joints", "--format", "npz", "--format", "glb",
                                "--world", "original", "--out", out.string()});
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"P1.bvh", "P2.bvh", "joints.npy", "P1.npz", "P2.npz", "export.json"}) {
+  for (const char* f : {"P1.bvh", "P2.bvh", "joints.npy", "P1.npz", "P2.npz", "motion.glb", "export.json"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   }
   const json meta = read_json_file(out / "export.json");

@@ -1,7 +1,10 @@
 // Helpers shared by the framework tests.
 #pragma once
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include <filesystem>
 #include <fstream>
@@ -36,5 +39,24 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// Runs a shell command; its exit status (-1 when it did not exit normally) and, in `output`,
+// what it wrote to stdout (append 2>&1 to the command for stderr too).
+inline int run_shell(const std::string& command, std::string& output) {
+  output.clear();
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[4096];
+  size_t n = 0;
+  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Whether `program` is on PATH.
+inline bool on_path(const std::string& program) {
+  std::string ignored;
+  return run_shell("command -v " + program + " >/dev/null 2>&1", ignored) == 0;
+}
 
 }  // namespace interact2ar::testing

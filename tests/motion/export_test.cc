@@ -3,6 +3,13 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
 #include <ATen/ATen.h>
 
 #include "../framework/test_util.h"
@@ -10,9 +17,12 @@
 #include "interact2ar/io/npy.h"
 #include "interact2ar/motion/bvh.h"
 #include "interact2ar/motion/exporters.h"
+#include "interact2ar/motion/gltf.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/rotations.h"
+#include "interact2ar/motion/skeleton.h"
+#include "interact2ar/npm_packages.h"
 
 namespace interact2ar::motion {
 namespace {
@@ -114,6 +124,98 @@ TEST(Export, InterXNpzJointsAndBvhFilesAgreeWithTheClip) {
   const std::string cmd = std::string(PYTHON3) + " -c \"import numpy as np; d = np.load('" + (dir.path() / "P1.npz").string() +
                           "', allow_pickle=False); assert d['poses'].shape == (8, 165); assert str(d['gender']) == 'neutral'\"";
   EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+// The glb is read by an independent numpy reader (gltf_check.py) that checks the glTF rules the
+// file relies on and reproduces the joint positions by node kinematics and by skinning.
+int run_gltf_check(const std::filesystem::path& glb, const std::filesystem::path& joints, std::string& output) {
+  return testing::run_shell(std::string(PYTHON3) + " " + GLTF_CHECK_SCRIPT + " " + glb.string() + " " + joints.string() + " " +
+                                (data_dir() / "smplx_neutral_skeleton.json").string() + " 2>&1",
+                            output);
+}
+
+TEST(Gltf, AnIndependentReaderFindsEveryRuleKeptAndTheJointsWithinAMillimetre) {
+  TempDir dir;
+  const MotionClip clip = random_clip(9, 2, 5);
+  ExportOptions o;
+  o.formats = {"glb", "joints"};
+  export_clip(clip, o, dir.path());
+  std::string output;
+  EXPECT_EQ(run_gltf_check(dir.path() / "motion.glb", dir.path() / "joints.npy", output), 0) << output;
+  EXPECT_NE(output.find("0 rule(s) broken"), std::string::npos) << output;
+}
+
+TEST(Gltf, TheKhronosValidatorReportsNoIssue) {
+  // The official validator (npm gltf-validator, fetched by the set-up) run with node.
+  std::string why;
+  const std::optional<std::filesystem::path> validator = npm_package_dir("gltf-validator", &why);
+  if (!validator || !testing::on_path("node")) GTEST_SKIP() << (validator ? "node is not installed" : why);
+  TempDir dir;
+  const MotionClip clip = random_clip(6, 2, 8);
+  {
+    std::ofstream(dir.path() / "motion.glb", std::ios::binary) << glb_bytes(clip.motion, 30);
+  }
+  std::string output;
+  EXPECT_EQ(testing::run_shell("node " + std::string(GLTF_VALIDATE_SCRIPT) + " " + validator->string() + " " +
+                                   (dir.path() / "motion.glb").string() + " 2>&1",
+                               output),
+            0)
+      << output;
+  EXPECT_NE(output.find("errors 0, warnings 0, infos 0, hints 0"), std::string::npos) << output;
+}
+
+TEST(Gltf, TheCheckerSeesAWrongJointAndABrokenLayout) {
+  // The reference must be able to fail: joints moved by 2 mm, and a file whose BIN chunk is cut.
+  TempDir dir;
+  const MotionClip clip = random_clip(4, 1, 6);
+  const std::string glb = glb_bytes(clip.motion, 30);
+  {
+    std::ofstream(dir.path() / "motion.glb", std::ios::binary) << glb;
+  }
+  at::Tensor joints = forward_kinematics(clip.motion.to(at::kDouble)).positions.to(at::kFloat).contiguous();
+  joints[2][0][20][1] += 0.002f;
+  io::write_npy(dir.path() / "joints.npy", io::NpyArray::from_tensor(joints));
+  std::string output;
+  EXPECT_EQ(run_gltf_check(dir.path() / "motion.glb", dir.path() / "joints.npy", output), 1) << output;
+  EXPECT_NE(output.find("node forward kinematics differs"), std::string::npos) << output;
+  EXPECT_NE(output.find("skinned bone tips differ"), std::string::npos) << output;
+  std::string cut = glb;
+  cut.resize(cut.size() - 64);
+  {
+    std::ofstream(dir.path() / "cut.glb", std::ios::binary) << cut;
+  }
+  EXPECT_EQ(run_gltf_check(dir.path() / "cut.glb", dir.path() / "joints.npy", output), 1) << output;
+  EXPECT_NE(output.find("GLB header length"), std::string::npos) << output;
+}
+
+TEST(Gltf, QuaternionsStayOnOneHemisphereSoInterpolationTakesTheShortWay) {
+  // A joint turning steadily through 360 degrees: consecutive keys must have a positive dot
+  // product, or a player would spin the long way round between frames.
+  const int64_t T = 24;
+  MotionClip clip = random_clip(T, 1, 7);
+  at::Tensor aa = at::zeros({T, 1, 52, 3}, at::kDouble);
+  for (int64_t t = 0; t < T; ++t) aa[t][0][1][1] = 2 * 3.14159265358979 * static_cast<double>(t) / static_cast<double>(T - 1);
+  const at::Tensor r6 = axis_angle_to_rot6d(aa).to(at::kFloat);
+  clip.motion = assemble(at::zeros({T, 1, 3}), r6.select(-2, 0), r6.narrow(-2, 1, 21), r6.narrow(-2, 22, 30));
+  const std::string glb = glb_bytes(clip.motion, 30);
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  const nlohmann::json doc = nlohmann::json::parse(glb.substr(20, json_length));
+  const char* bin = glb.data() + 20 + json_length + 8;
+  // Joint 1 (left hip) is node 1; find its rotation sampler's output.
+  for (const auto& channel : doc["animations"][0]["channels"]) {
+    if (channel["target"]["node"] != 1 || channel["target"]["path"] != "rotation") continue;
+    const auto& accessor = doc["accessors"][doc["animations"][0]["samplers"][channel["sampler"].get<size_t>()]["output"].get<size_t>()];
+    const auto& view = doc["bufferViews"][accessor["bufferView"].get<size_t>()];
+    const float* q = reinterpret_cast<const float*>(bin + view["byteOffset"].get<size_t>());
+    for (int64_t t = 1; t < T; ++t) {
+      double d = 0;
+      for (int k = 0; k < 4; ++k) d += q[4 * t + k] * q[4 * (t - 1) + k];
+      EXPECT_GT(d, 0.9) << "frame " << t;
+    }
+    return;
+  }
+  FAIL() << "no rotation channel for node 1";
 }
 
 TEST(Export, OriginalWorldAddsThePreprocessingOffsetBack) {

@@ -7,6 +7,7 @@
 #include "interact2ar/files.h"
 #include "interact2ar/io/npy.h"
 #include "interact2ar/motion/bvh.h"
+#include "interact2ar/motion/gltf.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/suggest.h"
@@ -16,10 +17,10 @@ namespace interact2ar::motion {
 namespace fs = std::filesystem;
 
 std::vector<fs::path> export_clip(const MotionClip& clip, const ExportOptions& options, const fs::path& out_dir) {
-  const std::vector<std::string> known = {"npz", "bvh", "joints"};
+  const std::vector<std::string> known = {"npz", "bvh", "glb", "joints"};
   for (const std::string& f : options.formats) {
     if (std::find(known.begin(), known.end(), f) == known.end()) {
-      throw UsageError("export: unknown format '" + f + "'" + did_you_mean(f, known) + " (npz, bvh, joints)");
+      throw UsageError("export: unknown format '" + f + "'" + did_you_mean(f, known) + " (npz, bvh, glb, joints)");
     }
   }
   if (options.world != "normalised" && options.world != "original") {
@@ -46,6 +47,10 @@ std::vector<fs::path> export_clip(const MotionClip& clip, const ExportOptions& o
         write_file_atomic(file, bvh_text(x, p, fps));
         written.push_back(file);
       }
+    } else if (format == "glb") {
+      const fs::path file = out_dir / "motion.glb";
+      write_file_atomic(file, glb_bytes(x, fps));
+      written.push_back(file);
     } else {
       const fs::path file = out_dir / "joints.npy";
       io::write_npy(file, io::NpyArray::from_tensor(forward_kinematics(x).positions.contiguous()));

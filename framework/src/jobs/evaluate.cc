@@ -29,7 +29,8 @@
 // 0's embeddings: `interact2ar metrics` recomputes its numbers), table.md (the protocol, each
 // row's sampling settings, one table per evaluator with bold best values and † for differences
 // that are not significant, the jerk table), findings.md (report.h), table.csv (long form),
-// side_by_side.png (one motion per method for the first text), motion_statistics/<key>.png (per
+// side_by_side.png and side_by_side.html (one motion per method for the first text; the second
+// the browser viewer, render/viewer.h), motion_statistics/<key>.png (per
 // action, each method's statistic against the data's), and the resolved configuration
 // next to them (config.resolved.json, by the experiment runner).
 #include <ATen/ATen.h>
@@ -67,6 +68,7 @@
 #include "interact2ar/progress.h"
 #include "interact2ar/render/bar_chart.h"
 #include "interact2ar/render/stick_figure.h"
+#include "interact2ar/render/viewer.h"
 #include "interact2ar/sampling.h"
 #include "interact2ar/seed.h"
 #include "sections.h"
@@ -876,6 +878,16 @@ class EvaluateJob : public Job {
     o.columns = 1;
     o.title = "\"" + ev.texts.front() + "\"";
     render::render_strip_sheet(strips, ev.context.output_dir / "side_by_side.png", o);
+    std::vector<render::ViewerPanel> panels;
+    for (const render::SheetStrip& strip : strips) {
+      render::ViewerPanel panel;
+      panel.title = strip.label;
+      panel.motion = strip.motion;
+      panel.fps = ev.fps;
+      panel.texts = {ev.texts.front()};
+      panels.push_back(std::move(panel));
+    }
+    render::write_viewer_if_available(ev.context.output_dir / "side_by_side.html", std::move(panels), o.title);
   }
 
   std::string csv_report(const nlohmann::json& results) const {

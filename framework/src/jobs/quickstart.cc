@@ -5,7 +5,8 @@
 //   2. train       the "train" job's stage on it ("data", "model", "losses", "training");
 //   3. generation  loads the checkpoint's EMA weights and samples every prompt of
 //                  "generation" (DDIM with guidance, optional postprocess steps), writing per
-//                  sample the exports, an mp4 and a contact sheet under samples/<prompt>/;
+//                  sample the exports, an mp4 and a contact sheet under samples/<prompt>/,
+//                  and viewer.html with every prompt's samples side by side (render/viewer.h);
 //   4. checks      per prompt, optionally, the closest right-wrist distance every sample must
 //                  reach (a handshake's hands meet); and per prompt the motion energy: the
 //                  samples' mean joint speed within motion_energy_tolerance of the training
@@ -28,6 +29,8 @@
 #include "interact2ar/generation.h"
 #include "interact2ar/job.h"
 #include "interact2ar/logging.h"
+#include "interact2ar/motion/motion_file.h"
+#include "interact2ar/render/viewer.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/seed.h"
@@ -165,6 +168,7 @@ class QuickstartJob : public Job {
       }
       prompts.push_back(prompt);
     }
+    write_viewer(context, prompts);
     const double total = elapsed();
     md << "\nTimes: dataset " << static_cast<int>(dataset_seconds) << " s, training " << static_cast<int>(train_seconds) << " s, generation "
        << static_cast<int>(total - dataset_seconds - train_seconds) << " s, total " << static_cast<int>(total) << " s.\n";
@@ -252,6 +256,18 @@ class QuickstartJob : public Job {
                " m/s^2, the data's ", c.reference->action, " at ", data.mean_speed, " m/s and ", data.mean_acceleration, " m/s^2");
     }
     return c;
+  }
+
+  // viewer.html: every prompt's samples side by side (the first render::kMaxViewerPanels).
+  void write_viewer(const RunContext& context, const nlohmann::json& prompts) const {
+    std::vector<render::ViewerPanel> panels;
+    for (const nlohmann::json& prompt : prompts) {
+      for (const nlohmann::json& sample : prompt.at("samples")) {
+        const fs::path file = context.output_dir / prompt.at("folder").get<std::string>() / sample.at("folder").get<std::string>() / "motion.npz";
+        panels.push_back(render::viewer_panel(motion::read_motion(file), prompt.at("text").get<std::string>() + " · " + sample.at("folder").get<std::string>()));
+      }
+    }
+    render::write_viewer_if_available(context.output_dir / "viewer.html", std::move(panels), "Quickstart samples");
   }
 
   nlohmann::json sample_and_check(const RunContext& context, TrainedModel& model, size_t i, const SampleWriteOptions& write,

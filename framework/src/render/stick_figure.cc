@@ -136,12 +136,6 @@ bool Camera::project(const double p[3], double* u, double* v) const {
   return true;
 }
 
-std::array<double, 3> person_color(int64_t person) {
-  static const std::array<double, 3> colors[] = {
-      {0.12, 0.40, 0.75}, {0.90, 0.42, 0.08}, {0.15, 0.60, 0.25}, {0.60, 0.25, 0.65}, {0.75, 0.15, 0.20}, {0.35, 0.35, 0.35}};
-  return colors[person % 6];
-}
-
 Camera fit_camera(const at::Tensor& joints_in, int width, int height) {
   const at::Tensor pts = joints_in.reshape({-1, 3}).to(at::kDouble);
   const at::Tensor lo = std::get<0>(pts.min(0)), hi = std::get<0>(pts.max(0));

@@ -1,7 +1,9 @@
 // BVH export and import.
 //
 // Export: one file per person, the 55 SMPL-X joints with their names, neutral rest offsets in
-// metres, and one fixed channel layout: the root has "Xposition Yposition Zposition Zrotation
+// metres, Y up, the rest pose facing +Z (Blender's BVH importer with its defaults, Scale 1.0,
+// Forward -Z, Up Y, stands it upright at its size: docs/concepts/exports.md), and one fixed
+// channel layout: the root has "Xposition Yposition Zposition Zrotation
 // Yrotation Xrotation", every other joint "Zrotation Yrotation Xrotation" (R = Rz Ry Rx,
 // degrees). The root position is the pelvis's world position, so several people exported from
 // one clip share one world frame. Leaf joints end in an "End Site" 2 cm along their bone.

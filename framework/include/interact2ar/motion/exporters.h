@@ -4,6 +4,7 @@
 //            pose_rhand, trans, betas zeros, gender "neutral") plus AMASS-style poses (T,165),
 //            mocap_frame_rate and surface_model_type "smplx"
 //   bvh    : P<n>.bvh per person (bvh.h), all people in one shared world frame
+//   glb    : motion.glb, every person as an animated skinned skeleton in one glTF 2.0 file (gltf.h)
 //   joints : joints.npy, global joint positions [T, P, 55, 3] in metres
 // The clip is resampled to `fps` first (0 keeps its own rate). world = "original" adds the
 // preprocessing offset back, undoing floor and origin normalisation, so results can be compared
@@ -20,7 +21,7 @@
 namespace interact2ar::motion {
 
 struct INTERACT2AR_API ExportOptions {
-  std::vector<std::string> formats = {"npz"};  // of "npz", "bvh", "joints"
+  std::vector<std::string> formats = {"npz"};  // of "npz", "bvh", "glb", "joints"
   double fps = 0.0;
   std::string world = "normalised";            // or "original"
 };

@@ -43,6 +43,10 @@ INTERACT2AR_API double statistic(const MotionStatistics& s, const std::string& k
 INTERACT2AR_API MotionStatistics motion_statistics(const at::Tensor& positions, double fps,
                                                    const ContactOptions& contacts = ContactOptions());
 
+// Per frame, the smallest distance between joints of two different people ([T, P, 55, 3] -> [T];
+// one person: infinity). Its minimum over the frames is closest_approach.
+INTERACT2AR_API at::Tensor closest_distance_per_frame(const at::Tensor& positions);
+
 // The body as capsules for person_penetration: one per bone of the 22-joint SMPL body, from the
 // parent joint to `joint`, with a radius (m) of a typical adult's limb or trunk there.
 struct BodyCapsule {

@@ -18,6 +18,7 @@
 
 #include "interact2ar/export.h"
 #include "interact2ar/motion/motion_file.h"
+#include "interact2ar/render/palette.h"
 
 namespace interact2ar::render {
 
@@ -40,9 +41,6 @@ struct INTERACT2AR_API RenderOptions {
   int sheet_columns = 4;
   std::string caption;      // usually the prompt
 };
-
-// The colour of person p (RGB in [0, 1]).
-INTERACT2AR_API std::array<double, 3> person_color(int64_t person);
 
 // One frame as packed RGB bytes (width * height * 3), for tests and for callers that encode
 // images themselves. joints: [P, 55, 3].

@@ -59,15 +59,17 @@ double mean_person_penetration(const at::Tensor& positions) {
   return sum / static_cast<double>(T);
 }
 
-double closest_approach(const at::Tensor& positions) {
-  const int64_t P = positions.size(1);
-  double closest = INFINITY;
-  for (int64_t a = 0; a < P; ++a)
-    for (int64_t b = a + 1; b < P; ++b) closest = std::min(closest, at::cdist(positions.select(1, a), positions.select(1, b)).min().item<double>());
-  return closest;
-}
+double closest_approach(const at::Tensor& positions) { return closest_distance_per_frame(positions).min().item<double>(); }
 
 }  // namespace
+
+at::Tensor closest_distance_per_frame(const at::Tensor& positions) {
+  const int64_t P = positions.size(1);
+  at::Tensor closest = at::full({positions.size(0)}, INFINITY, positions.options());
+  for (int64_t a = 0; a < P; ++a)
+    for (int64_t b = a + 1; b < P; ++b) closest = at::minimum(closest, at::cdist(positions.select(1, a), positions.select(1, b)).amin({1, 2}));
+  return closest;
+}
 
 const std::vector<BodyCapsule>& body_capsules() {
   // SMPL-X body joints: 0 pelvis, 1/2 hips, 3/6/9 spine, 4/5 knees, 7/8 ankles, 10/11 feet,
