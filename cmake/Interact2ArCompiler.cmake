@@ -49,10 +49,13 @@ if(INTERACT2AR_SANITIZER_FLAGS)
   # fuzzer-no-link instruments only; it has no runtime to link (the fuzz targets add -fsanitize=fuzzer).
   list(REMOVE_ITEM INTERACT2AR_SANITIZER_FLAGS -fsanitize=fuzzer-no-link)
   # clang links a static sanitizer runtime into executables only, which leaves the shared
-  # libraries' (-Wl,--no-undefined) and the plugins' sanitizer symbols unresolved: share it.
-  # The shared runtime lives in clang's own folder, which the loader does not search: each
-  # binary carries it in its run path.
-  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # libraries' (-Wl,--no-undefined) and the plugins' sanitizer symbols unresolved: ASan's is
+  # shared instead. The shared runtime lives in clang's own folder, which the loader does not
+  # search: each binary carries it in its run path. TSan's shared runtime cannot be: it must
+  # start before libstdc++'s static constructors (their __cxa_atexit reaches an interceptor not
+  # yet set up, and crashes), so TSan keeps the executable's static runtime, which exports its
+  # symbols to the libraries and plugins, and the libraries drop --no-undefined.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT INTERACT2AR_SANITIZE STREQUAL "thread")
     list(APPEND INTERACT2AR_SANITIZER_FLAGS -shared-libsan)
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-runtime-dir
                     OUTPUT_VARIABLE INTERACT2AR_SANITIZER_RUNTIME_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)

@@ -4,7 +4,6 @@
 //   stats <root>     counts, lengths and the plausibility figures per action
 //   sheet <root>     one frame strip per action in one picture
 #include <ATen/ATen.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -12,6 +11,7 @@
 #include <iostream>
 
 #include "cli_util.h"
+#include "interact2ar/parallel.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/experiment.h"
 #include "interact2ar/files.h"
@@ -161,7 +161,7 @@ std::vector<SequenceFigures> measure_dataset(const data::InterXDataset& ds) {
     for (const auto& s : ds.splits.at(split).sequences) all.push_back({&s, split, {}, {}});
   }
   const double fps = static_cast<double>(ds.options.target_fps);
-  tbb::parallel_for(size_t{0}, all.size(), [&](size_t i) {
+  interact2ar::parallel_for(size_t{0}, all.size(), [&](size_t i) {
     ScopedTorchThreads single(1);
     const data::MotionSequence& s = *all[i].sequence;
     at::Tensor x = s.motion.clone();

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <ATen/ATen.h>
-#include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <set>
@@ -12,6 +11,7 @@
 #include "framework/test_util.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/files.h"
+#include "interact2ar/parallel.h"
 #include "interact2ar/synth/actions.h"
 #include "interact2ar/synth/dataset.h"
 
@@ -139,7 +139,7 @@ void check_preset(int64_t sequences, int64_t stride, uint64_t seed) {
   const std::vector<std::string> ids = synth_sequence_ids(sequences, seed);
   std::atomic<int64_t> checked{0}, redraws{0}, failed{0};
   const SynthDatasetOptions defaults;
-  tbb::parallel_for(int64_t{0}, sequences / stride, [&](int64_t k) {
+  interact2ar::parallel_for(int64_t{0}, sequences / stride, [&](int64_t k) {
     const int64_t i = k * stride;
     const std::string& id = ids[static_cast<size_t>(i)];
     bool ok = false;

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <string>
 
 #include "interact2ar/export.h"
@@ -20,6 +21,8 @@ struct INTERACT2AR_API ProgressOptions {
   std::string unit = "it";             // "it", "seq", "step", ...
 };
 
+// advance, set_field, finish and done may be called from any thread (a parallel loop's workers
+// advancing one bar); the bar orders them with a mutex of its own.
 class INTERACT2AR_API ProgressBar {
  public:
   // `total` <= 0 means unknown (no ETA, no percentage).
@@ -33,7 +36,7 @@ class INTERACT2AR_API ProgressBar {
   // Prints the final line; later calls do nothing. Called by the destructor if needed.
   void finish();
 
-  int64_t done() const { return done_; }
+  int64_t done() const;
 
   // The text of one progress line, e.g.
   // "train 120/1000 12% 35.2 step/s ETA 0:00:25 loss=0.123". Exposed for tests.
@@ -44,8 +47,9 @@ class INTERACT2AR_API ProgressBar {
   static std::string format_duration(double seconds);
 
  private:
-  void draw(bool final);
+  void draw(bool final);  // with mutex_ held
 
+  mutable std::mutex mutex_;
   enum class Mode { kTerminal, kPlain, kOff };
   std::string label_;
   int64_t total_;

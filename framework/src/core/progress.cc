@@ -66,13 +66,23 @@ ProgressBar::ProgressBar(std::string label, int64_t total, ProgressOptions optio
 ProgressBar::~ProgressBar() { finish(); }
 
 void ProgressBar::advance(int64_t n) {
+  std::lock_guard<std::mutex> lock(mutex_);
   done_ += n;
   draw(false);
 }
 
-void ProgressBar::set_field(const std::string& name, double value) { fields_[name] = value; }
+void ProgressBar::set_field(const std::string& name, double value) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  fields_[name] = value;
+}
+
+int64_t ProgressBar::done() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return done_;
+}
 
 void ProgressBar::finish() {
+  std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   finished_ = true;
   draw(true);

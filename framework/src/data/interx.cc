@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <set>
-#include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <cstdlib>
@@ -22,6 +21,7 @@
 #include <utility>
 
 #include "interact2ar/files.h"
+#include "interact2ar/parallel.h"
 #include "interact2ar/utf8.h"
 #include "interact2ar/io/npy.h"
 #include "interact2ar/motion/ground_frame.h"
@@ -484,10 +484,9 @@ DatasetSplit load_split_files(const InterXOptions& options, const std::string& n
   std::vector<MotionSequence> loaded(ids.size());
   std::vector<std::unique_ptr<SequenceProblem>> problems(ids.size());
   ProgressBar bar("load " + name, static_cast<int64_t>(ids.size()), {30.0, "seq"});
-  std::mutex bar_mutex;
   std::atomic<bool> failed{false};
   const fs::path root = options.root;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, ids.size(), 8), [&](const tbb::blocked_range<size_t>& range) {
+  interact2ar::parallel_for(tbb::blocked_range<size_t>(0, ids.size(), 8), [&](const tbb::blocked_range<size_t>& range) {
     ScopedTorchThreads one(1);  // TBB supplies the parallelism; torch ops stay on this thread
     for (size_t i = range.begin(); i != range.end(); ++i) {
       if (failed && options.on_problem == "error") return;
@@ -497,7 +496,6 @@ DatasetSplit load_split_files(const InterXOptions& options, const std::string& n
         problems[i] = std::make_unique<SequenceProblem>(p);
         failed = true;
       }
-      std::lock_guard<std::mutex> lock(bar_mutex);
       bar.advance();
     }
   });

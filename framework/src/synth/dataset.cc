@@ -1,7 +1,6 @@
 #include "interact2ar/synth/dataset.h"
 
 #include <ATen/ATen.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
@@ -15,6 +14,7 @@
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/logging.h"
+#include "interact2ar/parallel.h"
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/synth/actions.h"
@@ -206,7 +206,7 @@ SynthDatasetReport write_synthetic_interx(const SynthDatasetOptions& o) {
   po.log_interval_seconds = 10;
   ProgressBar progress("synth", N, po);
   std::exception_ptr failure;
-  tbb::parallel_for(tbb::blocked_range<int64_t>(0, N, 4), [&](const tbb::blocked_range<int64_t>& range) {
+  interact2ar::parallel_for(tbb::blocked_range<int64_t>(0, N, 4), [&](const tbb::blocked_range<int64_t>& range) {
     ScopedTorchThreads single(1);
     for (int64_t i = range.begin(); i != range.end(); ++i) {
       try {
@@ -248,7 +248,10 @@ SynthDatasetReport write_synthetic_interx(const SynthDatasetOptions& o) {
       }
     }
   });
-  if (failure) std::rethrow_exception(failure);
+  {
+    std::lock_guard<std::mutex> lock(mutex);  // orders the workers' writes before what follows, for TSan too
+    if (failure) std::rethrow_exception(failure);
+  }
   progress.finish();
   std::map<std::string, std::vector<std::string>> splits = {{"train", {}}, {"val", {}}, {"test", {}}};
   for (const std::string& id : ids) splits[group_split.at(std::stoll(id.substr(1, 3)))].push_back(id);

@@ -3,12 +3,12 @@
 #include <ATen/ATen.h>
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <array>
 #include <chrono>
 
+#include "interact2ar/parallel.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
@@ -295,7 +295,7 @@ PostprocessResult FootContactCeres::apply(const at::Tensor& motion_in, double fp
   const int threads = static_cast<int>(options_.threads > 0 ? options_.threads : configured_threads());
   tbb::task_arena arena(std::max(1, std::min<int>(threads, static_cast<int>(P))));
   arena.execute([&] {
-    tbb::parallel_for(int64_t{0}, P, [&](int64_t p) {
+    interact2ar::parallel_for(int64_t{0}, P, [&](int64_t p) {
       solutions[static_cast<size_t>(p)] = solve_person(frames[static_cast<size_t>(p)], offsets, contact[static_cast<size_t>(p)], options_);
     });
   });
