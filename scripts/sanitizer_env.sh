@@ -38,4 +38,5 @@ export LSAN_OPTIONS="suppressions=$repo/tests/sanitizers/lsan.supp:print_suppres
 # check would refuse that.
 export ASAN_OPTIONS="verify_asan_link_order=0:detect_odr_violation=0:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-export TSAN_OPTIONS="suppressions=$repo/tests/sanitizers/tsan.supp:halt_on_error=1:second_deadlock_stack=1"
+# TSan's symbolizer shortens long template names (tests/sanitizers/llvm-symbolizer says why).
+export TSAN_OPTIONS="suppressions=$repo/tests/sanitizers/tsan.supp:halt_on_error=1:second_deadlock_stack=1:external_symbolizer_path=$repo/tests/sanitizers/llvm-symbolizer"
