@@ -104,7 +104,7 @@ interact2ar_add_library(generation
 
 interact2ar_add_library(training
   SOURCES
-    src/training/diffusion_batch.cc src/training/diffusion_step.cc src/training/interrupt_guard.cc
+    src/training/diffusion_batch.cc src/training/diffusion_step.cc src/training/distributed.cc src/training/interrupt_guard.cc
     src/training/loss_curves.cc src/training/moving_average.cc src/training/shards.cc
   PUBLIC interact2ar::core interact2ar::diffusion interact2ar::render
   PRIVATE interact2ar::data)
@@ -143,6 +143,7 @@ find_package(benchmark REQUIRED)
 # The subcommands, in a static library: the executable is main.cc on top of it, and the CLI tests
 # call the same command line in-process (commands.h: run) where they do not need a process of its own.
 add_library(interact2ar_cli STATIC
+  cli/bench_allreduce.cc
   cli/bench_command.cc
   cli/bench_denoiser.cc
   cli/checkpoint_command.cc
@@ -150,6 +151,7 @@ add_library(interact2ar_cli STATIC
   cli/data_command.cc
   cli/export_command.cc
   cli/generate_command.cc
+  cli/launch_command.cc
   cli/memory_command.cc
   cli/metrics_command.cc
   cli/new_plugin_command.cc
@@ -165,7 +167,7 @@ add_library(interact2ar_cli STATIC
 target_include_directories(interact2ar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(interact2ar_cli PUBLIC
   interact2ar::core interact2ar::data interact2ar::text interact2ar::render interact2ar::synth interact2ar::diffusion
-  interact2ar::evaluation interact2ar::generation interact2ar::jobs
+  interact2ar::evaluation interact2ar::generation interact2ar::training interact2ar::jobs
   Boost::program_options benchmark::benchmark TBB::tbb)
 target_compile_definitions(interact2ar_cli PRIVATE INTERACT2AR_VERSION="${PROJECT_VERSION}")
 target_precompile_headers(interact2ar_cli PRIVATE <nlohmann/json.hpp> <boost/program_options.hpp>)

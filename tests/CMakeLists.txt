@@ -148,9 +148,14 @@ interact2ar_add_test(evaluation_tests
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}" METRICS_REFERENCE_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/evaluation/metrics_reference.py")
 
 interact2ar_add_test(training_tests PER_TEST
-  SOURCES training/training_parts_test.cc training/train_job_test.cc
-  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}")
+  SOURCES training/training_parts_test.cc training/train_job_test.cc training/distributed_test.cc
+  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}" DISTRIBUTED_WORKER="$<TARGET_FILE:distributed_worker>")
 add_dependencies(training_tests interact2ar_plugins)
+
+# One rank of a c10d group, started twice by training/distributed_test.cc.
+add_executable(distributed_worker training/distributed_worker.cc)
+target_link_libraries(distributed_worker PRIVATE interact2ar::training)
+interact2ar_project_warnings(distributed_worker)
 
 interact2ar_add_test(evaluator_plugin_tests
   SOURCES plugins/evaluators/evaluator_test.cc

@@ -42,7 +42,8 @@ const CommandInfo kCommands[] = {
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
     {"view", "a self-contained HTML page that plays motions in 3-D, side by side (view <motion | sample folder>... --out F.html)", cli::view_command},
     {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},
-    {"bench", "speed benchmarks (bench fk | data | synth)", cli::bench_command},
+    {"launch", "start N worker processes of one c10d group, torchrun's way (launch --nproc-per-node N -- train exp.json)", cli::launch_command},
+    {"bench", "speed benchmarks (bench fk | data | synth | refine | denoiser | allreduce)", cli::bench_command},
 };
 
 void print_usage(const po::options_description& global) {

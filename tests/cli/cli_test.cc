@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <iostream>
 
 #include <cmath>
@@ -98,10 +99,11 @@ CliResult run_cli_in_process(const std::vector<std::string>& args) {
 }
 
 // In-process unless the call needs a process: an environment, stdin, or a command with process
-// state of its own (`stream` polls stdin, `bench` runs Google Benchmark's global registry).
+// state of its own (`stream` polls stdin, `bench` runs Google Benchmark's global registry,
+// `launch` starts copies of the executable).
 CliResult run_cli(const std::vector<std::string>& args, const std::string& env = "", const std::string& stdin_file = "/dev/null") {
   const bool own_process = !env.empty() || stdin_file != "/dev/null" ||
-                           std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "stream" || a == "bench"; });
+                           std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "stream" || a == "bench" || a == "launch"; });
   return own_process ? run_cli_process(args, env, stdin_file) : run_cli_in_process(args);
 }
 
@@ -1017,6 +1019,54 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   expect_one_line_error(run_cli({"metrics", "--generated", gen, "--text", t.out("nope.npy")}), 6, "nope.npy");
   expect_one_line_error(run_cli({"metrics", "--real", gen}), 2, "generated");
   expect_one_line_error(run_cli({"metrics", "--generated", gen, "--batch-size", "4", "--top-k", "5"}), 2, "--top-k");
+}
+
+// c10d groups on localhost (training/distributed.h, `launch`): a group of two sums exactly; bad
+// places, a rendezvous nobody joins and a worker that dies end in clear errors, not hangs.
+TEST(Cli, LaunchedWorkersFormOneGroupAndAFailureStopsThem) {
+  const CliResult ok = run_cli({"launch", "--nproc-per-node", "2", "--master", "127.0.0.1:29571", "--", "bench", "allreduce", "--mb", "1",
+                                "--repeats", "2"});
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const json line = json::parse(ok.out);
+  EXPECT_EQ(line.at("world_size"), 2);
+  EXPECT_EQ(line.at("sum_exact"), true);
+
+  expect_one_line_error(run_cli({"launch", "--", "bench", "allreduce"}), 2, "--nproc-per-node is required");
+  expect_one_line_error(run_cli({"launch", "--nproc-per-node", "2"}), 2, "which command");
+  expect_one_line_error(run_cli({"launch", "--nproc-per-node", "2", "--master", "nohost", "--", "bench", "allreduce"}), 2, "HOST:PORT");
+  expect_one_line_error(run_cli({"launch", "--nproc-per-node", "2", "--nnodes", "2", "--node-rank", "2", "--", "bench", "allreduce"}), 2,
+                        "--node-rank 2");
+  expect_one_line_error(run_cli({"bench", "allreduce"}, "RANK=2 WORLD_SIZE=2"), 2, "RANK='2'");
+  expect_one_line_error(run_cli({"bench", "allreduce"}, "WORLD_SIZE=2 INTERACT2AR_DIST_TIMEOUT_S=-1"), 2, "INTERACT2AR_DIST_TIMEOUT_S");
+
+  // Nobody joins rank 0: an error naming the rendezvous within a few timeouts.
+  auto start = std::chrono::steady_clock::now();
+  expect_one_line_error(run_cli({"bench", "allreduce"}, "WORLD_SIZE=2 RANK=0 MASTER_PORT=29572 INTERACT2AR_DIST_TIMEOUT_S=1"), 6,
+                        "rank 0 of 2");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
+
+  // A worker killed mid-run: launch stops the other and exits as the killed one did.
+  const std::string exe = quote(INTERACT2AR_EXE);
+  std::string output;
+  start = std::chrono::steady_clock::now();
+  const int launched = testing::run_shell(
+      "cd " + quote(SOURCE_DIR) + " && { " + exe + " launch --nproc-per-node 2 --master 127.0.0.1:29573 -- bench allreduce --mb 1 "
+      "--repeats 1000000 & L=$!; sleep 4; pkill -9 -n -P $L; wait $L; echo \"launch exit $?\"; } 2>&1",
+      output);
+  EXPECT_EQ(launched, 0) << output;
+  EXPECT_NE(output.find("was killed by signal 9; stopping the other workers"), std::string::npos) << output;
+  EXPECT_NE(output.find("launch exit 137"), std::string::npos) << output;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
+
+  // Without launch (as under srun), the survivor sees its peer gone and stops with an error.
+  start = std::chrono::steady_clock::now();
+  testing::run_shell("cd " + quote(SOURCE_DIR) + " && export WORLD_SIZE=2 MASTER_PORT=29574 INTERACT2AR_DIST_TIMEOUT_S=60; { RANK=0 " + exe +
+                         " bench allreduce --mb 1 --repeats 1000000 & Z=$!; RANK=1 " + exe +
+                         " bench allreduce --mb 1 --repeats 1000000 & O=$!; sleep 4; kill -9 $O; wait $Z; echo \"rank 0 exit $?\"; } 2>&1",
+                     output);
+  EXPECT_NE(output.find("rank 0 of 2, all-reduce"), std::string::npos) << output;
+  EXPECT_NE(output.find("rank 0 exit 6"), std::string::npos) << output;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
 }
 
 }  // namespace
