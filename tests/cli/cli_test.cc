@@ -1050,8 +1050,11 @@ TEST(Cli, LaunchedWorkersFormOneGroupAndAFailureStopsThem) {
   std::string output;
   start = std::chrono::steady_clock::now();
   const int launched = testing::run_shell(
+      // (procps's pkill may be absent: the newest child from /proc)
+      "newest_child() { P=$1; for s in /proc/[0-9]*/stat; do set -- $(cat $s 2>/dev/null); "
+      "[ \"$4\" = \"$P\" ] && echo $1; done | sort -n | tail -n 1; }; "
       "cd " + quote(SOURCE_DIR) + " && { " + exe + " launch --nproc-per-node 2 --master 127.0.0.1:29573 -- bench allreduce --mb 1 "
-      "--repeats 1000000 & L=$!; sleep 4; pkill -9 -n -P $L; wait $L; echo \"launch exit $?\"; } 2>&1",
+      "--repeats 1000000 & L=$!; sleep 4; kill -9 $(newest_child $L); wait $L; echo \"launch exit $?\"; } 2>&1",
       output);
   EXPECT_EQ(launched, 0) << output;
   EXPECT_NE(output.find("was killed by signal 9; stopping the other workers"), std::string::npos) << output;
