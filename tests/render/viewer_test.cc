@@ -151,7 +151,7 @@ TEST(Viewer, WithoutThreeJsTheErrorSaysWhatToRun) {
 
 // Headless Chromium on the page's #selftest: WebGL by SwiftShader, as on a machine without a GPU.
 nlohmann::json run_selftest(const std::filesystem::path& page, std::string& log) {
-  const std::string command = "timeout 120 chromium --headless=new --no-sandbox --use-angle=swiftshader --enable-unsafe-swiftshader "
+  const std::string command = "timeout 120 chromium --headless=new --no-sandbox --disable-dev-shm-usage --use-angle=swiftshader --enable-unsafe-swiftshader "
                               "--window-size=1024,700 --virtual-time-budget=3000 --dump-dom 'file://" +
                               page.string() + "#selftest' 2>/dev/null";
   const int status = testing::run_shell(command, log);
