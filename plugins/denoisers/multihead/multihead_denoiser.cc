@@ -16,7 +16,7 @@ MultiHeadDenoiser::Options MultiHeadDenoiser::Options::read(OptionReader& r) {
   Options o;
   o.preset = r.choice("preset", o.preset, {"small", "paper"}, "sizes to start from: small (trains on 2 cores) or paper");
   if (o.preset == "paper") {
-    o.encoder = {4, 8, 512, 1024};
+    o.encoder = {8, 8, 512, 1024};  // the paper's implementation details: the motion encoder as the body and hand heads
     o.trajectory = {4, 4, 256, 512};
     o.body = {8, 8, 512, 1024};
     o.hands = {8, 8, 512, 1024};
