@@ -21,10 +21,10 @@ work="$(mktemp -d "${TMPDIR:-/tmp}/interact2ar-drill.XXXXXX")"
 trap 'kill -9 $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 export INTERACT2AR_PROGRESS=plain OMP_WAIT_POLICY=PASSIVE
 fail() { echo "crash_drill: FAIL: $*" >&2; exit 1; }
-# A killed run gets about 240 steps further before each kill: room for every trial's kill.
+# Every trial kills the same run further on: 400 steps a trial (at least 1,200) leave room for all.
 steps=$(( trials * 400 > 1200 ? trials * 400 : 1200 ))
 
-# A 12-sequence dataset, two-word vectors and the smallest model: about 20 steps a second.
+# A 12-sequence dataset, two-word vectors and the smallest model: quick steps to kill between.
 "$exe" --log-level warn data synth --out "$work/data" --preset custom --sequences 12 --seed 3 >/dev/null
 printf '%s' '{"dimensions":2,"words":["two","people"],"vectors":{"two":[0.5,1,1.1,0],"people":[2,3,3.6,1]}}' >"$work/wink.json"
 "$exe" --log-level warn text build-cache --json "$work/wink.json" --out "$work/glove.bin" >/dev/null

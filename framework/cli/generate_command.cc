@@ -212,7 +212,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   }
   if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
   write_json_atomic(fs::path(a.out) / "generate.json", summary);
-  const bool viewer = render::write_viewer_if_available(fs::path(a.out) / "viewer.html", viewer_panels_of(a.out), caption);
+  const bool viewer = render::write_viewer_if_available(fs::path(a.out) / "viewer.html", viewer_panels_of(a.out, render::kMaxViewerPanels), caption);
   std::cout << "wrote " << a.samples << " sample(s) to " << a.out << " (generate.json" << (viewer ? ", viewer.html" : "") << ")\n";
   return 0;
 }

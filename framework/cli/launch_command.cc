@@ -4,8 +4,8 @@
 // (RANK, WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR, MASTER_PORT) for node R of K, so
 // that they form one c10d group (training/distributed.h) with the other nodes' workers. The
 // global options (--plugin-dir, --log-level, --threads) go to every worker; without --threads
-// each worker gets the cores divided by N (at least one), as torchrun does with OpenMP. SIGINT,
-// SIGTERM and SIGHUP are passed on to the workers. When a worker fails, the others are sent
+// each worker gets the cores divided by N (at least one), so that N workers do not oversubscribe
+// the machine. SIGINT, SIGTERM and SIGHUP are passed on to the workers. When a worker fails, the others are sent
 // SIGTERM (and SIGKILL after kStopGraceSeconds), and launch exits with the failed worker's code
 // (128 + signal when it was killed); 0 when all succeed.
 #include <signal.h>

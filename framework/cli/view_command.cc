@@ -6,7 +6,6 @@
 
 #include "cli_util.h"
 #include "interact2ar/files.h"
-#include "interact2ar/logging.h"
 #include "interact2ar/motion/motion_file.h"
 #include "interact2ar/render/viewer.h"
 #include "view_panels.h"
@@ -31,12 +30,13 @@ void add_generation_timeline(render::ViewerPanel& panel, const nlohmann::json& s
 
 }  // namespace
 
-std::vector<render::ViewerPanel> viewer_panels_of(const fs::path& input) {
+std::vector<render::ViewerPanel> viewer_panels_of(const fs::path& input, size_t limit) {
   const fs::path generate_json = input / "generate.json";
   if (fs::is_directory(input) && fs::is_regular_file(generate_json)) {
     const nlohmann::json summary = read_json_file(generate_json);
     std::vector<render::ViewerPanel> panels;
     for (const nlohmann::json& sample : summary.value("samples", nlohmann::json::array())) {
+      if (panels.size() == limit) break;
       const std::string folder = sample.value("folder", std::string());
       if (folder.empty() || !fs::is_regular_file(input / folder / "motion.npz")) continue;
       render::ViewerPanel panel = render::viewer_panel(motion::read_motion(input / folder / "motion.npz"), folder);
@@ -78,10 +78,7 @@ int view_command(const GlobalOptions&, const Args& args) {
   for (const std::string& input : inputs) {
     for (render::ViewerPanel& p : viewer_panels_of(input)) panels.push_back(std::move(p));
   }
-  if (panels.size() > render::kMaxViewerPanels) {
-    log_warn("view: showing the first ", render::kMaxViewerPanels, " of ", panels.size(), " motions");
-    panels.resize(render::kMaxViewerPanels);
-  }
+  render::keep_first_panels(panels, out);
   if (title.empty()) {
     for (const std::string& input : inputs) title += (title.empty() ? "" : ", ") + fs::path(input).lexically_normal().string();
   }

@@ -2,6 +2,7 @@
 // panels of an output folder and the timeline of autoregressive windows.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,7 +39,7 @@ inline void add_stream_timeline(render::ViewerPanel& panel, const nlohmann::json
 }
 
 // The panels of one `view` input: a motion file or Inter-X folder, a sample folder, or a
-// generate / stream output folder (view_command.cc).
-std::vector<render::ViewerPanel> viewer_panels_of(const std::filesystem::path& input);
+// generate / stream output folder, of which the first `limit` samples (view_command.cc).
+std::vector<render::ViewerPanel> viewer_panels_of(const std::filesystem::path& input, size_t limit = SIZE_MAX);
 
 }  // namespace interact2ar::cli

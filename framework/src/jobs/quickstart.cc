@@ -263,6 +263,7 @@ class QuickstartJob : public Job {
     std::vector<render::ViewerPanel> panels;
     for (const nlohmann::json& prompt : prompts) {
       for (const nlohmann::json& sample : prompt.at("samples")) {
+        if (panels.size() == render::kMaxViewerPanels) break;
         const fs::path file = context.output_dir / prompt.at("folder").get<std::string>() / sample.at("folder").get<std::string>() / "motion.npz";
         panels.push_back(render::viewer_panel(motion::read_motion(file), prompt.at("text").get<std::string>() + " · " + sample.at("folder").get<std::string>()));
       }

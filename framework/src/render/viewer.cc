@@ -181,16 +181,19 @@ void write_viewer(const fs::path& file, const std::vector<ViewerPanel>& panels, 
   write_file_atomic(file, viewer_html(panels, title));
 }
 
+void keep_first_panels(std::vector<ViewerPanel>& panels, const std::string& where) {
+  if (panels.size() <= kMaxViewerPanels) return;
+  log_warn("viewer: showing the first ", kMaxViewerPanels, " of ", panels.size(), " motions (", where, ")");
+  panels.resize(kMaxViewerPanels);
+}
+
 bool write_viewer_if_available(const fs::path& file, std::vector<ViewerPanel> panels, const std::string& title) {
   std::string why;
   if (!viewer_available(&why)) {
     log_warn("viewer not written (", file.string(), "): ", why);
     return false;
   }
-  if (panels.size() > kMaxViewerPanels) {
-    log_warn("viewer: showing the first ", kMaxViewerPanels, " of ", panels.size(), " motions (", file.string(), ")");
-    panels.resize(kMaxViewerPanels);
-  }
+  keep_first_panels(panels, file.string());
   write_viewer(file, panels, title);
   return true;
 }

@@ -248,10 +248,7 @@ SynthDatasetReport write_synthetic_interx(const SynthDatasetOptions& o) {
       }
     }
   });
-  {
-    std::lock_guard<std::mutex> lock(mutex);  // orders the workers' writes before what follows, for TSan too
-    if (failure) std::rethrow_exception(failure);
-  }
+  if (failure) std::rethrow_exception(failure);
   progress.finish();
   std::map<std::string, std::vector<std::string>> splits = {{"train", {}}, {"val", {}}, {"test", {}}};
   for (const std::string& id : ids) splits[group_split.at(std::stoll(id.substr(1, 3)))].push_back(id);

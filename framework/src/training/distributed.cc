@@ -106,16 +106,23 @@ void ProcessGroup::all_reduce_sum(const std::vector<at::Tensor>& tensors, int64_
       bytes += static_cast<int64_t>(tensors[last].nbytes());
       ++last;
     }
-    std::vector<at::Tensor> flat_parts;
-    for (size_t i = first; i < last; ++i) flat_parts.push_back(tensors[i].reshape({-1}));
-    std::vector<at::Tensor> bucket = {at::cat(flat_parts)};
+    // One contiguous tensor is reduced where it is; several are packed and unpacked.
+    const bool in_place = last == first + 1 && tensors[first].is_contiguous();
+    std::vector<at::Tensor> bucket;
+    if (in_place) {
+      bucket = {tensors[first]};
+    } else {
+      std::vector<at::Tensor> flat_parts;
+      for (size_t i = first; i < last; ++i) flat_parts.push_back(tensors[i].reshape({-1}));
+      bucket = {at::cat(flat_parts)};
+    }
     try {
       state_->group->allreduce(bucket)->wait();
     } catch (const std::exception& e) {
       fail(state_->world, "all-reduce", e);
     }
     int64_t offset = 0;
-    for (size_t i = first; i < last; ++i) {
+    for (size_t i = first; i < last && !in_place; ++i) {
       const int64_t n = tensors[i].numel();
       tensors[i].copy_(bucket[0].narrow(0, offset, n).view_as(tensors[i]));
       offset += n;

@@ -55,6 +55,9 @@ INTERACT2AR_API std::string viewer_html(const std::vector<ViewerPanel>& panels, 
 // viewer_html written atomically to `file`.
 INTERACT2AR_API void write_viewer(const std::filesystem::path& file, const std::vector<ViewerPanel>& panels, const std::string& title);
 
+// Keeps the first kMaxViewerPanels panels, saying in the log (naming `where`) how many it left out.
+INTERACT2AR_API void keep_first_panels(std::vector<ViewerPanel>& panels, const std::string& where);
+
 // For jobs whose other outputs do not depend on the page: the first kMaxViewerPanels panels
 // written, or a warning in the log saying why not (three.js not fetched); whether it was written.
 INTERACT2AR_API bool write_viewer_if_available(const std::filesystem::path& file, std::vector<ViewerPanel> panels, const std::string& title);
