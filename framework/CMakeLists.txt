@@ -104,7 +104,7 @@ interact2ar_add_library(generation
 
 interact2ar_add_library(training
   SOURCES
-    src/training/diffusion_batch.cc src/training/diffusion_step.cc src/training/distributed.cc src/training/interrupt_guard.cc
+    src/training/data_parallel.cc src/training/diffusion_batch.cc src/training/diffusion_step.cc src/training/distributed.cc src/training/interrupt_guard.cc
     src/training/loss_curves.cc src/training/moving_average.cc src/training/shards.cc
   PUBLIC interact2ar::core interact2ar::diffusion interact2ar::render
   PRIVATE interact2ar::data)
@@ -144,6 +144,7 @@ find_package(benchmark REQUIRED)
 # call the same command line in-process (commands.h: run) where they do not need a process of its own.
 add_library(interact2ar_cli STATIC
   cli/bench_allreduce.cc
+  cli/bench_data_parallel.cc
   cli/bench_command.cc
   cli/bench_denoiser.cc
   cli/checkpoint_command.cc

@@ -148,9 +148,10 @@ interact2ar_add_test(evaluation_tests
   DEFINITIONS PYTHON3="${INTERACT2AR_PYTHON3}" METRICS_REFERENCE_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/evaluation/metrics_reference.py")
 
 interact2ar_add_test(training_tests PER_TEST
-  SOURCES training/training_parts_test.cc training/train_job_test.cc training/distributed_test.cc
-  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}" DISTRIBUTED_WORKER="$<TARGET_FILE:distributed_worker>")
-add_dependencies(training_tests interact2ar_plugins)
+  SOURCES training/training_parts_test.cc training/train_job_test.cc training/distributed_test.cc training/data_parallel_test.cc
+  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}" DISTRIBUTED_WORKER="$<TARGET_FILE:distributed_worker>"
+              INTERACT2AR_EXE="$<TARGET_FILE:interact2ar>")
+add_dependencies(training_tests interact2ar_plugins interact2ar)
 
 # One rank of a c10d group, started twice by training/distributed_test.cc.
 add_executable(distributed_worker training/distributed_worker.cc)

@@ -1,13 +1,23 @@
+#include <cstdlib>
 #include <iostream>
+#include <memory>
 
 #include "cli_util.h"
 #include "interact2ar/experiment.h"
 #include "interact2ar/job.h"
+#include "interact2ar/logging.h"
 #include "interact2ar/plugin_registry.h"
+#include "interact2ar/training/distributed.h"
 
 namespace interact2ar::cli {
 
 namespace {
+
+// The ranks other than 0 report warnings and errors only: rank 0 speaks for the group.
+void quiet_worker_rank() {
+  if (log_level() < LogLevel::kWarn) set_log_level(LogLevel::kWarn);
+  ::setenv("INTERACT2AR_PROGRESS", "off", 1);
+}
 
 // `run`, `train`, `train-evaluator` and `evaluate` share everything; all but `run` insist on
 // their job ("train", "train_evaluator", "evaluate").
@@ -50,7 +60,16 @@ int run_or_train(const GlobalOptions& global, const Args& args, const std::strin
 
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
+  // Under `interact2ar launch`, torchrun or srun: one rank of a data-parallel group.
+  const training::WorldSpec world = training::world_from_environment();
+  std::unique_ptr<training::ProcessGroup> group;
+  if (world.size > 1 && !dry_run) {
+    if (world.rank != 0) quiet_worker_rank();
+    group = std::make_unique<training::ProcessGroup>(world);
+    run_options.group = group.get();
+  }
   const ExperimentResult result = run_experiment(file, registry, run_options);
+  if (world.rank != 0) return 0;
   if (dry_run) {
     nlohmann::json out = nlohmann::json::array();
     for (const ExperimentRun& r : result.runs) {

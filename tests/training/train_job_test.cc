@@ -148,8 +148,8 @@ TEST(TrainJob, CosineScheduleDecaysToTheFinalFraction) {
   EXPECT_DOUBLE_EQ(lr[5], 0.0002);
 }
 
-// Two shards compute the whole batch's step: the plain mean term exactly, the total closely
-// (the kinematic terms' means are over each shard's valid frames); and they are reproducible.
+// Two shards compute the whole batch's step, every term (each shard's means are re-weighed by the
+// whole batch's counts, masks included), and they are reproducible.
 TEST(TrainJob, ShardsComputeTheWholeBatchsStep) {
   TinyTraining t;
   const std::vector<std::string> no_dropout = {"model.denoiser.dropout=0", "model.text_encoder.dropout=0", "training.steps=2"};
@@ -160,8 +160,9 @@ TEST(TrainJob, ShardsComputeTheWholeBatchsStep) {
     return first_line(t, name);
   };
   const json one = train("one", "1"), two = train("two", "2"), again = train("again", "2");
-  EXPECT_NEAR(two.at("total").get<double>(), one.at("total").get<double>(), 0.1 * one.at("total").get<double>());
-  EXPECT_NEAR(two.at("repr").get<double>(), one.at("repr").get<double>(), 1e-4 * one.at("repr").get<double>());
+  for (const char* term : {"total", "repr", "joints", "velocity", "foot_contact", "distance_map", "joint_affinity"}) {
+    EXPECT_NEAR(two.at(term).get<double>(), one.at(term).get<double>(), 1e-5 * std::max(1e-3, one.at(term).get<double>())) << term;
+  }
   EXPECT_EQ(again.dump(), two.dump());
 }
 

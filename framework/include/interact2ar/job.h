@@ -24,6 +24,9 @@
 namespace interact2ar {
 
 class PluginRegistry;
+namespace training {
+class ProcessGroup;
+}
 
 struct INTERACT2AR_API RunContext {
   std::string name;                 // run name ("run-003", or the experiment's name)
@@ -31,6 +34,10 @@ struct INTERACT2AR_API RunContext {
   uint64_t seed = 0;                // the experiment seed; derive per component (seed.h)
   const PluginRegistry* registry = nullptr;
   bool resume = false;              // continue from the run folder's checkpoint (jobs that train)
+  // Data-parallel training (training/distributed.h): this process's group, null when it trains
+  // alone. Only rank 0 writes into output_dir (the others may not even see it).
+  training::ProcessGroup* group = nullptr;
+  bool writes_outputs = true;       // false on the ranks other than 0
 };
 
 class INTERACT2AR_API Job {
@@ -50,6 +57,8 @@ struct INTERACT2AR_API JobSpec {
   // Optional: called once after all runs with the experiment folder and every run's summary.
   std::function<void(const std::filesystem::path& output_dir,
                      const std::vector<nlohmann::json>& summaries)> summarize;
+  // Runs as one of several data-parallel processes (`interact2ar launch`): the jobs that train.
+  bool distributed = false;
 };
 
 INTERACT2AR_API const std::vector<JobSpec>& job_specs();
@@ -59,6 +68,7 @@ struct INTERACT2AR_API ExperimentRunOptions {
   std::optional<std::string> output_dir;  // replaces the experiment's "output_dir"
   bool dry_run = false;                   // validate and print, run nothing, write nothing
   bool resume = false;                    // handed to every run (RunContext::resume)
+  training::ProcessGroup* group = nullptr; // handed to every run; only jobs marked distributed accept one
 };
 
 struct INTERACT2AR_API ExperimentResult {

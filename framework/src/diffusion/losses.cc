@@ -13,10 +13,25 @@ namespace interact2ar::diffusion {
 
 namespace {
 
-// Mean of `values` over the elements where `mask` (broadcastable) is true; 0 when none is.
-at::Tensor masked_mean(const at::Tensor& values, const at::Tensor& mask) {
+// Term `name` of `out`: the mean of `values` over the elements where `mask` (broadcastable) is
+// true, 0 when none is; its count beside it.
+void set_masked_mean(LossTerms& out, const std::string& name, const at::Tensor& values, const at::Tensor& mask) {
   const at::Tensor m = mask.to(values.scalar_type()).expand_as(values);
-  return (values * m).sum() / m.sum().clamp_min(1.0);
+  const at::Tensor count = m.sum().detach().to(at::kFloat);
+  out.terms[name] = (values * m).sum() / count.clamp_min(1.0).to(values.scalar_type());
+  out.counts[name] = count;
+}
+
+// The total of `terms` under the weights of `o`; joint affinity only when weighted (off by
+// default: then reported only, so the backward pass does not run through it for nothing), the
+// seam velocity when present.
+at::Tensor weighted_total(const std::map<std::string, at::Tensor>& terms, const LossOptions& o) {
+  at::Tensor total = o.repr * terms.at("repr") + o.root_orientation * terms.at("root_orientation") + o.joints * terms.at("joints") +
+                     o.velocity * terms.at("velocity") + o.foot_contact * terms.at("foot_contact") +
+                     o.distance_map * terms.at("distance_map");
+  if (o.joint_affinity > 0) total = total + o.joint_affinity * terms.at("joint_affinity");
+  if (const auto seam = terms.find("seam_velocity"); seam != terms.end()) total = total + o.seam_velocity * seam->second;
+  return total;
 }
 
 constexpr int64_t kFeet[4] = {7, 8, 10, 11};  // ankles and toes
@@ -86,11 +101,10 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
   LossTerms out;
   at::Tensor squared = (pred - target).square();
   if (o.timestep_weighting == "min_snr" && timesteps.defined()) squared = squared * timestep_weights(timesteps, o).to(pred.scalar_type()).view({B, 1, 1, 1});
-  out.terms["repr"] = masked_mean(squared, v4);
+  set_masked_mean(out, "repr", squared, v4);
 
   const at::Tensor pred_raw = pred * std + mean, target_raw = target * std + mean;
-  out.terms["root_orientation"] = masked_mean(
-      (motion::root_6d(pred_raw) - motion::root_6d(target_raw)).square(), v4);
+  set_masked_mean(out, "root_orientation", (motion::root_6d(pred_raw) - motion::root_6d(target_raw)).square(), v4);
 
   const at::Tensor kvalid = kinematic_valid(valid, timesteps, o);
   const at::Tensor jp = motion::forward_kinematics(pred_raw).positions;  // [B, T, P, 55, 3]
@@ -100,13 +114,13 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
     jt = motion::forward_kinematics(target_raw).positions;
   }
   const at::Tensor v5 = kvalid.view({B, T, 1, 1, 1});
-  out.terms["joints"] = masked_mean((jp - jt).square(), v5);
+  set_masked_mean(out, "joints", (jp - jt).square(), v5);
 
   if (T >= 2) {
     const at::Tensor pair_valid = (kvalid.narrow(1, 1, T - 1) & kvalid.narrow(1, 0, T - 1)).view({B, T - 1, 1, 1, 1});
     const at::Tensor vp = jp.narrow(1, 1, T - 1) - jp.narrow(1, 0, T - 1);
     const at::Tensor vt = jt.narrow(1, 1, T - 1) - jt.narrow(1, 0, T - 1);
-    out.terms["velocity"] = masked_mean((vp - vt).square(), pair_valid);
+    set_masked_mean(out, "velocity", (vp - vt).square(), pair_valid);
     // Contact from the ground truth: a foot joint low (both frames) and slow.
     const at::Tensor feet = at::tensor(std::vector<int64_t>(std::begin(kFeet), std::end(kFeet)), at::kLong);
     const at::Tensor ft = jt.index_select(3, feet), fvt = vt.index_select(3, feet), fvp = vp.index_select(3, feet);  // [B, T(-1), P, 4, 3]
@@ -114,10 +128,12 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
     const at::Tensor slow = fvt.norm(2, -1) * o.fps < o.contact_speed;
     const at::Tensor contact = (low.narrow(1, 1, T - 1) & low.narrow(1, 0, T - 1) & slow).unsqueeze(-1) &
                                pair_valid.view({B, T - 1, 1, 1, 1});
-    out.terms["foot_contact"] = masked_mean(fvp.square(), contact);
+    set_masked_mean(out, "foot_contact", fvp.square(), contact);
   } else {
-    out.terms["velocity"] = at::zeros({}, pred.options());
-    out.terms["foot_contact"] = at::zeros({}, pred.options());
+    for (const char* name : {"velocity", "foot_contact"}) {
+      out.terms[name] = at::zeros({}, pred.options());
+      out.counts[name] = at::zeros({}, at::kFloat);
+    }
   }
 
   // Distances between the joints of every pair of different people, where they are close.
@@ -146,13 +162,10 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
     }
   }
   out.terms["distance_map"] = numerator / count.clamp_min(1.0);
+  out.counts["distance_map"] = count.detach().to(at::kFloat);
   out.terms["joint_affinity"] = affinity / affinity_count.clamp_min(1.0);
-
-  out.total = o.repr * out.terms["repr"] + o.root_orientation * out.terms["root_orientation"] + o.joints * out.terms["joints"] +
-              o.velocity * out.terms["velocity"] + o.foot_contact * out.terms["foot_contact"] +
-              o.distance_map * out.terms["distance_map"];
-  // Off by default: then reported only, so the backward pass does not run through it for nothing.
-  if (o.joint_affinity > 0) out.total = out.total + o.joint_affinity * out.terms["joint_affinity"];
+  out.counts["joint_affinity"] = affinity_count.detach().to(at::kFloat);
+  out.total = weighted_total(out.terms, o);
   return out;
 }
 
@@ -167,8 +180,19 @@ void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& pred, const at::
     jm = motion::forward_kinematics(previous * std + mean).positions;
   }
   const at::Tensor both = kinematic_valid(previous_valid & first_valid, timesteps, o).view({-1, 1, 1, 1});
-  terms.terms["seam_velocity"] = masked_mean(((jp - jm) - (jt - jm)).square(), both);
-  terms.total = terms.total + o.seam_velocity * terms.terms["seam_velocity"];
+  set_masked_mean(terms, "seam_velocity", ((jp - jm) - (jt - jm)).square(), both);
+  terms.total = terms.total + o.seam_velocity * terms.terms.at("seam_velocity");
+}
+
+void rescale_to_whole(LossTerms& part, const std::map<std::string, at::Tensor>& whole_counts, const LossOptions& o) {
+  for (auto& [name, value] : part.terms) {
+    const auto whole = whole_counts.find(name);
+    if (whole == whole_counts.end()) throw DataError("losses: the whole batch has no count of the term \"" + name + "\"");
+    // mean * max(count, 1) is the part's sum (0 where count is 0).
+    const at::Tensor factor = part.counts.at(name).clamp_min(1.0) / whole->second.clamp_min(1.0);
+    value = value * factor.to(value.scalar_type());
+  }
+  part.total = weighted_total(part.terms, o);
 }
 
 }  // namespace interact2ar::diffusion

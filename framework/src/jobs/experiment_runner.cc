@@ -6,6 +6,7 @@
 #include "interact2ar/logging.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/progress.h"
+#include "interact2ar/training/distributed.h"
 
 namespace interact2ar {
 
@@ -42,6 +43,7 @@ Header read_header(OptionReader& r, const std::string& default_name) {
   (void)r.get<std::string>("description", "", "free text, copied into the results");
   h.seed = static_cast<uint64_t>(r.require<int64_t>(
       "seed", "experiment seed; every component derives its own from it", Bounds::at_least(0)));
+  if (r.has("world_size")) r.fail("world_size", "is recorded beside the outputs, not set: the launcher's WORLD_SIZE decides it");
   h.output_dir = r.get<std::string>("output_dir", "runs/" + h.name,
                                     "results folder, relative to the working directory");
   std::vector<std::string> names;
@@ -101,6 +103,25 @@ void write_summary_tables(const fs::path& dir, const std::vector<nlohmann::json>
   write_file_atomic(dir / "summary.md", md.str());
 }
 
+// A rank other than 0 runs every run's job beside rank 0 and writes nothing: no folder, lock,
+// resolved configuration or summary.
+ExperimentResult run_as_worker(ExperimentResult& result, const std::vector<Header>& headers, std::vector<std::unique_ptr<Job>>& jobs,
+                               const PluginRegistry& registry, const ExperimentRunOptions& options) {
+  const bool swept = result.runs.size() > 1 || !result.runs.front().sweep_values.empty();
+  for (size_t i = 0; i < result.runs.size(); ++i) {
+    RunContext context;
+    context.name = result.runs[i].name;
+    context.output_dir = swept ? result.output_dir / context.name : result.output_dir;
+    context.seed = headers[i].seed;
+    context.registry = &registry;
+    context.resume = options.resume;
+    context.group = options.group;
+    context.writes_outputs = false;
+    result.summaries.push_back(jobs[i]->run(context));
+  }
+  return result;
+}
+
 }  // namespace
 
 ExperimentResult run_experiment(const fs::path& file, const PluginRegistry& registry,
@@ -133,7 +154,16 @@ ExperimentResult run_experiment(const fs::path& file, const PluginRegistry& regi
     throw;
   }
   result.output_dir = headers.front().output_dir;
+  const int64_t world_size = options.group ? options.group->world().size : 1;
+  if (world_size > 1 && !headers.front().job->distributed) {
+    ConfigError e("the job \"" + headers.front().job->name + "\" does not train data-parallel; run it as one process, not under launch (WORLD_SIZE=" +
+                  std::to_string(world_size) + ")");
+    e.set_file(file.string());
+    e.set_pointer("/job");
+    throw e;
+  }
   if (options.dry_run) return result;
+  if (options.group && options.group->world().rank != 0) return run_as_worker(result, headers, jobs, registry, options);
 
   const bool swept = result.runs.size() > 1 || !result.runs.front().sweep_values.empty();
   std::error_code ec;
@@ -159,8 +189,10 @@ ExperimentResult run_experiment(const fs::path& file, const PluginRegistry& regi
     context.resume = options.resume;
     fs::create_directories(context.output_dir, ec);
     if (ec) throw IoError("cannot create folder: " + ec.message(), context.output_dir.string());
+    context.group = options.group;
     nlohmann::json resolved = run.config;
     if (!run.sweep_values.empty()) resolved["sweep_values"] = run.sweep_values;
+    if (headers[i].job->distributed) resolved["world_size"] = world_size;
     write_json_atomic(context.output_dir / "config.resolved.json", resolved);
     nlohmann::json row = jobs[i]->run(context);
     if (!row.is_object()) row = nlohmann::json::object();

@@ -6,7 +6,9 @@
 // diffusion steps and noise, diffusion_forward_backward() computes the loss on slices of the
 // batch at once, AdamW steps with warm-up and the learning-rate schedule, a MovingAverage follows
 // the weights (what generation uses), and save_training_checkpoint() writes checkpoint.pt
-// atomically. An InterruptGuard turns Ctrl-C into a checkpoint and a clean stop.
+// atomically. An InterruptGuard turns Ctrl-C into a checkpoint and a clean stop. Under
+// `interact2ar launch` each rank computes its rows of every batch and the ranks sum their
+// gradients (training/data_parallel.h); rank 0 alone writes.
 //
 // Outputs in the run folder: checkpoint.pt, train_log.jsonl (every `log_every` steps: each loss
 // term, the total, the learning rate, the gradient norm), loss_curve.png (refreshed at every
@@ -17,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <tuple>
 #include <unordered_map>
 
@@ -36,8 +39,10 @@
 #include "interact2ar/seed.h"
 #include "interact2ar/text_encoder.h"
 #include "interact2ar/threads.h"
+#include "interact2ar/training/data_parallel.h"
 #include "interact2ar/training/diffusion_batch.h"
 #include "interact2ar/training/diffusion_step.h"
+#include "interact2ar/training/distributed.h"
 #include "interact2ar/training/interrupt_guard.h"
 #include "interact2ar/training/loss_curves.h"
 #include "interact2ar/training/moving_average.h"
@@ -202,6 +207,8 @@ class TrainJob : public Job {
     ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
     const std::string kernels = blas_kernels();
     log_info("train: ", s_.threads, " torch thread(s), BLAS kernels: ", kernels.empty() ? "not OpenBLAS" : "OpenBLAS " + kernels);
+    training::ProcessGroup* group = context.group;
+    (void)training::rows_of_rank(group, s_.batch_size);  // a batch too small for the ranks fails before any work
     const data::InterXDataset ds = data::load_interx(data_);
     const auto& train = ds.splits.at("train").sequences;
     if (train.empty()) {
@@ -218,20 +225,21 @@ class TrainJob : public Job {
     at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/batches"));
 
     const fs::path checkpoint = context.output_dir / "checkpoint.pt", log_file = context.output_dir / "train_log.jsonl";
-    if (!context.resume) std::ofstream(log_file, std::ios::trunc);
+    if (!context.resume && context.writes_outputs) std::ofstream(log_file, std::ios::trunc);
     const text::ContrastivePretrainingOptions& pretraining = s_.text_pretraining;
     const bool text_frozen = pretraining.steps > 0 && pretraining.freeze;
     nlohmann::json text_report = nlohmann::json::object();
-    if (pretraining.steps > 0 && !context.resume) text_report = pretrain_text(*m.text, train, pretraining, context, log_file);
+    // Rank 0 pretrains; the others receive its weights with the rest below.
+    if (pretraining.steps > 0 && !context.resume && context.writes_outputs) text_report = pretrain_text(*m.text, train, pretraining, context, log_file);
+    training::start_from_rank0(group, params);
     // The averages start from the weights the diffusion training starts from (the pretrained
     // encoder's, when there is one); a resumed run reads them from the checkpoint.
     training::MovingAverage ema(params, s_.ema_decay);
     int64_t step = 0;
     if (context.resume) {
-      std::error_code ec;
-      if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no checkpoint in the run folder", checkpoint.string());
-      step = load_training_checkpoint(checkpoint, *m.text, *m.denoiser, ema.averages(), optimizer, gen);
-      trim_log_after_step(log_file, step);  // lines a killed run logged after its last checkpoint
+      const training::ResumeCheckpoint resume(group, checkpoint);
+      step = load_training_checkpoint(resume.path(), *m.text, *m.denoiser, ema.averages(), optimizer, gen);
+      if (context.writes_outputs) trim_log_after_step(log_file, step);  // lines a killed run logged after its last checkpoint
       log_info("train: resuming ", context.name, " at step ", step);
     }
     // A frozen encoder gets no gradients, so AdamW skips its weights (and their decay) and the
@@ -248,6 +256,7 @@ class TrainJob : public Job {
     if (s_.epochs > 0) result["epochs"] = s_.epochs;
     // What the model depends on besides the configuration (threads.h).
     result["threads"] = s_.threads;
+    result["world_size"] = group ? group->world().size : 1;
     result["blas_kernels"] = kernels;
     if (!text_report.empty()) result["text_pretraining"] = text_report;
     return result;
@@ -334,14 +343,18 @@ class TrainJob : public Job {
 
   // Steps from `step` to s_.steps (or to an interrupt), logging, checkpointing and plotting.
   LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step) {
-    const nlohmann::json config = read_json_file(loop.context.output_dir / "config.resolved.json");
+    const RunContext& context = loop.context;
+    const nlohmann::json config = context.writes_outputs ? read_json_file(context.output_dir / "config.resolved.json") : nlohmann::json();
     // Every logged loss term gets a curve, the total first; a term with weight 0 is logged but
     // is not part of the total, so it is not drawn as if it were.
     std::set<std::string> not_curves = {"lr", "grad_norm", "epoch"};
     if (losses_.joint_affinity == 0) not_curves.insert("joint_affinity");
     training::LossCurves curves("total", not_curves);
-    curves.read(loop.log_file, step);
-    LineLog log(loop.log_file);
+    std::optional<LineLog> log;
+    if (context.writes_outputs) {
+      curves.read(loop.log_file, step);
+      log.emplace(loop.log_file);
+    }
     const training::InterruptGuard interrupt;
     ProgressOptions po;
     po.unit = "step";
@@ -356,13 +369,18 @@ class TrainJob : public Job {
     const training::DiffusionBatchSampler sampler(train, batch_options(), loop.norm.mean, loop.norm.std, schedule, memory.get());
     training::SequencePicker picker(static_cast<int64_t>(train.size()), s_.batch_size, loop.steps_per_epoch, loop.context.seed, "train/epoch/");
     const training::DiffusionStepModel step_model{loop.modules.text.get(), loop.modules.denoiser.get(), loop.frozen_condition};
-    const training::DiffusionStepOptions step_options{s_.parallel_shards, s_.precision == "bf16", losses_, loop.norm.mean, loop.norm.std};
+    const training::DiffusionStepOptions step_options{s_.parallel_shards, s_.precision == "bf16", losses_, loop.norm.mean, loop.norm.std,
+                                                      context.group};
+    const training::ShardRows rows = training::rows_of_rank(context.group, s_.batch_size);
     const std::string title = "training loss, " + loop.context.name;
     LoopEnd end{step, 0, false};
     while (end.step < s_.steps) {
+      // Every rank draws the whole batch (the generator stays in step on all) and computes its rows.
       const training::DiffusionBatch batch = sampler.draw(picker.pick(end.step, loop.gen), loop.gen);
       loop.optimizer.zero_grad();
-      const diffusion::LossTerms loss = training::diffusion_forward_backward(batch, step_model, step_options);
+      diffusion::LossTerms loss =
+          training::diffusion_forward_backward(training::batch_rows(batch, rows.begin, rows.count), step_model, step_options);
+      end.interrupted = sum_over_ranks(context.group, loop.params, loss, interrupt.requested());
       end.last_total = loss.total.item<double>();
       throw_if_diverged(end.last_total, end.step + 1, loop.checkpoint);
       const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(loop.params, s_.grad_clip) : 0.0;
@@ -375,13 +393,16 @@ class TrainJob : public Job {
       bar.advance();
       if (end.step % s_.log_every == 0 || end.step == s_.steps) {
         const nlohmann::json line = log_line(end.step, end.last_total, lr, grad_norm, loss, loop.steps_per_epoch);
-        log.write_line(line.dump());
+        if (log) log->write_line(line.dump());
         curves.add(line);
       }
-      end.interrupted = interrupt.requested();
       if (end.step % s_.checkpoint_every == 0 || end.step == s_.steps || end.interrupted) {
-        save(loop, end.step, config);
-        curves.plot(loop.context.output_dir / "loss_curve.png", title);
+        training::check_identical(context.group, loop.params, "parameters at step " + std::to_string(end.step));
+        training::check_identical(context.group, loop.ema.averages(), "moving averages at step " + std::to_string(end.step));
+        if (context.writes_outputs) {
+          save(loop, end.step, config);
+          curves.plot(context.output_dir / "loss_curve.png", title);
+        }
       }
       if (end.interrupted) {
         log_warn("train: interrupted at step ", end.step, "; checkpoint saved, continue with --resume");
@@ -390,8 +411,21 @@ class TrainJob : public Job {
     }
     bar.finish();
     // Once more at the end, so a run resumed after it finished redraws the curves too.
-    curves.plot(loop.context.output_dir / "loss_curve.png", title);
+    if (context.writes_outputs) curves.plot(context.output_dir / "loss_curve.png", title);
     return end;
+  }
+
+  // With a group: the ranks' shares of the loss terms and their gradients summed into the whole
+  // batch's, and whether any rank was interrupted. Alone: `interrupted`.
+  static bool sum_over_ranks(training::ProcessGroup* group, const std::vector<torch::Tensor>& params, diffusion::LossTerms& loss, bool interrupted) {
+    if (!group) return interrupted;
+    std::vector<double> values = {loss.total.item<double>()};
+    for (const auto& [name, value] : loss.terms) values.push_back(value.item<double>());
+    interrupted = training::sum_over_ranks(group, params, values, interrupted);
+    loss.total = torch::tensor(values.front());
+    size_t i = 1;
+    for (auto& [name, value] : loss.terms) value = torch::tensor(values[i++]);
+    return interrupted;
   }
 
   static void throw_if_diverged(double total, int64_t step, const fs::path& checkpoint) {
@@ -461,6 +495,7 @@ std::unique_ptr<Job> make_train_job(const TrainSpec& spec) {
 JobSpec train_job_spec() {
   JobSpec spec;
   spec.name = "train";
+  spec.distributed = true;
   spec.description = "train a text encoder and a denoiser as a diffusion model on an Inter-X-layout dataset";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
     return make_train_job(read_train_spec(experiment, registry));

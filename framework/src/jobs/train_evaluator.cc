@@ -15,10 +15,14 @@
 // Outputs in the run folder: evaluator.pt (written atomically), train_log.jsonl, loss_curve.png,
 // and in the summary the R-Precision
 // (top 1 and 3, batches of 32) and MM Dist of the test split's ground truth: an evaluator that
-// cannot tell the ground truth's texts apart measures nothing. `--resume` continues.
+// cannot tell the ground truth's texts apart measures nothing. `--resume` continues. Under
+// `interact2ar launch` each rank embeds its rows of every batch, the ranks exchange the
+// embeddings for the whole batch's loss and sum their gradients (training/data_parallel.h);
+// rank 0 alone writes.
 #include <torch/torch.h>
 
 #include <fstream>
+#include <optional>
 
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
@@ -32,6 +36,8 @@
 #include "interact2ar/progress.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/threads.h"
+#include "interact2ar/training/data_parallel.h"
+#include "interact2ar/training/distributed.h"
 #include "interact2ar/training/interrupt_guard.h"
 #include "interact2ar/training/loss_curves.h"
 #include "sections.h"
@@ -109,6 +115,7 @@ class TrainEvaluatorJob : public Job {
   nlohmann::json run(const RunContext& context) override {
     // On s_.threads, not the machine's count: the evaluator then depends on the seed alone.
     ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
+    (void)training::rows_of_rank(context.group, s_.batch_size);  // a batch too small for the ranks fails before any work
     const data::InterXDataset ds = data::load_interx(data_);
     const auto& train = ds.splits.at("train").sequences;
     if (train.size() < 2) {
@@ -119,18 +126,18 @@ class TrainEvaluatorJob : public Job {
     torch::manual_seed(derive_seed(context.seed, "train_evaluator/init"));
     std::unique_ptr<Evaluator> ev = context.registry->create_as<Evaluator>(evaluator_, "/evaluator");
     std::vector<torch::Tensor> params = ev->module().parameters();
+    training::start_from_rank0(context.group, params);
     torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(s_.learning_rate).weight_decay(s_.weight_decay));
     at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train_evaluator/batches"));
     const fs::path checkpoint = context.output_dir / "evaluator.pt", log_file = context.output_dir / "train_log.jsonl";
     int64_t step = 0;
     if (context.resume) {
-      std::error_code ec;
-      if (!fs::exists(checkpoint, ec)) throw IoError("--resume: no evaluator checkpoint in the run folder", checkpoint.string());
-      step = load_evaluator_training_state(checkpoint, *ev, optimizer, gen);
-      trim_log_after_step(log_file, step);  // lines a killed run logged after its last checkpoint
+      const training::ResumeCheckpoint resume(context.group, checkpoint);
+      step = load_evaluator_training_state(resume.path(), *ev, optimizer, gen);
+      if (context.writes_outputs) trim_log_after_step(log_file, step);  // lines a killed run logged after its last checkpoint
       log_info("train_evaluator: resuming ", context.name, " at step ", step);
     } else {
-      std::ofstream(log_file, std::ios::trunc);
+      if (context.writes_outputs) std::ofstream(log_file, std::ios::trunc);
       std::vector<const data::MotionSequence*> fit;
       for (size_t i = 0; i < train.size() && static_cast<int64_t>(fit.size()) < s_.normalisation_sequences; ++i) fit.push_back(&train[i]);
       const data::PaddedCrops fitted = data::in_first_ground_frame(data::padded_crops(fit, s_.crop_frames, nullptr));
@@ -139,13 +146,14 @@ class TrainEvaluatorJob : public Job {
     EvaluatorTrainingState state;
     state.optimizer = &optimizer;
     state.generator = &gen;
-    state.config = read_json_file(context.output_dir / "config.resolved.json");
+    if (context.writes_outputs) state.config = read_json_file(context.output_dir / "config.resolved.json");
     state.fps = static_cast<double>(data_.target_fps);
     state.frames = s_.crop_frames;
     const LoopEnd end = train_loop(context, train, *ev, params, state, step, checkpoint, log_file);
     nlohmann::json summary = {{"steps", end.step}, {"final_loss", end.loss}, {"batch_accuracy", end.accuracy}, {"checkpoint", checkpoint.string()},
-                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()}, {"evaluator", ev->input_name()}};
-    add_test_ground_truth(summary, ds, *ev, context.seed, context.name);
+                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()}, {"evaluator", ev->input_name()},
+                              {"world_size", context.group ? context.group->world().size : 1}};
+    if (context.writes_outputs) add_test_ground_truth(summary, ds, *ev, context.seed, context.name);
     return summary;
   }
 
@@ -158,8 +166,12 @@ class TrainEvaluatorJob : public Job {
   LoopEnd train_loop(const RunContext& context, const std::vector<data::MotionSequence>& train, Evaluator& ev, std::vector<torch::Tensor>& params,
                      EvaluatorTrainingState& state, int64_t step, const fs::path& checkpoint, const fs::path& log_file) {
     training::LossCurves curves("loss", {"batch_accuracy"});  // the accuracy is no loss: it rises
-    curves.read(log_file, step);
-    LineLog log(log_file);
+    std::optional<LineLog> log;
+    if (context.writes_outputs) {
+      curves.read(log_file, step);
+      log.emplace(log_file);
+    }
+    const training::ShardRows rows = training::rows_of_rank(context.group, s_.batch_size);
     const training::InterruptGuard interrupt;
     ProgressOptions po;
     po.unit = "step";
@@ -170,7 +182,7 @@ class TrainEvaluatorJob : public Job {
     LoopEnd end{step, 0, 0};
     while (end.step < s_.steps) {
       const ContrastiveBatch batch = draw_batch(train, s_.batch_size, s_.crop_frames, *state.generator);
-      const torch::Tensor logits = contrastive_logits(ev, batch);
+      const torch::Tensor logits = contrastive_logits(ev, batch, context.group, rows);
       const torch::Tensor target = torch::arange(s_.batch_size, torch::kLong);
       const torch::Tensor loss = (torch::nn::functional::cross_entropy(logits, target) + torch::nn::functional::cross_entropy(logits.t(), target)) / 2;
       end.loss = loss.item<double>();
@@ -181,6 +193,8 @@ class TrainEvaluatorJob : public Job {
       }
       state.optimizer->zero_grad();
       loss.backward();
+      std::vector<double> no_values;
+      const bool interrupted = training::sum_over_ranks(context.group, params, no_values, interrupt.requested());
       torch::nn::utils::clip_grad_norm_(params, 1.0);
       state.optimizer->step();
       end.accuracy = (logits.argmax(1) == target).to(torch::kDouble).mean().item<double>();
@@ -189,14 +203,16 @@ class TrainEvaluatorJob : public Job {
       bar.advance();
       if (end.step % s_.log_every == 0 || end.step == s_.steps) {
         const nlohmann::json line = {{"step", end.step}, {"loss", end.loss}, {"batch_accuracy", end.accuracy}};
-        log.write_line(line.dump());
+        if (log) log->write_line(line.dump());
         curves.add(line);
       }
-      const bool interrupted = interrupt.requested();
       if (end.step % s_.checkpoint_every == 0 || end.step == s_.steps || interrupted) {
+        training::check_identical(context.group, params, "evaluator parameters at step " + std::to_string(end.step));
         state.step = end.step;
-        save_evaluator_checkpoint(checkpoint, ev, state);
-        curves.plot(context.output_dir / "loss_curve.png", title);
+        if (context.writes_outputs) {
+          save_evaluator_checkpoint(checkpoint, ev, state);
+          curves.plot(context.output_dir / "loss_curve.png", title);
+        }
       }
       if (interrupted) {
         log_warn("train_evaluator: interrupted at step ", end.step, "; checkpoint saved, continue with --resume");
@@ -205,14 +221,18 @@ class TrainEvaluatorJob : public Job {
     }
     bar.finish();
     // Once more at the end, so a run resumed after it finished redraws the curves too.
-    curves.plot(context.output_dir / "loss_curve.png", title);
+    if (context.writes_outputs) curves.plot(context.output_dir / "loss_curve.png", title);
     return end;
   }
 
   // [motion, text] cosine similarities over the temperature; with "other_actions", pairs of the
-  // same action (other than a motion's own text) are no negatives.
-  torch::Tensor contrastive_logits(Evaluator& ev, const ContrastiveBatch& batch) const {
-    const torch::Tensor m = ev.embed_motion(batch.crops.motion, batch.crops.valid), t = ev.embed_text(batch.texts);
+  // same action (other than a motion's own text) are no negatives. With a group this rank embeds
+  // its `rows` and the other ranks' embeddings come from them.
+  torch::Tensor contrastive_logits(Evaluator& ev, const ContrastiveBatch& batch, training::ProcessGroup* group, training::ShardRows rows) const {
+    const int64_t B = batch.action.size(0);
+    const std::vector<std::string> own_texts(batch.texts.begin() + rows.begin, batch.texts.begin() + rows.begin + rows.count);
+    const torch::Tensor own_m = ev.embed_motion(batch.crops.motion.narrow(0, rows.begin, rows.count), batch.crops.valid.narrow(0, rows.begin, rows.count));
+    const torch::Tensor m = training::all_rows(group, own_m, rows, B), t = training::all_rows(group, ev.embed_text(own_texts), rows, B);
     torch::Tensor logits = m.matmul(t.t()) / s_.temperature;
     if (s_.negatives == "other_actions") {
       const torch::Tensor same = batch.action.unsqueeze(1) == batch.action.unsqueeze(0);
@@ -261,6 +281,7 @@ class TrainEvaluatorJob : public Job {
 JobSpec train_evaluator_job_spec() {
   JobSpec spec;
   spec.name = "train_evaluator";
+  spec.distributed = true;
   spec.description = "train an evaluator plugin contrastively (text vs motion) on an Inter-X-layout dataset";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
     const data::InterXOptions data = read_data_section(experiment, "the dataset (data/interx.h options)");

@@ -36,6 +36,24 @@ int64_t uniform_index(int64_t n, at::Generator& generator) {
 
 }  // namespace
 
+DiffusionBatch batch_rows(const DiffusionBatch& batch, int64_t begin, int64_t count) {
+  const auto rows = [&](const at::Tensor& t) { return t.defined() ? t.narrow(0, begin, count) : t; };
+  DiffusionBatch out;
+  out.x0 = rows(batch.x0);
+  out.valid = rows(batch.valid);
+  out.memory = rows(batch.memory);
+  out.memory_offsets = rows(batch.memory_offsets);
+  out.memory_valid = rows(batch.memory_valid);
+  out.seam_frame = rows(batch.seam_frame);
+  out.seam_valid = rows(batch.seam_valid);
+  out.texts.assign(batch.texts.begin() + begin, batch.texts.begin() + begin + count);
+  out.timesteps = rows(batch.timesteps);
+  out.noise = rows(batch.noise);
+  out.x_t = rows(batch.x_t);
+  out.keep_condition = rows(batch.keep_condition);
+  return out;
+}
+
 DiffusionBatchSampler::DiffusionBatchSampler(const std::vector<data::MotionSequence>& train, const DiffusionBatchOptions& options,
                                              at::Tensor mean, at::Tensor std, const diffusion::CosineSchedule& schedule,
                                              const MemoryStrategy* memory)

@@ -4,8 +4,9 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
-#include <chrono>
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 
@@ -141,6 +142,16 @@ void ProcessGroup::broadcast_from_rank0(const std::vector<at::Tensor>& tensors) 
     }
     if (!one[0].is_same(t)) t.copy_(one[0]);
   }
+}
+
+std::string ProcessGroup::broadcast_bytes_from_rank0(const std::string& bytes) {
+  const bool root = state_->world.rank == 0;
+  const at::Tensor size = at::full({1}, root ? static_cast<int64_t>(bytes.size()) : 0, at::kLong);
+  broadcast_from_rank0({size});
+  const at::Tensor data = root ? at::empty({static_cast<int64_t>(bytes.size())}, at::kByte) : at::empty({size.item<int64_t>()}, at::kByte);
+  if (root) std::copy(bytes.begin(), bytes.end(), reinterpret_cast<char*>(data.data_ptr<uint8_t>()));
+  if (data.numel() > 0) broadcast_from_rank0({data});
+  return std::string(reinterpret_cast<const char*>(data.data_ptr<uint8_t>()), static_cast<size_t>(data.numel()));
 }
 
 double ProcessGroup::sum(double value) {

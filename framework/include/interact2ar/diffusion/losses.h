@@ -59,6 +59,9 @@ struct INTERACT2AR_API LossOptions {
 struct INTERACT2AR_API LossTerms {
   at::Tensor total;                       // weighted sum, a scalar with gradient
   std::map<std::string, at::Tensor> terms; // "repr", "root_orientation", "joints", "velocity", "foot_contact", "distance_map", "joint_affinity"
+  // How many elements each term's mean is over (detached float scalars): what the parts of a
+  // batch computed apart (threads, processes) add up to re-weigh their means as the whole's.
+  std::map<std::string, at::Tensor> counts;
 };
 
 // The min_snr weights of samples at diffusion steps `timesteps` [B]: min(SNR(t), gamma) over
@@ -84,5 +87,11 @@ INTERACT2AR_API void add_seam_velocity_loss(LossTerms& terms, const at::Tensor& 
                                             const at::Tensor& previous, const at::Tensor& previous_valid,
                                             const at::Tensor& first_valid, const at::Tensor& mean, const at::Tensor& std,
                                             const LossOptions& options, const at::Tensor& timesteps = at::Tensor());
+
+// Turns the terms of one part of a batch into its share of the whole batch's terms: each mean
+// over the part's `counts` becomes its sum over `whole_counts` (the counts summed over every
+// part), and the total is re-weighed. The shares of all parts then add up to the whole batch's
+// terms, and so do their gradients, whatever the parts' sizes or masks.
+INTERACT2AR_API void rescale_to_whole(LossTerms& part, const std::map<std::string, at::Tensor>& whole_counts, const LossOptions& options);
 
 }  // namespace interact2ar::diffusion

@@ -54,6 +54,9 @@ struct INTERACT2AR_API DiffusionBatch {
   at::Tensor keep_condition;    // [B] bool
 };
 
+// Rows [begin, begin + count) of `batch` (views of its tensors): a slice a thread or a rank computes.
+INTERACT2AR_API DiffusionBatch batch_rows(const DiffusionBatch& batch, int64_t begin, int64_t count);
+
 class INTERACT2AR_API DiffusionBatchSampler {
  public:
   // `train`, `schedule` (t is drawn uniformly from its steps, x_t noised by it) and `memory` (may

@@ -18,6 +18,8 @@ class TextEncoder;
 
 namespace interact2ar::training {
 
+class ProcessGroup;
+
 struct INTERACT2AR_API DiffusionStepModel {
   TextEncoder* text = nullptr;
   Denoiser* denoiser = nullptr;
@@ -31,12 +33,17 @@ struct INTERACT2AR_API DiffusionStepOptions {
   bool bf16 = false;    // the denoiser's forward under CPU autocast (autocast.h); the rest in fp32
   diffusion::LossOptions losses;
   at::Tensor mean, std;  // [D]: the batch's normalisation, for the kinematic terms
+  // Data-parallel processes: `batch` is this rank's rows of a global batch whose other rows the
+  // other ranks compute (null: `batch` is the whole batch).
+  ProcessGroup* group = nullptr;
 };
 
 // Predicts x0 for `batch`, scores it (diffusion/losses.h; the seam term too for windows) and
-// accumulates the gradients into the modules' parameters: each slice's loss is weighted by its
-// share of the batch, so the gradient is that of the batch mean. The caller zeroes the gradients
-// first. Returns the batch's loss terms, detached.
+// accumulates the gradients into the modules' parameters. Every slice's (and with a group every
+// rank's) terms are re-weighed by the element counts of the whole batch (rescale_to_whole), so
+// the gradients summed over slices and ranks are those of the whole batch's loss, whatever the
+// padding and masks. The caller zeroes the gradients first and, with a group, sums gradients and
+// returned terms over the ranks. Returns this batch's share of the loss terms, detached.
 INTERACT2AR_API diffusion::LossTerms diffusion_forward_backward(const DiffusionBatch& batch, const DiffusionStepModel& model,
                                                                 const DiffusionStepOptions& options);
 

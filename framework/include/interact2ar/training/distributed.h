@@ -52,6 +52,8 @@ class INTERACT2AR_API ProcessGroup {
   void all_reduce_sum(const std::vector<at::Tensor>& tensors, int64_t bucket_bytes = 16 << 20);
   // Rank 0's values into every rank's tensors, in place.
   void broadcast_from_rank0(const std::vector<at::Tensor>& tensors);
+  // Rank 0's `bytes` on every rank (the others' argument is ignored): a file only rank 0 can read.
+  std::string broadcast_bytes_from_rank0(const std::string& bytes);
   // The sum over the ranks of one number each.
   double sum(double value);
   // Throws DataError naming `what` and the ranks that differ unless every rank's tensors hold
