@@ -28,7 +28,7 @@ packages=(
   nlohmann-json3-dev libtbb-dev libboost-dev libboost-program-options-dev libboost-filesystem-dev
   libgtest-dev libbenchmark-dev
   libzip-dev libcairo2-dev ffmpeg libgoogle-perftools-dev
-  python3-numpy python3-scipy
+  python3-numpy python3-scipy python3-torch
   chromium
 )
 

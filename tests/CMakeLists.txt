@@ -133,6 +133,13 @@ interact2ar_add_test(denoiser_plugin_tests
     DENOISER_MULTIHEAD_PLUGIN="$<TARGET_FILE:interact2ar_denoiser_multihead>")
 add_dependencies(denoiser_plugin_tests interact2ar_plugins)
 
+# The PyTorch twin of the denoisers (scripts/pytorch_twin.py) on small toolkit checkpoints.
+interact2ar_add_test(pytorch_twin_tests
+  SOURCES plugins/denoisers/pytorch_twin_test.cc
+  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}" PYTHON3="${INTERACT2AR_PYTHON3}"
+              TWIN_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/pytorch_twin.py")
+add_dependencies(pytorch_twin_tests interact2ar_plugins)
+
 interact2ar_add_test(text_encoder_plugin_tests
   SOURCES plugins/text_encoders/glove_transformer_test.cc
   DEFINITIONS TEXT_GLOVE_TRANSFORMER_PLUGIN="$<TARGET_FILE:interact2ar_text_glove_transformer>")

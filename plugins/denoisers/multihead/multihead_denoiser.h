@@ -2,9 +2,8 @@
 // the noised motion to a latent that feeds three cooperative heads in parallel, each predicting
 // its part of the representation: trajectory (r + root 6D, 9 values), body (21 x 6D) and hands
 // (30 x 6D); their outputs are concatenated back into the 315 values.
-// Paper sizes ("preset": "paper"): trajectory 4 blocks, 4 heads, 256/512; body and hands 8
-// blocks, 8 heads, 512/1024; the encoder 4 blocks, 8 heads, 512/1024 (the paper does not give
-// it; InterGen's width with half its depth).
+// Paper sizes ("preset": "paper", the paper's implementation details): trajectory 4 blocks,
+// 4 heads, 256/512; the encoder, body and hands 8 blocks, 8 heads, 512/1024.
 #pragma once
 
 #include <memory>

@@ -1,0 +1,304 @@
+#!/usr/bin/python3
+"""The PyTorch twin of the toolkit's cooperative denoisers (denoiser.multihead, denoiser.intergen).
+
+Built layer for layer from plugins/denoisers/cooperative/cooperative.cc and the two plugins, with
+the same module and parameter names, so a toolkit checkpoint's weights load into it by name
+(torch.jit.load reads the checkpoint's archive). It serves two ends: an independent
+implementation that cross-checks the C++ network (`check`), and the PyTorch eager baseline that
+`interact2ar bench compare` times against (`bench`).
+
+  pytorch_twin.py check --checkpoint C --case CASE.npz [--perturb NAME] [--tolerance 1e-4]
+      runs the twin on the inputs in CASE.npz (written by the toolkit, with its output) and
+      prints {"max_abs_difference": ...}; exit 0 when within the tolerance, 1 when not.
+      --perturb NAME adds noise of std 0.01 to one parameter first (the check must then fail; a
+      constant would not do: the layer norms cancel a shift shared by every latent channel).
+  pytorch_twin.py bench --checkpoint C --threads N --precision fp32|bf16 [--repeats K]
+      prints one JSON line of timings (see `bench` below).
+
+Python only checks and compares here (Debian's python3-torch, the same 1.13 as libtorch).
+"""
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+
+def sinusoid(positions, dim):
+    half = dim // 2
+    freq = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32) / half)
+    angle = positions.to(torch.float32).unsqueeze(-1) * freq
+    out = torch.cat([torch.sin(angle), torch.cos(angle)], -1)
+    if dim % 2 == 1:
+        out = torch.cat([out, torch.zeros_like(out[..., :1])], -1)
+    return out
+
+
+class AdaLayerNorm(nn.Module):
+    def __init__(self, dim, embedding):
+        super().__init__()
+        self.dim = dim
+        self.modulation = nn.Linear(embedding, 2 * dim)
+
+    def forward(self, x, embedding):
+        shift, scale = self.modulation(F.silu(embedding)).unsqueeze(1).chunk(2, -1)
+        return F.layer_norm(x, (self.dim,)) * (1 + scale) + shift
+
+
+class Attention(nn.Module):
+    def __init__(self, dim, heads):
+        super().__init__()
+        self.heads = heads
+        self.q, self.k, self.v, self.out = (nn.Linear(dim, dim) for _ in range(4))
+
+    def forward(self, query, source, allowed):
+        N, Lq, d = query.shape
+        Ns, Lk = source.shape[0], source.shape[1]
+        G, H = N // Ns, self.heads
+        dh = d // H
+        Q = self.q(query).view(Ns, G, Lq, H, dh).permute(0, 1, 3, 2, 4)
+        K = self.k(source).view(Ns, 1, Lk, H, dh).permute(0, 1, 3, 2, 4)
+        V = self.v(source).view(Ns, 1, Lk, H, dh).permute(0, 1, 3, 2, 4)
+        scores = torch.matmul(Q, K.transpose(-2, -1)) / math.sqrt(dh)
+        mask = allowed.view(Ns, G, 1, allowed.shape[1], Lk)
+        weights = torch.softmax(scores.masked_fill(mask.logical_not(), -1e9), -1)
+        weights = weights * mask.any(-1, keepdim=True).to(weights.dtype)
+        return self.out(torch.matmul(weights, V).permute(0, 1, 3, 2, 4).reshape(N, Lq, d))
+
+
+class CooperativeBlock(nn.Module):
+    def __init__(self, dim, heads, ff, embedding):
+        super().__init__()
+        self.norm_self, self.norm_cross, self.norm_ff = (AdaLayerNorm(dim, embedding) for _ in range(3))
+        self.self_attention, self.cross_attention = Attention(dim, heads), Attention(dim, heads)
+        self.ff_in, self.ff_out = nn.Linear(dim, ff), nn.Linear(ff, dim)
+
+    def forward(self, h, embedding, valid):
+        B, P, L, d = h.shape
+        emb = embedding.repeat_interleave(P, 0)
+        flat = h.reshape(B * P, L, d)
+        a = self.norm_self(flat, emb)
+        x = flat + self.self_attention(a, a, valid.reshape(B * P, 1, L))
+        source = self.norm_cross(flat, emb).view(B, P * L, d)
+        person_of_key = torch.arange(P).repeat_interleave(L)
+        other = person_of_key.unsqueeze(0) != torch.arange(P).unsqueeze(1)
+        allowed = (other.unsqueeze(0) & valid.reshape(B, 1, P * L)).reshape(B * P, 1, P * L)
+        x = x + self.cross_attention(self.norm_cross(x, emb), source, allowed)
+        x = x + self.ff_out(F.gelu(self.ff_in(self.norm_ff(x, emb))))
+        return x.view(B, P, L, d)
+
+
+class CooperativeStack(nn.Module):
+    def __init__(self, blocks, heads, latent, ff, embedding):
+        super().__init__()
+        self.blocks = nn.ModuleList(CooperativeBlock(latent, heads, ff, embedding) for _ in range(blocks))
+
+    def forward(self, h, embedding, valid):
+        for block in self.blocks:
+            h = block(h, embedding, valid)
+        return h
+
+
+class Tokenizer(nn.Module):
+    def __init__(self, features, latent, condition_dims):
+        super().__init__()
+        self.latent = latent
+        self.input = nn.Linear(features, latent)
+        self.condition = nn.Linear(condition_dims, latent)
+        self.time_in, self.time_out = nn.Linear(latent, latent), nn.Linear(latent, latent)
+        self.null_condition = nn.Parameter(torch.zeros(condition_dims))
+        self.memory_marker = nn.Parameter(torch.zeros(latent))
+
+    def forward(self, x):
+        x_t = x["x_t"]
+        B, T, P, _ = x_t.shape
+        h = self.input(x_t.permute(0, 2, 1, 3)) + sinusoid(torch.arange(T, dtype=torch.float32), self.latent)
+        valid = x["frame_valid"].unsqueeze(1).expand(B, P, T) if "frame_valid" in x else torch.ones(B, P, T, dtype=torch.bool)
+        if "memory" in x and x["memory"].shape[1] > 0:
+            M = x["memory"].shape[1]
+            m = self.input(x["memory"].permute(0, 2, 1, 3)) + sinusoid(x["memory_offsets"], self.latent).unsqueeze(1) + self.memory_marker
+            h = torch.cat([m, h], 2)
+            valid = torch.cat([x["memory_valid"].unsqueeze(1).expand(B, P, M), valid], 2)
+        c = x["condition"]
+        if "keep_condition" in x:
+            c = torch.where(x["keep_condition"].unsqueeze(1), c, self.null_condition.unsqueeze(0).expand_as(c))
+        embedding = self.time_out(F.silu(self.time_in(sinusoid(x["timesteps"], self.latent)))) + self.condition(c)
+        return h, valid.contiguous(), embedding
+
+
+class OutputHead(nn.Module):
+    def __init__(self, latent, embedding, out):
+        super().__init__()
+        self.norm, self.proj = AdaLayerNorm(latent, embedding), nn.Linear(latent, out)
+
+    def forward(self, h, embedding, window):
+        B, P, L, d = h.shape
+        last = h[:, :, L - window:].reshape(B * P, window, d)
+        return self.proj(self.norm(last, embedding.repeat_interleave(P, 0))).view(B, P, window, -1).permute(0, 2, 1, 3)
+
+
+FEATURES = 315
+PARTS = (("trajectory", 9), ("body", 126), ("hands", 180))  # motion/representation.h's order
+
+
+def stack_of(config, prefix):
+    return [config[prefix + key] for key in ("blocks", "heads", "latent", "ff")]
+
+
+class MultiHeadDenoiser(nn.Module):
+    def __init__(self, config):
+        super().__init__()
+        blocks, heads, e, ff = stack_of(config, "encoder_")
+        self.tokenizer = Tokenizer(FEATURES, e, config["condition_dims"])
+        self.encoder = CooperativeStack(blocks, heads, e, ff, e)
+        for name, out in PARTS:
+            b, h, d, f = stack_of(config, name + "_")
+            setattr(self, name + "_in", nn.Linear(e, d))
+            setattr(self, name + "_stack", CooperativeStack(b, h, d, f, e))
+            setattr(self, name + "_out", OutputHead(d, e, out))
+
+    def forward(self, x):
+        h, valid, embedding = self.tokenizer(x)
+        latent = self.encoder(h, embedding, valid)
+        window = x["x_t"].shape[1]
+        parts = []
+        for name, _ in PARTS:
+            head = getattr(self, name + "_stack")(getattr(self, name + "_in")(latent), embedding, valid)
+            parts.append(getattr(self, name + "_out")(head, embedding, window))
+        return torch.cat(parts, -1)
+
+
+class InterGenDenoiser(nn.Module):
+    def __init__(self, config):
+        super().__init__()
+        blocks, heads, latent, ff = stack_of(config, "")
+        self.tokenizer = Tokenizer(FEATURES, latent, config["condition_dims"])
+        self.stack = CooperativeStack(blocks, heads, latent, ff, latent)
+        self.output = OutputHead(latent, latent, FEATURES)
+
+    def forward(self, x):
+        h, valid, embedding = self.tokenizer(x)
+        return self.output(self.stack(h, embedding, valid), embedding, x["x_t"].shape[1])
+
+
+TWINS = {"denoiser.multihead": MultiHeadDenoiser, "denoiser.intergen": InterGenDenoiser}
+
+
+def load_twin(checkpoint):
+    """The twin of the checkpoint's denoiser with its raw (not averaged) weights, in eval mode."""
+    archive = torch.jit.load(checkpoint)
+    config = json.loads(archive.config)["model"]["denoiser"]
+    if config["type"] not in TWINS:
+        sys.exit(f"pytorch_twin: {checkpoint}: no twin for {config['type']} (only {', '.join(TWINS)})")
+    twin = TWINS[config["type"]](config)
+    twin.load_state_dict({name: p.detach().clone() for name, p in archive.denoiser.named_parameters()}, strict=True)
+    return twin.eval(), config
+
+
+INPUTS = ("x_t", "timesteps", "condition", "keep_condition", "frame_valid", "memory", "memory_offsets", "memory_valid")
+
+
+def check(args):
+    twin, _ = load_twin(args.checkpoint)
+    case = np.load(args.case)
+    x = {k: torch.from_numpy(case[k]) for k in INPUTS if k in case.files}
+    if args.perturb:
+        torch.manual_seed(0)
+        with torch.no_grad():
+            p = dict(twin.named_parameters())[args.perturb]
+            p.add_(0.01 * torch.randn_like(p))
+    with torch.no_grad():
+        output = twin(x)
+    expected = torch.from_numpy(case["output"])
+    difference = (output - expected).abs().max().item()
+    print(json.dumps({"max_abs_difference": difference, "output_std": expected.std().item(), "tolerance": args.tolerance}))
+    return 0 if difference <= args.tolerance else 1
+
+
+def bench(args):
+    """Forward, training step and guided DDIM generation of the twin, as `bench compare` measures
+    the toolkit: same shapes, threads and dtype. The training step's loss is the mean squared
+    error of the x0 prediction (both sides use it: the toolkit's kinematic terms have no twin)."""
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    twin, config = load_twin(args.checkpoint)
+    C = config["condition_dims"]
+    bf16 = args.precision == "bf16"
+
+    def window(B, T, M):
+        x = {"x_t": torch.randn(B, T, 2, FEATURES), "timesteps": torch.randint(0, 1000, (B,)), "condition": torch.randn(B, C),
+             "keep_condition": torch.ones(B, dtype=torch.bool)}
+        if M > 0:
+            x.update(memory=torch.randn(B, M, 2, FEATURES), memory_offsets=-torch.arange(M, 0, -1).repeat(B, 1),
+                     memory_valid=torch.ones(B, M, dtype=torch.bool))
+        return x
+
+    def timed(body, repeats):
+        body()  # warm-up
+        start = time.perf_counter()
+        for _ in range(repeats):
+            body()
+        return (time.perf_counter() - start) / repeats
+
+    results = {"threads": args.threads, "precision": args.precision, "model": config["type"]}
+    x = window(1, 54, 0)
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        results["forward_seconds"] = timed(lambda: twin(x), args.repeats)
+
+    twin.train()
+    optimizer = torch.optim.AdamW(twin.parameters(), lr=1e-4, weight_decay=2e-5)
+    batch, target = window(16, 54, 0), torch.randn(16, 54, 2, FEATURES) * 0.1
+
+    def train_step():
+        optimizer.zero_grad()
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            loss = F.mse_loss(twin(batch).float(), target)
+        loss.backward()
+        optimizer.step()
+
+    results["train_step_seconds"] = timed(train_step, max(1, args.repeats // 4))
+    twin.eval()
+
+    # Autoregressive generation: windows of 30 frames after 24 frames of memory, 10 DDIM steps
+    # each with guidance (conditional and unconditional halves in one doubled batch).
+    steps, frames, memory = 10, 30, 24
+    guided = window(2, frames, memory)
+    guided["keep_condition"] = torch.tensor([True, False])
+
+    def generate_window():
+        for _ in range(steps):
+            out = twin(guided)
+            _ = out[1:] + 2.0 * (out[:1] - out[1:])
+
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        seconds = timed(generate_window, args.repeats)
+    results["window_seconds"] = seconds
+    results["generated_frames_per_second"] = frames / seconds
+    print(json.dumps(results))
+    return 0
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    c = sub.add_parser("check")
+    c.add_argument("--checkpoint", required=True)
+    c.add_argument("--case", required=True)
+    c.add_argument("--perturb", default="")
+    c.add_argument("--tolerance", type=float, default=1e-4)
+    b = sub.add_parser("bench")
+    b.add_argument("--checkpoint", required=True)
+    b.add_argument("--threads", type=int, default=2)
+    b.add_argument("--precision", choices=("fp32", "bf16"), default="bf16")
+    b.add_argument("--repeats", type=int, default=8)
+    args = parser.parse_args()
+    return check(args) if args.command == "check" else bench(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
