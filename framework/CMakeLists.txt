@@ -125,13 +125,14 @@ target_link_libraries(interact2ar_framework INTERFACE
   interact2ar::evaluation interact2ar::generation interact2ar::training interact2ar::jobs)
 
 # Data files the toolkit reads at run time (skeleton, action names, the npm packages it uses, the
-# viewer page): <build>/share/interact2ar/.
+# viewer page, the PyTorch twin `bench compare` runs): <build>/share/interact2ar/.
 set(INTERACT2AR_DATA_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/data/smplx_neutral_skeleton.json
   ${CMAKE_CURRENT_SOURCE_DIR}/data/interx_actions.json
   ${CMAKE_CURRENT_SOURCE_DIR}/data/npm_packages.txt
   ${CMAKE_CURRENT_SOURCE_DIR}/data/viewer.html
-  ${CMAKE_CURRENT_SOURCE_DIR}/data/viewer.js)
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/viewer.js
+  ${PROJECT_SOURCE_DIR}/scripts/pytorch_twin.py)
 add_custom_target(interact2ar_data_files ALL
   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/share/interact2ar
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${INTERACT2AR_DATA_FILES} ${CMAKE_BINARY_DIR}/share/interact2ar/
@@ -144,6 +145,7 @@ find_package(benchmark REQUIRED)
 # call the same command line in-process (commands.h: run) where they do not need a process of its own.
 add_library(interact2ar_cli STATIC
   cli/bench_allreduce.cc
+  cli/bench_compare.cc
   cli/bench_data_parallel.cc
   cli/bench_command.cc
   cli/bench_denoiser.cc

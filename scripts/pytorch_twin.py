@@ -12,14 +12,15 @@ implementation that cross-checks the C++ network (`check`), and the PyTorch eage
       prints {"max_abs_difference": ...}; exit 0 when within the tolerance, 1 when not.
       --perturb NAME adds noise of std 0.01 to one parameter first (the check must then fail; a
       constant would not do: the layer norms cancel a shift shared by every latent channel).
-  pytorch_twin.py bench --checkpoint C --threads N --precision fp32|bf16 [--repeats K]
-      prints one JSON line of timings (see `bench` below).
+  pytorch_twin.py bench --checkpoint C --precision fp32|bf16 --threads N ... (every size given)
+      prints one JSON line of timings; `interact2ar bench compare` runs it (see `bench` below).
 
 Python only checks and compares here (Debian's python3-torch, the same 1.13 as libtorch).
 """
 import argparse
 import json
 import math
+import resource
 import sys
 import time
 
@@ -221,9 +222,10 @@ def check(args):
 
 
 def bench(args):
-    """Forward, training step and guided DDIM generation of the twin, as `bench compare` measures
-    the toolkit: same shapes, threads and dtype. The training step's loss is the mean squared
-    error of the x0 prediction (both sides use it: the toolkit's kinematic terms have no twin)."""
+    """Forward, training step and guided autoregressive generation of the twin, as
+    `interact2ar bench compare` measures the toolkit (it passes every size): the same shapes,
+    threads and dtype, a warm-up before each timing. The training step's loss is the mean squared
+    error of the x0 prediction on both sides (the toolkit's kinematic terms have no twin)."""
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     twin, config = load_twin(args.checkpoint)
@@ -239,20 +241,21 @@ def bench(args):
         return x
 
     def timed(body, repeats):
-        body()  # warm-up
+        body()  # warm-up: the optimizer's state, the allocator's pools, oneDNN's kernels
         start = time.perf_counter()
         for _ in range(repeats):
             body()
         return (time.perf_counter() - start) / repeats
 
     results = {"threads": args.threads, "precision": args.precision, "model": config["type"]}
-    x = window(1, 54, 0)
+    x = window(1, args.forward_frames, 0)
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
         results["forward_seconds"] = timed(lambda: twin(x), args.repeats)
 
     twin.train()
     optimizer = torch.optim.AdamW(twin.parameters(), lr=1e-4, weight_decay=2e-5)
-    batch, target = window(16, 54, 0), torch.randn(16, 54, 2, FEATURES) * 0.1
+    batch = window(args.train_batch, args.forward_frames, 0)
+    target = torch.randn(args.train_batch, args.forward_frames, 2, FEATURES) * 0.1
 
     def train_step():
         optimizer.zero_grad()
@@ -261,24 +264,31 @@ def bench(args):
         loss.backward()
         optimizer.step()
 
-    results["train_step_seconds"] = timed(train_step, max(1, args.repeats // 4))
+    results["train_step_seconds"] = timed(train_step, args.train_repeats)
     twin.eval()
 
-    # Autoregressive generation: windows of 30 frames after 24 frames of memory, 10 DDIM steps
-    # each with guidance (conditional and unconditional halves in one doubled batch).
-    steps, frames, memory = 10, 30, 24
-    guided = window(2, frames, memory)
+    # One window: DDIM steps with guidance, the conditional and unconditional halves in one
+    # doubled batch, after the memory frames (deterministic DDIM, as the toolkit samples).
+    steps = [int(t) for t in args.timesteps.split(",")]
+    alpha_bars = dict(zip(steps, (float(a) for a in args.alpha_bars.split(","))))
+    guided = window(2, args.window_frames, args.memory_frames)
     guided["keep_condition"] = torch.tensor([True, False])
 
     def generate_window():
-        for _ in range(steps):
-            out = twin(guided)
-            _ = out[1:] + 2.0 * (out[:1] - out[1:])
+        x_t = torch.randn(1, args.window_frames, 2, FEATURES)
+        for k, t in enumerate(steps):
+            guided["x_t"], guided["timesteps"] = torch.cat([x_t, x_t]), torch.full((2,), t)
+            both = twin(guided).float()
+            x0 = both[1:] + args.guidance * (both[:1] - both[1:])
+            ab, ab_prev = alpha_bars[t], alpha_bars[steps[k + 1]] if k + 1 < len(steps) else 1.0
+            eps = (x_t - math.sqrt(ab) * x0) / math.sqrt(1 - ab)
+            x_t = math.sqrt(ab_prev) * x0 + math.sqrt(1 - ab_prev) * eps
 
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
         seconds = timed(generate_window, args.repeats)
     results["window_seconds"] = seconds
-    results["generated_frames_per_second"] = frames / seconds
+    results["generated_frames_per_second"] = args.window_frames / seconds
+    results["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(results))
     return 0
 
@@ -293,9 +303,12 @@ def main():
     c.add_argument("--tolerance", type=float, default=1e-4)
     b = sub.add_parser("bench")
     b.add_argument("--checkpoint", required=True)
-    b.add_argument("--threads", type=int, default=2)
-    b.add_argument("--precision", choices=("fp32", "bf16"), default="bf16")
-    b.add_argument("--repeats", type=int, default=8)
+    b.add_argument("--precision", choices=("fp32", "bf16"), required=True)
+    for name in ("threads", "repeats", "train-repeats", "forward-frames", "train-batch", "window-frames", "memory-frames"):
+        b.add_argument("--" + name, type=int, required=True)
+    b.add_argument("--guidance", type=float, required=True)
+    b.add_argument("--timesteps", required=True, help="the DDIM steps of a window, comma-separated, from the toolkit's schedule")
+    b.add_argument("--alpha-bars", required=True, help="the schedule's alpha_bar at those steps")
     args = parser.parse_args()
     return check(args) if args.command == "check" else bench(args)
 

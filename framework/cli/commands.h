@@ -32,6 +32,7 @@ int bench_command(const GlobalOptions& global, const Args& args);
 int bench_denoiser(const GlobalOptions& global, const Args& args);  // bench_denoiser.cc
 int bench_allreduce(const GlobalOptions& global, const Args& args);  // bench_allreduce.cc
 int bench_data_parallel(const GlobalOptions& global, const Args& args);  // bench_data_parallel.cc
+int bench_compare(const GlobalOptions& global, const Args& args);  // bench_compare.cc
 int launch_command(const GlobalOptions& global, const Args& args);
 // Runs the Google Benchmarks registered so far; `arguments` = program name + --benchmark_* flags.
 void run_registered_benchmarks(std::vector<std::string>& arguments);  // bench_command.cc

@@ -1,11 +1,14 @@
 // `interact2ar stream`: autoregressive generation that another program drives in real time.
 //
 //   stream --checkpoint C --prompt "..." [--frames N] [--window n] [--memory M] [--steps D]
-//          [--guidance G] [--eta E] [--seed S] [--emit joints|motion|none] [--out-dir DIR]
+//          [--guidance G] [--eta E] [--seed S] [--emit joints|motion|none] [--precision fp32|bf16]
+//          [--out-dir DIR]
 //
 // Generates window by window (autoregressive.h) and, as each window is ready, writes one JSON
-// line to stdout: {"window", "start", "frames", "text", "seconds" (its latency), "fps", and the
-// window's frames: "joints" [n][P][55][3] global positions (metres) or "motion" [n][P][315]}.
+// line to stdout: {"window", "start", "frames", "text", "seconds" (its compute time), "fps",
+// "real_time_factor" (the window's duration at fps over its compute time: above 1, it was made
+// faster than it plays), "lead_s" (how far the stream is ahead of a player that started at the
+// first window: negative, the player would have stalled), and the window's frames: "joints" [n][P][55][3] global positions (metres) or "motion" [n][P][315]}.
 // With --out-dir each window also goes to DIR/window-<k>.npz (a toolkit motion file) and the
 // whole motion to DIR/motion.npz at the end, with DIR/stream.json (the last line, the windows
 // and their prompts) and DIR/viewer.html (render/viewer.h); --postprocess P refines that whole
@@ -23,7 +26,8 @@
 // A closed stdin is fine: the stream runs to --frames. A client that stops reading stdout for
 // --stdout-timeout seconds (default 60), or closes it, ends the stream with an error; the
 // window files already written stay. The last line is {"done": true, ...} with
-// the latency summary.
+// the latency summary, the time to the first window, the overall real-time factor and the
+// smallest lead (whether the stream kept up with real time).
 #include <unistd.h>
 
 #include <ATen/ATen.h>
@@ -33,6 +37,7 @@
 
 #include "autoregressive_args.h"
 #include "cli_util.h"
+#include "interact2ar/autocast.h"
 #include "interact2ar/autoregressive.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/errors.h"
@@ -55,9 +60,10 @@ namespace fs = std::filesystem;
 namespace {
 
 // The stdout line of one window (and its window-<k>.npz under `out_dir` when given).
-nlohmann::json window_line(const WindowRecord& r, double fps, const std::string& emit_kind, const std::string& out_dir) {
+nlohmann::json window_line(const WindowRecord& r, double fps, double lead_seconds, const std::string& emit_kind, const std::string& out_dir) {
   const at::Tensor window_motion = r.window[0].to(at::kFloat).contiguous();  // [n, P, D]
-  nlohmann::json line = {{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}, {"fps", fps}};
+  nlohmann::json line = {{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}, {"fps", fps},
+                         {"real_time_factor", r.seconds > 0 ? static_cast<double>(r.frames) / fps / r.seconds : 0.0}, {"lead_s", lead_seconds}};
   if (emit_kind != "none") {
     const at::Tensor data = emit_kind == "joints" ? motion::forward_kinematics(window_motion.to(at::kDouble)).positions.to(at::kFloat).contiguous()
                                                   : window_motion;
@@ -99,7 +105,7 @@ nlohmann::json write_final_motion(const at::Tensor& motion, double fps, const st
 }
 
 int stream_command(const GlobalOptions& global, const Args& args) {
-  std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess;
+  std::string checkpoint, prompt, memory_arg, emit_kind = "joints", out_dir, postprocess, precision = "fp32";
   int64_t frames = 300, seed = 0;
   double stdout_timeout = 60;
   SamplerSettings sampling;
@@ -111,6 +117,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       ("seed", po::value<int64_t>(&seed)->default_value(seed), "random seed")
       ("stdout-timeout", po::value<double>(&stdout_timeout)->default_value(stdout_timeout), "seconds the reader of stdout may fall behind before the stream stops")
       ("emit", po::value<std::string>(&emit_kind)->default_value(emit_kind), "what each stdout line carries: joints, motion or none")
+      ("precision", po::value<std::string>(&precision)->default_value(precision), "the denoiser's arithmetic: fp32, or bf16 (CPU autocast, as train's precision)")
       ("out-dir", po::value<std::string>(&out_dir), "also write window-<k>.npz per window and motion.npz at the end")
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
   add_sampler_options(options, sampling, memory_arg);
@@ -128,6 +135,10 @@ int stream_command(const GlobalOptions& global, const Args& args) {
     throw UsageError("stream: --emit must be joints, motion or none, got " + emit_kind);
   }
   if (prompt.empty()) throw UsageError("stream: --prompt is empty");
+  if (precision != "fp32" && precision != "bf16") throw UsageError("stream: --precision must be fp32 or bf16, got " + precision);
+  if (precision == "bf16") {
+    if (const std::string why = bf16_unavailable_reason(); !why.empty()) throw UsageError("stream: --precision bf16: " + why);
+  }
 
   if (!postprocess.empty() && out_dir.empty()) throw UsageError("stream: --postprocess refines the final motion.npz: give --out-dir");
   PluginRegistry registry;
@@ -139,7 +150,8 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   if (!memory_arg.empty()) sampling.memory = memory_argument(memory_arg);
   const auto memory = registry.create_as<MemoryStrategy>(sampling.resolved_memory(trained), "--memory");
   if (!out_dir.empty()) fs::create_directories(out_dir);
-  const AutoregressiveOptions o = sampling.window_options(trained, 1, static_cast<uint64_t>(seed));
+  AutoregressiveOptions o = sampling.window_options(trained, 1, static_cast<uint64_t>(seed));
+  o.bf16 = precision == "bf16";
   CommandLines input(STDIN_FILENO);
   LineWriter out(STDOUT_FILENO, stdout_timeout);
   // A rejected line is echoed back in part: its bytes (maybe not UTF-8, maybe cut inside a
@@ -169,12 +181,15 @@ int stream_command(const GlobalOptions& global, const Args& args) {
     if (stop) truncate_schedule(schedule, start);
   };
   nlohmann::json windows = nlohmann::json::array();
+  const auto start = std::chrono::steady_clock::now();
+  // Real time: a player starts when the first window is ready and plays at the model's rate.
+  RealTimeClock clock(model.fps);
   hooks.on_window = [&](const WindowRecord& r) {
     latencies.push_back(r.seconds);
-    windows.push_back({{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}});
-    emit(window_line(r, model.fps, emit_kind, out_dir));
+    const double lead = clock.window_ready(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), r.start + r.frames);
+    windows.push_back({{"window", r.index}, {"start", r.start}, {"frames", r.frames}, {"text", r.text}, {"seconds", r.seconds}, {"lead_s", lead}});
+    emit(window_line(r, model.fps, lead, emit_kind, out_dir));
   };
-  const auto start = std::chrono::steady_clock::now();
   const at::Tensor x = sample_autoregressive(autoregressive_model(model), *memory, {{prompt, frames}}, {}, o, hooks);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   double mean = 0, worst = 0;
@@ -185,8 +200,11 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const nlohmann::json postprocess_report = out_dir.empty() || x.size(1) == 0 ? nlohmann::json() : write_final_motion(x[0], model.fps, prompt, out_dir, chain);
   const double frames_per_second = seconds > 0 ? static_cast<double>(x.size(1)) / seconds : 0.0;
   log_info("stream: ", latencies.size(), " windows, ", x.size(1), " frames in ", seconds, " s; latency per window mean ", mean, " s, max ",
-           worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, ")");
+           worst, " s (", frames_per_second, " frames/s; real time is ", model.fps, "); first window after ", clock.first_window_seconds(),
+           " s, ", clock.kept_up() ? "kept up with real time" : "fell behind real time by " + std::to_string(-clock.smallest_lead()) + " s");
   const nlohmann::json done = {{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
+        {"first_window_s", clock.first_window_seconds()}, {"real_time_factor", frames_per_second / model.fps}, {"smallest_lead_s", clock.smallest_lead()},
+        {"kept_up", clock.kept_up()},
         {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
         {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}};
   if (!out_dir.empty() && x.size(1) > 0) {

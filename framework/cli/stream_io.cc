@@ -145,4 +145,14 @@ void LineWriter::write_line(const std::string& line) {
   }
 }
 
+double RealTimeClock::window_ready(double elapsed, int64_t start_frame) {
+  if (first_ < 0) {
+    first_ = elapsed;
+    return 0.0;
+  }
+  const double lead = first_ + static_cast<double>(start_frame) / fps_ - elapsed;
+  smallest_ = std::min(smallest_, lead);
+  return lead;
+}
+
 }  // namespace interact2ar::cli

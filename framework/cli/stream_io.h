@@ -63,4 +63,22 @@ class LineWriter {
   double timeout_seconds_;
 };
 
+// Whether a stream keeps up with a player that starts when the first window is ready and then
+// plays `fps` frames per second without pausing: each window has a lead, the time between its
+// arrival and the moment that player reaches its first frame (negative: the player would have
+// run dry that long before it came). The first window's lead is 0 by definition.
+class RealTimeClock {
+ public:
+  explicit RealTimeClock(double fps) : fps_(fps) {}
+  // A window whose first frame is `start_frame` became ready `elapsed` seconds after the stream
+  // started; returns its lead.
+  double window_ready(double elapsed, int64_t start_frame);
+  double first_window_seconds() const { return first_ < 0 ? 0.0 : first_; }
+  double smallest_lead() const { return smallest_; }
+  bool kept_up() const { return smallest_ >= 0; }
+
+ private:
+  double fps_, first_ = -1, smallest_ = 0;
+};
+
 }  // namespace interact2ar::cli

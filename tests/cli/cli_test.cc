@@ -617,6 +617,14 @@ TEST(Cli, TrainRejectsAnUnknownLearningRateSchedule) {
   expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.lr_schedule=step"}), 3, "lr_schedule");
 }
 
+// bf16 where oneDNN cannot run it (capped at AVX2, as scripts/cpu_kernels.sh caps it): a config
+// error that says so, not oneDNN's from inside the first forward.
+TEST(Cli, Bf16WhereOneDnnCannotRunItIsAClearError) {
+  TinyTraining t;
+  expect_one_line_error(run_cli({"train", t.experiment, "--set", "training.precision=bf16", "--output-dir", t.out("bf16")}, "DNNL_MAX_CPU_ISA=AVX2"), 3,
+                        "DNNL_MAX_CPU_ISA=AVX2 caps oneDNN below AVX-512");
+}
+
 // The crop options' config errors (their semantics: tests/training).
 TEST(Cli, ClosestApproachCropErrorsNameTheirKey) {
   TinyTraining t;
@@ -796,7 +804,12 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   EXPECT_EQ(lines[2].at("start"), 6);
   EXPECT_EQ(lines[2].at("frames"), 4);
   EXPECT_GT(lines[2].at("seconds").get<double>(), 0.0);
+  // Real time: 4 frames at the model's 30 fps over the window's compute time; the first window leads by 0.
+  EXPECT_NEAR(lines[2].at("real_time_factor").get<double>(), 4.0 / 30.0 / lines[2].at("seconds").get<double>(), 1e-9);
+  EXPECT_EQ(lines[1].at("lead_s"), 0.0);
   EXPECT_EQ(lines[3].at("done"), true);
+  EXPECT_GT(lines[3].at("first_window_s").get<double>(), 0.0);
+  EXPECT_EQ(lines[3].at("kept_up").get<bool>(), lines[3].at("smallest_lead_s").get<double>() >= 0) << lines[3].dump();
   EXPECT_EQ(lines[3].at("frames"), 10);
   EXPECT_TRUE(lines[3].at("postprocess_report")[0].contains("after")) << lines[3].dump();  // the final motion.npz was refined
   EXPECT_TRUE(std::filesystem::exists(t.out("stream") + "/window-1.npz"));
@@ -827,6 +840,24 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   EXPECT_NE(deterministic, stochastic);
   EXPECT_EQ(first_window("1"), stochastic);
   expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--eta", "-0.5"}), 2, "--eta");
+  // --precision bf16: the denoiser in bf16, the same window up to bf16's rounding (within 0.05
+  // in the motion's own units, metres and rotation components).
+  const auto bf16_window = [&](const std::string& precision) {
+    const CliResult r = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--frames", "6", "--steps", "3", "--seed", "4",
+                                 "--eta", "0", "--emit", "motion", "--precision", precision}, "", no_commands);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return json::parse(r.out.substr(0, r.out.find('\n'))).at("motion").get<std::vector<double>>();
+  };
+  const std::vector<double> fp32 = bf16_window("fp32"), bf16 = bf16_window("bf16");
+  ASSERT_EQ(fp32.size(), bf16.size());
+  double worst = 0, differ = 0;
+  for (size_t i = 0; i < fp32.size(); ++i) {
+    worst = std::max(worst, std::abs(fp32[i] - bf16[i]));
+    differ += fp32[i] != bf16[i];
+  }
+  EXPECT_GT(differ, 0) << "bf16 changed nothing";
+  EXPECT_LT(worst, 0.05);
+  expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--precision", "fp16"}), 2, "--precision");
 }
 
 TEST(Cli, TrainSavesACheckpointOnCtrlC) {

@@ -77,5 +77,18 @@ TEST(StreamOutput, AReaderThatStopsReadingOrClosesEndsTheStreamWithAnError) {
   ::close(fds[1]);
 }
 
+// A player starting at the first window (ready after 2 s) at 30 fps needs frame 30 at 3 s and
+// frame 60 at 4 s: a window ready at 2.5 s leads by 0.5 s, one ready at 4.25 s is 0.25 s late.
+TEST(StreamOutput, TheRealTimeClockSaysHowFarEachWindowLeadsAPlayer) {
+  RealTimeClock clock(30.0);
+  EXPECT_EQ(clock.window_ready(2.0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(clock.window_ready(2.5, 30), 0.5);
+  EXPECT_TRUE(clock.kept_up());
+  EXPECT_DOUBLE_EQ(clock.window_ready(4.25, 60), -0.25);
+  EXPECT_FALSE(clock.kept_up());
+  EXPECT_DOUBLE_EQ(clock.smallest_lead(), -0.25);
+  EXPECT_DOUBLE_EQ(clock.first_window_seconds(), 2.0);
+}
+
 }  // namespace
 }  // namespace interact2ar::cli

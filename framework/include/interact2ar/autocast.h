@@ -5,12 +5,23 @@
 // work another thread runs, so each worker that should compute in bf16 opens its own.
 #pragma once
 
+#include <functional>
+#include <string>
+
+#include <ATen/core/Tensor.h>
+
 #include "interact2ar/export.h"
 
 namespace interact2ar {
 
+// Why bf16 matmuls cannot run on this machine (one line), or empty when they can: what a
+// `precision: bf16` option checks before any work starts.
+INTERACT2AR_API std::string bf16_unavailable_reason();
+
 // While alive, CPU autocast to bf16 is on for this thread (when `enabled`); the previous state
 // comes back, and autocast's cast cache is cleared, when it goes out of scope.
+// ConfigError when bf16 matmuls cannot run here (oneDNN capped below AVX-512, e.g. by
+// DNNL_MAX_CPU_ISA=AVX2), probed once: a clear error instead of oneDNN's from inside a forward.
 class INTERACT2AR_API ScopedBf16Autocast {
  public:
   explicit ScopedBf16Autocast(bool enabled = true);
@@ -20,6 +31,23 @@ class INTERACT2AR_API ScopedBf16Autocast {
 
  private:
   bool enabled_, previous_;
+};
+
+// Autocast for some calls of a longer job only (a sampler's denoiser forwards, not its
+// kinematics): each run() has bf16 autocast on for this thread, and the weights it casts stay
+// cached between runs until this object goes (so each is cast once). Disabled: run() just calls.
+// ConfigError as ScopedBf16Autocast.
+class INTERACT2AR_API Bf16Calls {
+ public:
+  explicit Bf16Calls(bool enabled);
+  ~Bf16Calls();
+  Bf16Calls(const Bf16Calls&) = delete;
+  Bf16Calls& operator=(const Bf16Calls&) = delete;
+
+  at::Tensor run(const std::function<at::Tensor()>& call) const;
+
+ private:
+  bool enabled_;
 };
 
 }  // namespace interact2ar

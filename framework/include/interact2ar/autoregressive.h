@@ -62,6 +62,9 @@ struct INTERACT2AR_API AutoregressiveOptions {
   // They are memory, not output: windows start at H0, H0 + n, ...; event frames count from 0
   // at the prefix's first frame.
   at::Tensor prefix;
+  // The denoiser's forwards in bf16 (CPU autocast, autocast.h: each weight cast once per call of
+  // sample_autoregressive), everything else (memory, ground frames, blending) in fp32.
+  bool bf16 = false;
 };
 
 // What one window saw and made, for callers that stream or inspect (tests check the memory).

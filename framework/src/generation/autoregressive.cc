@@ -5,6 +5,7 @@
 
 #include <chrono>
 
+#include "interact2ar/autocast.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
@@ -103,6 +104,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
   if (options.window_frames < 1) config_error("window_frames must be >= 1", "/window_frames");
   if (model.denoiser == nullptr || !model.encode) throw std::invalid_argument("sample_autoregressive: no denoiser or text encoder");
   c10::NoGradGuard no_grad;
+  Bf16Calls bf16(options.bf16);
   const int64_t K = options.samples, P = model.persons, D = model.denoiser->features(), n = options.window_frames;
   const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
@@ -173,7 +175,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
         in.memory_offsets = selected.offsets.repeat({repeat, 1});
         in.memory_valid = selected.valid.repeat({repeat, 1});
       }
-      return model.denoiser->forward(in).to(at::kFloat);
+      return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
     };
     at::Tensor window = diffusion::ddim_sample(diffusion_schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
     if (frame.yaw.defined()) window = motion::from_ground_frame(window, frame);

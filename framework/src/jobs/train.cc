@@ -23,6 +23,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "interact2ar/autocast.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/denoiser.h"
@@ -72,6 +73,9 @@ TrainSettings TrainSettings::read(OptionReader& r) {
                                       "cosine schedule: the last step's learning rate as a fraction of learning_rate", Bounds::in_range(0, 1));
   s.precision = r.choice("precision", s.precision, {"fp32", "bf16"},
                          "arithmetic of the forward passes: fp32, or bf16 under CPU autocast (losses and weights stay fp32)");
+  if (s.precision == "bf16") {
+    if (const std::string why = bf16_unavailable_reason(); !why.empty()) r.fail("precision", why);
+  }
   s.grad_clip = r.get<double>("grad_clip", s.grad_clip, "gradient norm clip (0: none)", Bounds::at_least(0));
   s.ema_decay = r.get<double>("ema_decay", s.ema_decay, "decay of the weights' moving average", Bounds::in_range(0, 1));
   s.crop_frames = r.get<int64_t>("crop_frames", s.crop_frames, "frames of each training crop (at the dataset rate)", Bounds::at_least(2));
