@@ -34,6 +34,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 
 #include "autoregressive_args.h"
 #include "cli_util.h"
@@ -204,7 +205,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
            " s, ", clock.kept_up() ? "kept up with real time" : "fell behind real time by " + std::to_string(-clock.smallest_lead()) + " s");
   const nlohmann::json done = {{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
         {"first_window_s", clock.first_window_seconds()}, {"real_time_factor", frames_per_second / model.fps}, {"smallest_lead_s", clock.smallest_lead()},
-        {"kept_up", clock.kept_up()},
+        {"kept_up", clock.kept_up()}, {"omp_wait_policy", std::getenv("OMP_WAIT_POLICY") ? std::getenv("OMP_WAIT_POLICY") : "libgomp's default"},
         {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
         {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}};
   if (!out_dir.empty() && x.size(1) > 0) {

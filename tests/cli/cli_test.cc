@@ -826,6 +826,12 @@ TEST(Cli, AutoregressiveTrainingAndGenerationWithScheduleAndDisturbance) {
   const CliResult stopped = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--emit", "none"}, "", stop);
   ASSERT_EQ(stopped.code, 0) << stopped.err;
   EXPECT_EQ(json::parse(stopped.out).at("frames"), 0);
+  // Generation waits passively (OpenMP threads that spin starve a training beside it) unless the
+  // user chose a policy.
+  const CliResult passive = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--emit", "none"}, "-u OMP_WAIT_POLICY", stop);
+  EXPECT_EQ(json::parse(passive.out).at("omp_wait_policy"), "PASSIVE") << passive.err;
+  const CliResult active = run_cli({"stream", "--checkpoint", ckpt, "--prompt", "two people hug", "--emit", "none"}, "OMP_WAIT_POLICY=ACTIVE", stop);
+  EXPECT_EQ(json::parse(active.out).at("omp_wait_policy"), "ACTIVE") << active.err;
   expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--emit", "xml"}), 2, "--emit");
   expect_one_line_error(run_cli({"stream", "--checkpoint", ckpt, "--prompt", "a", "--postprocess", "[]"}), 2, "--out-dir");
   // --eta: stochastic DDIM in every window, reproducible from the seed; out of range is a usage error.
