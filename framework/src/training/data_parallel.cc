@@ -64,8 +64,13 @@ void check_identical(ProcessGroup* group, const std::vector<at::Tensor>& tensors
 }
 
 ResumeCheckpoint::ResumeCheckpoint(ProcessGroup* group, const fs::path& file) : path_(file) {
-  const bool root = !group || group->world().rank == 0;
+  constexpr const char* kMissing = "--resume: no checkpoint in the run folder (none that rank 0 can read)";
   std::error_code ec;
+  if (!group) {
+    if (!fs::exists(file, ec)) throw IoError(kMissing, file.string());
+    return;
+  }
+  const bool root = group->world().rank == 0;
   std::string bytes;
   if (root && fs::exists(file, ec)) {
     std::ifstream in(file, std::ios::binary);
@@ -73,8 +78,8 @@ ResumeCheckpoint::ResumeCheckpoint(ProcessGroup* group, const fs::path& file) : 
     buffer << in.rdbuf();
     if (in) bytes = buffer.str();
   }
-  if (group) bytes = group->broadcast_bytes_from_rank0(bytes);
-  if (bytes.empty()) throw IoError("--resume: no checkpoint in the run folder (none that rank 0 can read)", file.string());
+  bytes = group->broadcast_bytes_from_rank0(bytes);
+  if (bytes.empty()) throw IoError(kMissing, file.string());
   if (root) return;
   path_ = fs::temp_directory_path() / ("interact2ar-resume-" + std::to_string(::getpid()) + "-rank" + std::to_string(group->world().rank) + ".pt");
   write_file_atomic(path_, bytes);
