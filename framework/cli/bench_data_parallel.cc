@@ -2,10 +2,12 @@
 // [--steps=K] [--precision=fp32|bf16]`: one data-parallel training step of the diffusion model
 // as `train` takes it (training/data_parallel.h): every rank computes its rows of a global batch
 // of B two-person crops of T frames (diffusion_forward_backward with the full loss), the ranks sum
-// gradients and loss terms in one bucketed all-reduce, and AdamW steps. Run it alone (one process,
+// gradients during the backward pass (OverlappedGradientSum; --no-overlap: after it, in one
+// bucketed all-reduce with the loss terms), and AdamW steps. Run it alone (one process,
 // --threads N) and under `interact2ar launch` with the same global batch to compare. Rank 0
-// prints one JSON line: seconds per step split into compute, all-reduce and optimizer, the
-// gradient's size and the all-reduce's bus bandwidth 2 (W - 1) / W * bytes / seconds.
+// prints one JSON line: seconds per step split into compute (forward and backward, with the
+// overlapped all-reduce), all-reduce (what is left after backward) and optimizer, the
+// gradient's size and, without overlap, the bus bandwidth 2 (W - 1) / W * bytes / all-reduce seconds.
 #include <torch/torch.h>
 
 #include <chrono>
@@ -35,6 +37,7 @@ constexpr int64_t kPersons = 2;
 struct Settings {
   std::string preset = "small", model = "multihead", precision = "bf16";
   int64_t batch = 16, frames = 54, steps = 3;
+  bool overlap = true;
 };
 
 // A global batch of random crops; every rank draws the same from one seed. The texts name the
@@ -68,7 +71,8 @@ Settings parse(const Args& args) {
       ("precision", po::value<std::string>(&s.precision)->default_value(s.precision), "fp32 or bf16 (autocast forward, as train's precision)")
       ("batch", po::value<int64_t>(&s.batch)->default_value(s.batch), "global batch: rows over all ranks")
       ("frames", po::value<int64_t>(&s.frames)->default_value(s.frames), "frames per crop")
-      ("steps", po::value<int64_t>(&s.steps)->default_value(s.steps), "timed steps (after one warm-up)");
+      ("steps", po::value<int64_t>(&s.steps)->default_value(s.steps), "timed steps (after one warm-up)")
+      ("no-overlap", "sum the gradients after the backward pass instead of during it");
   po::variables_map vm;
   if (!parse_command("bench data-parallel", "bench data-parallel [--preset=P --model=M --precision=fp32|bf16 --batch=B --frames=T --steps=K]", args,
                      options, {}, vm)) {
@@ -79,6 +83,7 @@ Settings parse(const Args& args) {
   if (s.model != "multihead" && s.model != "intergen") throw UsageError("bench data-parallel: --model must be multihead or intergen, got '" + s.model + "'");
   if (s.precision != "fp32" && s.precision != "bf16") throw UsageError("bench data-parallel: --precision must be fp32 or bf16, got '" + s.precision + "'");
   if (s.batch < 1 || s.frames < 2 || s.steps < 1) throw UsageError("bench data-parallel: --batch >= 1, --frames >= 2 and --steps >= 1");
+  s.overlap = vm.count("no-overlap") == 0;
   return s;
 }
 
@@ -108,6 +113,10 @@ int bench_data_parallel(const GlobalOptions& global, const Args& args) {
   options.mean = torch::zeros({motion::kFeatures});
   options.std = torch::ones({motion::kFeatures});
   options.group = group.get();
+  std::unique_ptr<training::OverlappedGradientSum> overlap;
+  if (group && s.overlap) overlap = std::make_unique<training::OverlappedGradientSum>(*group, params);
+  options.overlap = overlap.get();
+  const std::vector<torch::Tensor> unsummed = overlap ? std::vector<torch::Tensor>() : params;
 
   double compute = 0, reduce = 0, optimise = 0, loss = 0;
   for (int64_t k = 0; k <= s.steps; ++k) {
@@ -116,7 +125,7 @@ int bench_data_parallel(const GlobalOptions& global, const Args& args) {
     std::vector<double> values = {training::diffusion_forward_backward(mine, model, options).total.item<double>()};
     const double c = seconds_since(start);
     start = std::chrono::steady_clock::now();
-    training::sum_over_ranks(group.get(), params, values, false);
+    training::sum_over_ranks(group.get(), unsummed, values, false);
     const double r = seconds_since(start);
     start = std::chrono::steady_clock::now();
     optimizer.step();
@@ -132,11 +141,11 @@ int bench_data_parallel(const GlobalOptions& global, const Args& args) {
   const double K = static_cast<double>(s.steps), W = static_cast<double>(world.size);
   if (world.rank == 0) {
     std::cout << nlohmann::json{{"world_size", world.size}, {"threads_per_rank", configured_threads()}, {"model", s.model}, {"preset", s.preset},
-                                {"precision", s.precision}, {"global_batch", s.batch}, {"frames", s.frames}, {"steps", s.steps},
+                                {"precision", s.precision}, {"overlap", overlap != nullptr}, {"global_batch", s.batch}, {"frames", s.frames}, {"steps", s.steps},
                                 {"parameters", gradient_bytes / 4}, {"gradient_mib", static_cast<double>(gradient_bytes) / (1 << 20)},
                                 {"seconds_per_step", (compute + reduce + optimise) / K}, {"compute_seconds", compute / K},
                                 {"allreduce_seconds", reduce / K}, {"optimizer_seconds", optimise / K},
-                                {"allreduce_bus_gb_per_s", world.size > 1 ? 2 * (W - 1) / W * static_cast<double>(gradient_bytes) / (reduce / K) / 1e9 : 0.0},
+                                {"allreduce_bus_gb_per_s", world.size > 1 && !overlap ? 2 * (W - 1) / W * static_cast<double>(gradient_bytes) / (reduce / K) / 1e9 : 0.0},
                                 {"last_loss", loss}}
                      .dump()
               << std::endl;

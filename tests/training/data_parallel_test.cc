@@ -43,13 +43,13 @@ class DataParallelTraining : public ::testing::Test {
 
   // `interact2ar train` (prefixed by `launch ... --` when ranks > 1) into out(run); its exit code.
   int train(const std::string& run, int ranks, int port, const std::string& extra = "", const std::string& command_name = "train",
-            const std::filesystem::path& experiment = {}) const {
+            const std::filesystem::path& experiment = {}, const std::string& environment = "") const {
     std::string command = quote(INTERACT2AR_EXE) + " --plugin-dir " + quote(PLUGIN_DIR) + " ";
     if (ranks > 1) command += "launch --nproc-per-node " + std::to_string(ranks) + " --master 127.0.0.1:" + std::to_string(port) + " -- ";
     command += command_name + " " + quote((experiment.empty() ? file_ : experiment).string()) + " --output-dir " + quote(t_.out(run).string()) + " " +
                extra + " 2>&1";
     std::string output;
-    const int status = testing::run_shell("INTERACT2AR_DIST_TIMEOUT_S=60 " + command, output);
+    const int status = testing::run_shell("INTERACT2AR_DIST_TIMEOUT_S=60 " + environment + " " + command, output);
     last_output_ = output;
     return status;
   }
@@ -86,12 +86,19 @@ class DataParallelTraining : public ::testing::Test {
   mutable std::string last_output_;
 };
 
+// Two shards per rank sum the gradients after their backward passes; one shard per rank sums
+// them during its backward pass (OverlappedGradientSum), or after it with
+// INTERACT2AR_DIST_OVERLAP=0: all reach one process's parameters.
 TEST_F(DataParallelTraining, TwoRanksWithHalfTheBatchReachOneProcesssParameters) {
   ASSERT_EQ(train("one", 1, 0), 0) << last_output_;
   ASSERT_EQ(train("two", 2, 29591, "--set training.parallel_shards=2"), 0) << last_output_;
-  expect_same_log("one", "two");
-  EXPECT_LT(max_parameter_difference("one", "two", false), kParameterTolerance);
-  EXPECT_LT(max_parameter_difference("one", "two", true), kParameterTolerance);
+  ASSERT_EQ(train("overlapped", 2, 29595), 0) << last_output_;
+  ASSERT_EQ(train("after", 2, 29596, "", "train", {}, "INTERACT2AR_DIST_OVERLAP=0"), 0) << last_output_;
+  for (const char* run : {"two", "overlapped", "after"}) {
+    expect_same_log("one", run);
+    EXPECT_LT(max_parameter_difference("one", run, false), kParameterTolerance) << run;
+    EXPECT_LT(max_parameter_difference("one", run, true), kParameterTolerance) << run;
+  }
   // Rank 0 alone wrote: one line per step, and the resolved configuration records the world.
   EXPECT_EQ(t_.log("two").size(), 4u);
   EXPECT_EQ(read_json_file(t_.out("two") / "config.resolved.json").at("world_size"), 2);

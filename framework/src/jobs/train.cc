@@ -373,9 +373,14 @@ class TrainJob : public Job {
     const training::DiffusionBatchSampler sampler(train, batch_options(), loop.norm.mean, loop.norm.std, schedule, memory.get());
     training::SequencePicker picker(static_cast<int64_t>(train.size()), s_.batch_size, loop.steps_per_epoch, loop.context.seed, "train/epoch/");
     const training::DiffusionStepModel step_model{loop.modules.text.get(), loop.modules.denoiser.get(), loop.frozen_condition};
-    const training::DiffusionStepOptions step_options{s_.parallel_shards, s_.precision == "bf16", losses_, loop.norm.mean, loop.norm.std,
-                                                      context.group};
     const training::ShardRows rows = training::rows_of_rank(context.group, s_.batch_size);
+    // A rank with one shard sums gradients during its backward pass (unless the environment says
+    // not to); with several, after them.
+    std::unique_ptr<training::OverlappedGradientSum> overlap;
+    if (context.group && context.group->world().overlap_gradients && std::min(s_.parallel_shards, rows.count) == 1) overlap = std::make_unique<training::OverlappedGradientSum>(*context.group, loop.params);
+    const training::DiffusionStepOptions step_options{s_.parallel_shards, s_.precision == "bf16", losses_, loop.norm.mean, loop.norm.std,
+                                                      context.group, overlap.get()};
+    const std::vector<torch::Tensor> unsummed = overlap ? std::vector<torch::Tensor>() : loop.params;
     const std::string title = "training loss, " + loop.context.name;
     LoopEnd end{step, 0, false};
     while (end.step < s_.steps) {
@@ -384,7 +389,7 @@ class TrainJob : public Job {
       loop.optimizer.zero_grad();
       diffusion::LossTerms loss =
           training::diffusion_forward_backward(training::batch_rows(batch, rows.begin, rows.count), step_model, step_options);
-      end.interrupted = sum_over_ranks(context.group, loop.params, loss, interrupt.requested());
+      end.interrupted = sum_over_ranks(context.group, unsummed, loss, interrupt.requested());
       end.last_total = loss.total.item<double>();
       throw_if_diverged(end.last_total, end.step + 1, loop.checkpoint);
       const double grad_norm = s_.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(loop.params, s_.grad_clip) : 0.0;
@@ -419,8 +424,9 @@ class TrainJob : public Job {
     return end;
   }
 
-  // With a group: the ranks' shares of the loss terms and their gradients summed into the whole
-  // batch's, and whether any rank was interrupted. Alone: `interrupted`.
+  // With a group: the ranks' shares of the loss terms (and the gradients of `params`, those the
+  // backward pass did not sum already) summed into the whole batch's, and whether any rank was
+  // interrupted. Alone: `interrupted`.
   static bool sum_over_ranks(training::ProcessGroup* group, const std::vector<torch::Tensor>& params, diffusion::LossTerms& loss, bool interrupted) {
     if (!group) return interrupted;
     std::vector<double> values = {loss.total.item<double>()};

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "interact2ar/errors.h"
@@ -57,6 +59,87 @@ at::Tensor all_rows(ProcessGroup* group, const at::Tensor& own, ShardRows rows, 
   gathered.narrow(0, rows.begin, rows.count).copy_(own.detach());
   group->all_reduce_sum({gathered});
   return at::cat({gathered.narrow(0, 0, rows.begin), own, gathered.narrow(0, rows.begin + rows.count, batch - rows.begin - rows.count)});
+}
+
+struct OverlappedGradientSum::State {
+  ProcessGroup* group = nullptr;
+  std::vector<at::Tensor> params;        // those that require a gradient, in reverse order
+  std::vector<int64_t> bucket_of, offset_of;
+  std::vector<at::Tensor> buckets;       // flat float buffers
+  std::vector<int64_t> missing;          // per bucket: gradients not in yet
+  std::vector<std::optional<PendingSum>> sums;
+  size_t next = 0;                       // the next bucket to start, in order
+  std::mutex mutex;
+
+  // Starts every bucket from `next` on that is complete (all of them when `all`).
+  void start_ready(bool all) {
+    while (next < buckets.size() && (all || missing[next] == 0)) {
+      sums[next].emplace(group->start_all_reduce_sum(buckets[next]));
+      ++next;
+    }
+  }
+};
+
+OverlappedGradientSum::OverlappedGradientSum(ProcessGroup& group, const std::vector<at::Tensor>& params, int64_t bucket_bytes)
+    : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  s.group = &group;
+  for (auto it = params.rbegin(); it != params.rend(); ++it)
+    if (it->requires_grad()) s.params.push_back(*it);
+  int64_t used = 0;
+  std::vector<int64_t> sizes;
+  for (const at::Tensor& p : s.params) {
+    const int64_t bytes = p.numel() * static_cast<int64_t>(sizeof(float));
+    if (sizes.empty() || (used > 0 && used + bytes > bucket_bytes)) {
+      sizes.push_back(0);
+      used = 0;
+    }
+    s.bucket_of.push_back(static_cast<int64_t>(sizes.size()) - 1);
+    s.offset_of.push_back(sizes.back());
+    sizes.back() += p.numel();
+    used += bytes;
+  }
+  for (const int64_t n : sizes) s.buckets.push_back(at::zeros({n}, at::kFloat));
+  s.sums.resize(s.buckets.size());
+}
+
+OverlappedGradientSum::~OverlappedGradientSum() = default;
+
+void OverlappedGradientSum::backward(const at::Tensor& loss) {
+  State& s = *state_;
+  s.next = 0;
+  s.missing.assign(s.buckets.size(), 0);
+  for (const int64_t b : s.bucket_of) ++s.missing[static_cast<size_t>(b)];
+  for (at::Tensor& bucket : s.buckets) bucket.zero_();
+  std::vector<unsigned> hooks;
+  for (size_t i = 0; i < s.params.size(); ++i) {
+    hooks.push_back(s.params[i].register_hook([&s, i](const at::Tensor& grad) {
+      const int64_t b = s.bucket_of[i];
+      s.buckets[static_cast<size_t>(b)].narrow(0, s.offset_of[i], grad.numel()).copy_(grad.detach().reshape({-1}));
+      const std::lock_guard<std::mutex> lock(s.mutex);
+      --s.missing[static_cast<size_t>(b)];
+      s.start_ready(false);
+    }));
+  }
+  try {
+    loss.backward();
+  } catch (...) {
+    for (size_t i = 0; i < s.params.size(); ++i) s.params[i].remove_hook(hooks[i]);
+    throw;
+  }
+  for (size_t i = 0; i < s.params.size(); ++i) s.params[i].remove_hook(hooks[i]);
+  s.start_ready(true);  // buckets with a parameter the loss did not reach
+  for (auto& sum : s.sums) {
+    sum->wait();
+    sum.reset();
+  }
+  at::NoGradGuard no_grad;
+  for (size_t i = 0; i < s.params.size(); ++i) {
+    at::Tensor& p = s.params[i];
+    const at::Tensor summed = s.buckets[static_cast<size_t>(s.bucket_of[i])].narrow(0, s.offset_of[i], p.numel()).view_as(p);
+    if (p.grad().defined()) p.mutable_grad().copy_(summed);
+    else p.mutable_grad() = summed.clone();
+  }
 }
 
 void check_identical(ProcessGroup* group, const std::vector<at::Tensor>& tensors, const std::string& what) {

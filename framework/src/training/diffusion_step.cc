@@ -9,6 +9,8 @@
 #include "interact2ar/autocast.h"
 #include "interact2ar/denoiser.h"
 #include "interact2ar/text_encoder.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/training/data_parallel.h"
 #include "interact2ar/training/distributed.h"
 #include "interact2ar/training/shards.h"
 
@@ -58,6 +60,7 @@ diffusion::LossTerms diffusion_forward_backward(const DiffusionBatch& batch, con
                                                 const DiffusionStepOptions& options) {
   const int64_t B = batch.x0.size(0);
   const int64_t shards = std::min<int64_t>(options.shards, B);
+  if (options.overlap && shards > 1) throw ConfigError("diffusion_forward_backward: overlapped gradient sums need one shard, not " + std::to_string(shards));
   std::vector<diffusion::LossTerms> shard_loss(static_cast<size_t>(shards));
   // Forward passes first, graphs kept: the whole batch's counts are known only when every slice
   // (and rank) has its own.
@@ -84,7 +87,8 @@ diffusion::LossTerms diffusion_forward_backward(const DiffusionBatch& batch, con
   run_shards(shards, [&](int64_t k) {
     diffusion::LossTerms& l = shard_loss[static_cast<size_t>(k)];
     diffusion::rescale_to_whole(l, whole, options.losses);
-    l.total.backward();
+    if (options.overlap) options.overlap->backward(l.total);
+    else l.total.backward();
     l.total = l.total.detach();
     for (auto& [name, value] : l.terms) value = value.detach();
   });

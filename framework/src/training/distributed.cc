@@ -53,6 +53,7 @@ WorldSpec world_from_environment() {
   w.local_rank = integer_variable("LOCAL_RANK", w.rank, 0, w.size - 1);
   w.master_port = integer_variable("MASTER_PORT", kDefaultMasterPort, 1, 65535);
   if (const char* addr = std::getenv("MASTER_ADDR"); addr != nullptr && *addr != '\0') w.master_addr = addr;
+  w.overlap_gradients = integer_variable("INTERACT2AR_DIST_OVERLAP", 1, 0, 1) == 1;
   if (const char* t = std::getenv("INTERACT2AR_DIST_TIMEOUT_S"); t != nullptr && *t != '\0') {
     char* end = nullptr;
     const double v = std::strtod(t, &end);
@@ -178,6 +179,35 @@ void ProcessGroup::check_identical(const std::vector<at::Tensor>& tensors, const
     if (all[r].item<double>() != all[0].item<double>()) differ += (differ.empty() ? "" : ", ") + std::to_string(r);
   }
   if (!differ.empty()) throw DataError("distributed: " + what + " differ between rank 0 and rank(s) " + differ);
+}
+
+struct PendingSum::State {
+  WorldSpec world;
+  c10::intrusive_ptr<c10d::Work> work;
+};
+
+PendingSum::PendingSum(std::unique_ptr<State> state) : state_(std::move(state)) {}
+PendingSum::PendingSum(PendingSum&&) noexcept = default;
+PendingSum::~PendingSum() = default;
+
+void PendingSum::wait() {
+  try {
+    state_->work->wait();
+  } catch (const std::exception& e) {
+    fail(state_->world, "all-reduce", e);
+  }
+}
+
+PendingSum ProcessGroup::start_all_reduce_sum(const at::Tensor& flat) {
+  auto state = std::make_unique<PendingSum::State>();
+  state->world = state_->world;
+  std::vector<at::Tensor> one = {flat};
+  try {
+    state->work = state_->group->allreduce(one);
+  } catch (const std::exception& e) {
+    fail(state_->world, "all-reduce", e);
+  }
+  return PendingSum(std::move(state));
 }
 
 }  // namespace interact2ar::training

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,27 @@ INTERACT2AR_API bool sum_over_ranks(ProcessGroup* group, const std::vector<at::T
 // over the whole batch (a contrastive one) computed from this on every rank has, summed over
 // the ranks, the gradient of that loss computed in one process.
 INTERACT2AR_API at::Tensor all_rows(ProcessGroup* group, const at::Tensor& own, ShardRows rows, int64_t batch);
+
+// Gradients summed over the ranks while the backward pass runs, as DDP's reducer does: a hook on
+// each parameter copies its gradient into a flat bucket (16 MiB, parameters in reverse order,
+// roughly the order backward reaches them), and a bucket whose gradients are all in starts its
+// all-reduce at once, in bucket order so every rank starts the same sums in the same order.
+// For a rank whose step is one backward pass (one shard); several passes sum after them.
+class INTERACT2AR_API OverlappedGradientSum {
+ public:
+  OverlappedGradientSum(ProcessGroup& group, const std::vector<at::Tensor>& params, int64_t bucket_bytes = 16 << 20);
+  ~OverlappedGradientSum();
+  OverlappedGradientSum(const OverlappedGradientSum&) = delete;
+  OverlappedGradientSum& operator=(const OverlappedGradientSum&) = delete;
+
+  // loss.backward(); returns with every parameter's gradient the sum over the ranks (a
+  // parameter the loss did not reach adds zeros).
+  void backward(const at::Tensor& loss);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 // DataError naming `what` unless every rank holds the same values of `tensors`.
 INTERACT2AR_API void check_identical(ProcessGroup* group, const std::vector<at::Tensor>& tensors, const std::string& what);

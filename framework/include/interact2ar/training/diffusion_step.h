@@ -18,6 +18,7 @@ class TextEncoder;
 
 namespace interact2ar::training {
 
+class OverlappedGradientSum;
 class ProcessGroup;
 
 struct INTERACT2AR_API DiffusionStepModel {
@@ -36,6 +37,9 @@ struct INTERACT2AR_API DiffusionStepOptions {
   // Data-parallel processes: `batch` is this rank's rows of a global batch whose other rows the
   // other ranks compute (null: `batch` is the whole batch).
   ProcessGroup* group = nullptr;
+  // With a group and one shard: the backward pass sums the gradients over the ranks as it runs
+  // (data_parallel.h); the caller then sums only the loss terms. Null: the caller sums gradients.
+  OverlappedGradientSum* overlap = nullptr;
 };
 
 // Predicts x0 for `batch`, scores it (diffusion/losses.h; the seam term too for windows) and

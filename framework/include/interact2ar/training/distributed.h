@@ -28,11 +28,29 @@ struct INTERACT2AR_API WorldSpec {
   std::string master_addr = "127.0.0.1";
   int64_t master_port = kDefaultMasterPort;
   double timeout_seconds = kDefaultTimeoutSeconds;
+  // Sum the gradients during the backward pass (INTERACT2AR_DIST_OVERLAP=1, the default, as DDP
+  // does) or after it (0): overlap needs a core the backward pass leaves free.
+  bool overlap_gradients = true;
 };
 
 // The torchrun variables (absent: one process); UsageError naming the variable and its value
 // when one is not a number in range (RANK < WORLD_SIZE, a port 1..65535, ...).
 INTERACT2AR_API WorldSpec world_from_environment();
+
+// An all-reduce under way (ProcessGroup::start_all_reduce_sum).
+class INTERACT2AR_API PendingSum {
+ public:
+  ~PendingSum();
+  PendingSum(PendingSum&&) noexcept;
+  // Returns when the sum is in the tensor; IoError as all_reduce_sum.
+  void wait();
+
+ private:
+  friend class ProcessGroup;
+  struct State;
+  explicit PendingSum(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 // One process's membership of the group.
 class INTERACT2AR_API ProcessGroup {
@@ -50,6 +68,9 @@ class INTERACT2AR_API ProcessGroup {
   // Element-wise sum over the ranks, in place. Tensors are packed into flat buckets of at most
   // `bucket_bytes` (one all-reduce each) and unpacked again; every rank passes the same shapes.
   void all_reduce_sum(const std::vector<at::Tensor>& tensors, int64_t bucket_bytes = 16 << 20);
+  // The sum over the ranks of one contiguous tensor, in place, started now and finished by
+  // wait(): every rank must start the same sums in the same order.
+  PendingSum start_all_reduce_sum(const at::Tensor& flat);
   // Rank 0's values into every rank's tensors, in place.
   void broadcast_from_rank0(const std::vector<at::Tensor>& tensors);
   // Rank 0's `bytes` on every rank (the others' argument is ignored): a file only rank 0 can read.
