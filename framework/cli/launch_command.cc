@@ -1,6 +1,6 @@
 // `interact2ar launch --nproc-per-node N [--nnodes K --node-rank R --master HOST:PORT] -- <command> ...`
 //
-// Starts N copies of `interact2ar <command> ...` on this machine with the torchrun environment
+// Starts N copies of `interact2ar <command> ...` on the local host with the torchrun environment
 // (RANK, WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR, MASTER_PORT) for node R of K, so
 // that they form one c10d group (training/distributed.h) with the other nodes' workers. The
 // global options (--plugin-dir, --log-level, --threads) go to every worker; without --threads

@@ -60,6 +60,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// What main.cc left in the environment for libgomp (OMP_WAIT_POLICY), for the summary line.
+std::string omp_wait_policy() {
+  const char* policy = std::getenv("OMP_WAIT_POLICY");
+  return policy ? policy : "libgomp's default";
+}
+
 // The stdout line of one window (and its window-<k>.npz under `out_dir` when given).
 nlohmann::json window_line(const WindowRecord& r, double fps, double lead_seconds, const std::string& emit_kind, const std::string& out_dir) {
   const at::Tensor window_motion = r.window[0].to(at::kFloat).contiguous();  // [n, P, D]
@@ -205,7 +211,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
            " s, ", clock.kept_up() ? "kept up with real time" : "fell behind real time by " + std::to_string(-clock.smallest_lead()) + " s");
   const nlohmann::json done = {{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
         {"first_window_s", clock.first_window_seconds()}, {"real_time_factor", frames_per_second / model.fps}, {"smallest_lead_s", clock.smallest_lead()},
-        {"kept_up", clock.kept_up()}, {"omp_wait_policy", std::getenv("OMP_WAIT_POLICY") ? std::getenv("OMP_WAIT_POLICY") : "libgomp's default"},
+        {"kept_up", clock.kept_up()}, {"omp_wait_policy", omp_wait_policy()},
         {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
         {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}};
   if (!out_dir.empty() && x.size(1) > 0) {

@@ -77,8 +77,8 @@ TEST(StreamOutput, AReaderThatStopsReadingOrClosesEndsTheStreamWithAnError) {
   ::close(fds[1]);
 }
 
-// A player starting at the first window (ready after 2 s) at 30 fps needs frame 30 at 3 s and
-// frame 60 at 4 s: a window ready at 2.5 s leads by 0.5 s, one ready at 4.25 s is 0.25 s late.
+// The lead is the player's deadline for a window's first frame (the first window's arrival plus
+// start / fps) minus the window's arrival; the inputs below are chosen so it is exact in binary.
 TEST(StreamOutput, TheRealTimeClockSaysHowFarEachWindowLeadsAPlayer) {
   RealTimeClock clock(30.0);
   EXPECT_EQ(clock.window_ready(2.0, 0), 0.0);

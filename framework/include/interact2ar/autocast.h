@@ -14,7 +14,7 @@
 
 namespace interact2ar {
 
-// Why bf16 matmuls cannot run on this machine (one line), or empty when they can: what a
+// Why bf16 matmuls cannot run in this process (one line), or empty when they can: what a
 // `precision: bf16` option checks before any work starts.
 INTERACT2AR_API std::string bf16_unavailable_reason();
 

@@ -67,6 +67,7 @@ struct OverlappedGradientSum::State {
   std::vector<int64_t> bucket_of, offset_of;
   std::vector<at::Tensor> buckets;       // flat float buffers
   std::vector<int64_t> missing;          // per bucket: gradients not in yet
+  std::vector<char> arrived;             // per parameter: its gradient is in its bucket
   std::vector<std::optional<PendingSum>> sums;
   size_t next = 0;                       // the next bucket to start, in order
   std::mutex mutex;
@@ -110,13 +111,14 @@ void OverlappedGradientSum::backward(const at::Tensor& loss) {
   s.next = 0;
   s.missing.assign(s.buckets.size(), 0);
   for (const int64_t b : s.bucket_of) ++s.missing[static_cast<size_t>(b)];
-  for (at::Tensor& bucket : s.buckets) bucket.zero_();
+  s.arrived.assign(s.params.size(), 0);
   std::vector<unsigned> hooks;
   for (size_t i = 0; i < s.params.size(); ++i) {
     hooks.push_back(s.params[i].register_hook([&s, i](const at::Tensor& grad) {
       const int64_t b = s.bucket_of[i];
       s.buckets[static_cast<size_t>(b)].narrow(0, s.offset_of[i], grad.numel()).copy_(grad.detach().reshape({-1}));
       const std::lock_guard<std::mutex> lock(s.mutex);
+      s.arrived[i] = 1;
       --s.missing[static_cast<size_t>(b)];
       s.start_ready(false);
     }));
@@ -128,7 +130,11 @@ void OverlappedGradientSum::backward(const at::Tensor& loss) {
     throw;
   }
   for (size_t i = 0; i < s.params.size(); ++i) s.params[i].remove_hook(hooks[i]);
-  s.start_ready(true);  // buckets with a parameter the loss did not reach
+  // A parameter the loss did not reach adds zeros; its bucket has not started (it is incomplete).
+  for (size_t i = 0; i < s.params.size(); ++i) {
+    if (!s.arrived[i]) s.buckets[static_cast<size_t>(s.bucket_of[i])].narrow(0, s.offset_of[i], s.params[i].numel()).zero_();
+  }
+  s.start_ready(true);
   for (auto& sum : s.sums) {
     sum->wait();
     sum.reset();
