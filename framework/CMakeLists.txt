@@ -38,6 +38,7 @@ interact2ar_add_library(core
     src/core/archive_file.cc
     src/core/autocast.cc
     src/core/baseline.cc
+    src/core/learned_baseline.cc
     src/core/component.cc
     src/core/denoiser.cc
     src/core/errors.cc
@@ -112,7 +113,7 @@ interact2ar_add_library(training
 interact2ar_add_library(jobs
   SOURCES
     src/jobs/evaluate.cc src/jobs/experiment.cc src/jobs/experiment_runner.cc src/jobs/memory_report.cc
-    src/jobs/quickstart.cc src/jobs/sections.cc src/jobs/train.cc src/jobs/train_evaluator.cc
+    src/jobs/quickstart.cc src/jobs/sections.cc src/jobs/train.cc src/jobs/train_baseline.cc src/jobs/train_evaluator.cc
   PUBLIC interact2ar::core
   PRIVATE interact2ar::data interact2ar::text interact2ar::render interact2ar::synth interact2ar::diffusion
           interact2ar::evaluation interact2ar::generation interact2ar::training)

@@ -4,6 +4,7 @@
 
 #include "cli_util.h"
 #include "interact2ar/checkpoint.h"
+#include "interact2ar/learned_baseline.h"
 #include "interact2ar/plugin_registry.h"
 
 namespace interact2ar::cli {
@@ -18,7 +19,8 @@ int checkpoint_command(const GlobalOptions& global, const Args& args) {
   load_plugins(registry, global.plugin_dirs);
   const TrainedModel model = load_trained_model(file, registry);
   int64_t parameters = 0;
-  for (const auto& p : checkpoint_parameters(*model.text, *model.denoiser)) parameters += p.numel();
+  const char* network = model.baseline ? kBaselineKey : kDenoiserKey;
+  for (const auto& p : checkpoint_parameters(*model.text, model.baseline ? model.baseline->module() : model.denoiser->module())) parameters += p.numel();
   const nlohmann::json out = {{"file", file},
                               {"experiment", model.config.value("name", std::string())},
                               {"step", model.step},
@@ -27,7 +29,7 @@ int checkpoint_command(const GlobalOptions& global, const Args& args) {
                               {"fps", model.fps},
                               {"canonical_crops", model.canonical_crops},
                               {"text_encoder", model.config["model"]["text_encoder"]},
-                              {"denoiser", model.config["model"]["denoiser"]}};
+                              {network, model.config["model"][network]}};
   std::cout << out.dump(2) << "\n";
   return 0;
 }

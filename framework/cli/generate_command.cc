@@ -31,6 +31,7 @@
 #include "interact2ar/files.h"
 #include "interact2ar/memory_strategy.h"
 #include "interact2ar/generation.h"
+#include "interact2ar/learned_baseline.h"
 #include "interact2ar/logging.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/postprocess.h"
@@ -52,6 +53,7 @@ struct GenerateArgs {
   bool no_render = false;
   bool no_data_reference = false;
   bool window_given = false;
+  bool ddim_given = false;  // --steps, --guidance or --eta
 };
 
 // Parses and checks the arguments; false for --help.
@@ -85,6 +87,7 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
   }
   a.window_given = vm.count("window") > 0;
+  a.ddim_given = vm.count("steps") > 0 || !vm["guidance"].defaulted() || !vm["eta"].defaulted();
   return true;
 }
 
@@ -173,6 +176,9 @@ int generate_command(const GlobalOptions& global, const Args& args) {
       PostprocessChain::build(registry, a.postprocess.empty() ? nlohmann::json() : read_postprocess_argument(a.postprocess), "--postprocess");
   GenerateRequest r = read_request(a);
   TrainedModel model = load_trained_model(a.checkpoint, registry);
+  if (model.baseline && a.ddim_given) {
+    throw UsageError("generate: " + a.checkpoint + " is a learned baseline, which decodes with its own settings (model.baseline in its configuration), not --steps, --guidance or --eta");
+  }
 
   // Autoregressive when asked for, or when the model was trained in windows.
   const TrainedWindows trained = trained_windows(model);
@@ -195,6 +201,13 @@ int generate_command(const GlobalOptions& global, const Args& args) {
                             {"step", model.step}, {"frames", r.total_frames()}, {"fps", model.fps}, {"seed", a.seed},
                             {"guidance", a.sampling.guidance}, {"steps", a.sampling.resolved_steps(autoregressive)}, {"eta", a.sampling.eta},
                             {"postprocess", chain.config()}};
+  if (model.baseline) {
+    const nlohmann::json& b = model.baseline->config();
+    summary["baseline"] = b;
+    summary["guidance"] = b.value("guidance", nlohmann::json(nullptr));
+    summary["steps"] = b.value("decoding_steps", nlohmann::json(nullptr));
+    summary["eta"] = nullptr;
+  }
   const at::Tensor x = autoregressive ? generate_autoregressive(a, r, model, registry, memory_config, trained, summary) : generate_whole(a, r, model);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary["seconds"] = seconds;

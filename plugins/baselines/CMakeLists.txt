@@ -1,2 +1,3 @@
 # A folder per baseline plugin, each with its README.
 add_subdirectory(retrieval)
+add_subdirectory(intermask)

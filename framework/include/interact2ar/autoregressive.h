@@ -26,6 +26,8 @@
 
 namespace interact2ar {
 
+class LearnedBaseline;
+
 class Denoiser;
 class MemoryStrategy;
 struct TrainedModel;
@@ -81,6 +83,9 @@ struct INTERACT2AR_API WindowRecord {
 // The model pieces the sampler needs, so tests can pass a denoiser of their own.
 struct INTERACT2AR_API AutoregressiveModel {
   Denoiser* denoiser = nullptr;
+  // Or a learned baseline (learned_baseline.h): each window continues the history made so far
+  // with the baseline's own method (its context, not the memory strategy; no DDIM settings).
+  LearnedBaseline* baseline = nullptr;
   std::function<at::Tensor(const std::string&)> encode;  // prompt -> pooled condition [1, C]
   at::Tensor mean, std;                                   // [D] normalisation
   int64_t persons = 2;  // people per motion (TrainedModel::persons)

@@ -1,8 +1,8 @@
-// Trained diffusion models on disk: the checkpoints the "train" job writes, read back to resume
-// a training or to generate.
+// Trained models on disk: the checkpoints the "train" job writes, read back to resume a training
+// or to generate.
 //
-// A checkpoint (checkpoint.pt, a torch archive) holds the text encoder's and the denoiser's
-// parameters, their exponential moving averages, the optimizer state, the step, the random
+// A checkpoint (checkpoint.pt, a torch archive) holds the text encoder's and the network's (the
+// denoiser's, or a learned baseline's: learned_baseline.h) parameters, their exponential moving averages, the optimizer state, the step, the random
 // generators' states, the dataset's normalisation statistics and frame rate, and the resolved
 // experiment configuration (which says which plugins, with which options, to rebuild). The
 // moving averages are stored by index in the order of checkpoint_parameters(): a text encoder or
@@ -26,14 +26,29 @@
 namespace torch::optim {
 class Optimizer;
 }
+namespace torch::nn {
+class Module;
+}
 
 namespace interact2ar {
 
 class PluginRegistry;
+class LearnedBaseline;
+
+// The archive key of the network a checkpoint holds besides the text encoder.
+inline constexpr const char* kDenoiserKey = "denoiser";
+inline constexpr const char* kBaselineKey = "baseline";
 
 struct INTERACT2AR_API TrainedModel {
+  TrainedModel();
+  TrainedModel(TrainedModel&&) noexcept;
+  TrainedModel& operator=(TrainedModel&&) noexcept;
+  ~TrainedModel();
   std::unique_ptr<TextEncoder> text;
+  // Exactly one of the two: a diffusion model's denoiser, or a learned baseline (attached to
+  // `text` and the normalisation).
   std::unique_ptr<Denoiser> denoiser;
+  std::unique_ptr<LearnedBaseline> baseline;
   at::Tensor mean, std;    // [D] normalisation of the representation
   double fps = 30.0;       // the frame rate it was trained at
   // Trained on crops in the ground frame of their first frame, windows in that of the frame
@@ -44,7 +59,8 @@ struct INTERACT2AR_API TrainedModel {
   nlohmann::json config;   // the resolved experiment configuration
 };
 
-// The text encoder's parameters, then the denoiser's: the order of the moving averages.
+// The text encoder's parameters, then the network's: the order of the moving averages.
+INTERACT2AR_API std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, torch::nn::Module& network);
 INTERACT2AR_API std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, Denoiser& denoiser);
 
 // What a training checkpoint holds besides the modules.
@@ -61,16 +77,23 @@ struct INTERACT2AR_API TrainingCheckpoint {
 
 // Writes the checkpoint to a temporary file and renames it over `file`: a reader (or a crash)
 // sees the old checkpoint or the new one, never a partial one. IoError naming the file.
+// `network_key`: kDenoiserKey or kBaselineKey.
+INTERACT2AR_API void save_training_checkpoint(const std::filesystem::path& file, TextEncoder& text, torch::nn::Module& network,
+                                              const char* network_key, const TrainingCheckpoint& state);
 INTERACT2AR_API void save_training_checkpoint(const std::filesystem::path& file, TextEncoder& text, Denoiser& denoiser,
                                               const TrainingCheckpoint& state);
 
 // Restores modules, averages, optimizer and both generators from `file`; returns its step.
 // IoError naming the file when it does not belong to this experiment.
+INTERACT2AR_API int64_t load_training_checkpoint(const std::filesystem::path& file, TextEncoder& text, torch::nn::Module& network,
+                                                 const char* network_key, std::vector<at::Tensor>& averages,
+                                                 torch::optim::Optimizer& optimizer, at::Generator& generator);
 INTERACT2AR_API int64_t load_training_checkpoint(const std::filesystem::path& file, TextEncoder& text, Denoiser& denoiser,
                                                  std::vector<at::Tensor>& averages, torch::optim::Optimizer& optimizer,
                                                  at::Generator& generator);
 
-// Rebuilds the model of `checkpoint` through its plugins and loads its weights: the moving
+// Rebuilds the model of `checkpoint` (its configuration's model.denoiser or model.baseline)
+// through its plugins and loads its weights: the moving
 // averages when `ema` (what generation should use), else the raw weights. Modules are in eval
 // mode. IoError naming the file when it is not a readable checkpoint.
 INTERACT2AR_API TrainedModel load_trained_model(const std::filesystem::path& checkpoint, const PluginRegistry& registry,

@@ -5,6 +5,7 @@
 #include "interact2ar/archive_file.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
+#include "interact2ar/learned_baseline.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/plugin_registry.h"
 
@@ -38,21 +39,29 @@ void check_model_values(const TrainedModel& m, const fs::path& file) {
 
 }  // namespace
 
-std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, Denoiser& denoiser) {
+TrainedModel::TrainedModel() = default;
+TrainedModel::TrainedModel(TrainedModel&&) noexcept = default;
+TrainedModel& TrainedModel::operator=(TrainedModel&&) noexcept = default;
+TrainedModel::~TrainedModel() = default;
+
+std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, torch::nn::Module& network) {
   std::vector<torch::Tensor> p = text.module().parameters();
-  const auto d = denoiser.module().parameters();
+  const auto d = network.parameters();
   p.insert(p.end(), d.begin(), d.end());
   return p;
 }
 
-void save_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, const TrainingCheckpoint& state) {
-  torch::serialize::OutputArchive archive, text_archive, denoiser_archive, optimizer, averages;
+std::vector<at::Tensor> checkpoint_parameters(TextEncoder& text, Denoiser& denoiser) { return checkpoint_parameters(text, denoiser.module()); }
+
+void save_training_checkpoint(const fs::path& file, TextEncoder& text, torch::nn::Module& network, const char* network_key,
+                              const TrainingCheckpoint& state) {
+  torch::serialize::OutputArchive archive, text_archive, network_archive, optimizer, averages;
   text.module().save(text_archive);
-  denoiser.module().save(denoiser_archive);
+  network.save(network_archive);
   state.optimizer->save(optimizer);
   for (size_t i = 0; i < state.averages->size(); ++i) averages.write(std::to_string(i), (*state.averages)[i]);
   archive.write("text_encoder", text_archive);
-  archive.write("denoiser", denoiser_archive);
+  archive.write(network_key, network_archive);
   archive.write("optimizer", optimizer);
   archive.write("ema", averages);
   archive.write("step", torch::tensor(state.step, torch::kLong));
@@ -66,18 +75,22 @@ void save_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser&
   write_archive_atomic(file, archive, "checkpoint");
 }
 
-int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, std::vector<at::Tensor>& averages,
-                                 torch::optim::Optimizer& optimizer, at::Generator& generator) {
+void save_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, const TrainingCheckpoint& state) {
+  save_training_checkpoint(file, text, denoiser.module(), kDenoiserKey, state);
+}
+
+int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, torch::nn::Module& network, const char* network_key,
+                                 std::vector<at::Tensor>& averages, torch::optim::Optimizer& optimizer, at::Generator& generator) {
   check_archive_integrity(file, "checkpoint");
-  torch::serialize::InputArchive archive, text_archive, denoiser_archive, optimizer_archive, averages_archive;
+  torch::serialize::InputArchive archive, text_archive, network_archive, optimizer_archive, averages_archive;
   try {
     archive.load_from(file.string());
     archive.read("text_encoder", text_archive);
-    archive.read("denoiser", denoiser_archive);
+    archive.read(network_key, network_archive);
     archive.read("optimizer", optimizer_archive);
     archive.read("ema", averages_archive);
     text.module().load(text_archive);
-    denoiser.module().load(denoiser_archive);
+    network.load(network_archive);
     optimizer.load(optimizer_archive);
     for (size_t i = 0; i < averages.size(); ++i) averages_archive.read(std::to_string(i), averages[i]);
     torch::Tensor step, state, default_state;
@@ -93,12 +106,17 @@ int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denois
   }
 }
 
+int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denoiser& denoiser, std::vector<at::Tensor>& averages,
+                                 torch::optim::Optimizer& optimizer, at::Generator& generator) {
+  return load_training_checkpoint(file, text, denoiser.module(), kDenoiserKey, averages, optimizer, generator);
+}
+
 TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
   check_archive_integrity(file, "checkpoint");
   TrainedModel out;
-  torch::serialize::InputArchive archive, text, denoiser, averages;
+  torch::serialize::InputArchive archive, text, network, averages;
   c10::IValue config;
   try {
     archive.load_from(file.string());
@@ -109,25 +127,30 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   if (!config.isString()) throw IoError("damaged checkpoint: its configuration is not text", file.string());
   out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
   const bool has_model = out.config.is_object() && out.config.contains("model") && out.config["model"].is_object() &&
-                         out.config["model"].contains("text_encoder") && out.config["model"].contains("denoiser");
+                         out.config["model"].contains("text_encoder") &&
+                         (out.config["model"].contains(kDenoiserKey) != out.config["model"].contains(kBaselineKey));
   if (!has_model) throw IoError("checkpoint has no model configuration", file.string());
   const nlohmann::json& model = out.config.at("model");
+  const bool learned_baseline = model.contains(kBaselineKey);
+  const char* network_key = learned_baseline ? kBaselineKey : kDenoiserKey;
   // Trained before canonical crops existed (no key): in the stored frame.
   const nlohmann::json training = out.config.value("training", nlohmann::json::object());
   out.canonical_crops = training.is_object() && training.contains("canonical_crops") && training["canonical_crops"].is_boolean() &&
                         training["canonical_crops"].get<bool>();
   try {
     out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
-    out.denoiser = registry.create_as<Denoiser>(model.at("denoiser"), "/model/denoiser");
+    if (learned_baseline) out.baseline = registry.create_as<LearnedBaseline>(model.at(kBaselineKey), "/model/baseline");
+    else out.denoiser = registry.create_as<Denoiser>(model.at(kDenoiserKey), "/model/denoiser");
   } catch (Error& e) {
     e.set_file(file.string());
     throw;
   }
+  torch::nn::Module& net = learned_baseline ? out.baseline->module() : out.denoiser->module();
   try {
     archive.read("text_encoder", text);
-    archive.read("denoiser", denoiser);
+    archive.read(network_key, network);
     out.text->module().load(text);
-    out.denoiser->module().load(denoiser);
+    net.load(network);
     torch::Tensor step, fps;
     archive.read("step", step);
     archive.read("mean", out.mean);
@@ -139,7 +162,7 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
     check_model_values(out, file);
     if (ema) {
       archive.read("ema", averages);
-      std::vector<torch::Tensor> params = checkpoint_parameters(*out.text, *out.denoiser);
+      std::vector<torch::Tensor> params = checkpoint_parameters(*out.text, net);
       torch::NoGradGuard no_grad;
       for (size_t i = 0; i < params.size(); ++i) {
         torch::Tensor average;
@@ -153,7 +176,15 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
     throw IoError(std::string("checkpoint does not match its own configuration: ") + archive_error_text(e), file.string());
   }
   out.text->module().eval();
-  out.denoiser->module().eval();
+  net.eval();
+  if (learned_baseline) {
+    try {
+      out.baseline->attach(out.text.get(), out.mean, out.std, out.persons);
+    } catch (Error& e) {
+      e.set_file(file.string());
+      throw;
+    }
+  }
   return out;
 }
 

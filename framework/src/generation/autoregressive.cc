@@ -10,6 +10,7 @@
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
+#include "interact2ar/learned_baseline.h"
 #include "interact2ar/memory_strategy.h"
 #include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/motion/kinematics.h"
@@ -17,6 +18,7 @@
 #include "interact2ar/motion/rotations.h"
 #include "interact2ar/motion/skeleton.h"
 #include "interact2ar/options.h"
+#include "interact2ar/seed.h"
 #include "interact2ar/text_encoder.h"
 
 namespace interact2ar {
@@ -102,10 +104,12 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
                                  const AutoregressiveHooks& hooks) {
   check_schedule(schedule);
   if (options.window_frames < 1) config_error("window_frames must be >= 1", "/window_frames");
-  if (model.denoiser == nullptr || !model.encode) throw std::invalid_argument("sample_autoregressive: no denoiser or text encoder");
+  if ((model.denoiser == nullptr && model.baseline == nullptr) || !model.encode) {
+    throw std::invalid_argument("sample_autoregressive: no denoiser, learned baseline or text encoder");
+  }
   c10::NoGradGuard no_grad;
   Bf16Calls bf16(options.bf16);
-  const int64_t K = options.samples, P = model.persons, D = model.denoiser->features(), n = options.window_frames;
+  const int64_t K = options.samples, P = model.persons, D = model.denoiser ? model.denoiser->features() : motion::kFeatures, n = options.window_frames;
   const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
   at::manual_seed(options.seed);
@@ -177,8 +181,16 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
       }
       return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
     };
-    at::Tensor window = diffusion::ddim_sample(diffusion_schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
-    if (frame.yaw.defined()) window = motion::from_ground_frame(window, frame);
+    at::Tensor window;
+    if (model.baseline) {
+      const std::vector<std::string> texts(static_cast<size_t>(K), segment.text);
+      const uint64_t window_seed = derive_seed(options.seed, "window-" + std::to_string(k));
+      window = history.size(1) > 0 ? model.baseline->continue_motion(history, texts, frames, window_seed)
+                                   : model.baseline->generate(texts, frames, window_seed);
+    } else {
+      window = diffusion::ddim_sample(diffusion_schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
+      if (frame.yaw.defined()) window = motion::from_ground_frame(window, frame);
+    }
     window = blend_seam(history, window, options.seam_blend_frames);
     output = at::cat({output, window}, 1);
     history = at::cat({history, window}, 1);
@@ -304,6 +316,7 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, do
 AutoregressiveModel autoregressive_model(TrainedModel& model) {
   AutoregressiveModel m;
   m.denoiser = model.denoiser.get();
+  m.baseline = model.baseline.get();
   TextEncoder* text = model.text.get();
   m.encode = [text](const std::string& prompt) { return text->encode({prompt}).pooled; };
   m.mean = model.mean;

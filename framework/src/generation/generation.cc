@@ -7,6 +7,7 @@
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
+#include "interact2ar/learned_baseline.h"
 #include "interact2ar/motion/ground_frame.h"
 #include "interact2ar/motion/exporters.h"
 #include "interact2ar/motion/kinematics.h"
@@ -22,6 +23,8 @@ namespace fs = std::filesystem;
 
 at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const SamplingOptions& options) {
   c10::NoGradGuard no_grad;
+  // A learned baseline samples with its own method and settings.
+  if (model.baseline) return model.baseline->generate(std::vector<std::string>(static_cast<size_t>(options.samples), prompt), options.frames, options.seed);
   // The text encoder draws nothing at eval time; the seed still fixes anything a plugin draws.
   at::manual_seed(options.seed);
   const at::Tensor condition = model.text->encode({prompt}).pooled;  // [1, C]
@@ -42,6 +45,12 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
                                       const at::Tensor& known) {
   if (prompts.empty()) throw DataError("sample_motions_for_prompts: no prompts");
   c10::NoGradGuard no_grad;
+  if (model.baseline) {
+    if (!known.defined()) return model.baseline->generate(prompts, options.frames, options.seed);
+    if (known.dim() != 4 || known.size(1) >= options.frames) throw DataError("sample_motions_for_prompts: known frames must be [B, K < frames, P, D]");
+    const at::Tensor rest = model.baseline->continue_motion(known, prompts, options.frames - known.size(1), options.seed);
+    return at::cat({known.to(at::kFloat), rest.to(at::kFloat)}, 1).contiguous();
+  }
   at::manual_seed(options.seed);
   const auto B = static_cast<int64_t>(prompts.size());
   at::Tensor known_normalised;

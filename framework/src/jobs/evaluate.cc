@@ -46,6 +46,7 @@
 
 #include "interact2ar/autoregressive.h"
 #include "interact2ar/baseline.h"
+#include "interact2ar/learned_baseline.h"
 #include "interact2ar/checkpoint.h"
 #include "interact2ar/data/interx.h"
 #include "interact2ar/errors.h"
@@ -292,7 +293,9 @@ std::string training_recipe(const nlohmann::json& config) {
     return v.is_string() ? v.get<std::string>() : v.is_number() || v.is_boolean() ? v.dump() : otherwise;
   };
   std::ostringstream s;
-  s << text({"model", "denoiser", "type"}, "?") << " " << text({"model", "denoiser", "preset"}, "");
+  const bool baseline = !config_value(config, {"model", "baseline"}).is_null();
+  const char* network = baseline ? "baseline" : "denoiser";
+  s << text({"model", network, "type"}, "?") << " " << text({"model", network, "preset"}, "");
   const nlohmann::json pretraining = config_value(config, {"training", "text_pretraining", "steps"});
   if (pretraining.is_number() && pretraining.get<int64_t>() > 0) {
     s << "; text encoder pretrained " << pretraining.get<int64_t>() << " steps"
@@ -300,7 +303,13 @@ std::string training_recipe(const nlohmann::json& config) {
   } else {
     s << "; text encoder trained with the model";
   }
-  s << "; distance map " << text({"losses", "distance_map"}, "?") << "; batch " << text({"training", "batch_size"}, "?");
+  if (baseline) {
+    const nlohmann::json stages = config_value(config, {"training", "stages"});
+    s << "; stages " << (stages.is_object() ? stages.dump() : std::string("?"));
+  } else {
+    s << "; distance map " << text({"losses", "distance_map"}, "?");
+  }
+  s << "; batch " << text({"training", "batch_size"}, "?");
   const nlohmann::json window = config_value(config, {"training", "window_frames"});
   if (window.is_number() && window.get<int64_t>() > 0) {
     s << "; " << window.get<int64_t>() << "-frame windows, " << text({"training", "memory", "type"}, "?");
@@ -329,6 +338,13 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
                  {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
                  {"seam_blend_frames", s->autoregressive ? s->sampling.seam_blend_frames : 0},
                  {"checkpoint_step", s->model.step}, {"recipe", training_recipe(s->model.config)}};
+  if (s->model.baseline) {  // it decodes with its own method and settings, not DDIM's
+    const nlohmann::json& b = s->model.baseline->config();
+    s->resolved["baseline"] = b;
+    s->resolved["steps"] = b.value("decoding_steps", nlohmann::json(nullptr));
+    s->resolved["guidance"] = b.value("guidance", nlohmann::json(nullptr));
+    s->resolved["eta"] = nullptr;
+  }
   return s;
 }
 

@@ -154,6 +154,8 @@ nlohmann::json separation_json(const text::TextSeparation& s) {
           {"mean_norm", s.mean_norm}, {"texts", s.texts}, {"actions", s.labels}};
 }
 
+}  // namespace
+
 // The text pretraining stage: contrastive steps on the training descriptions, each logged to
 // train_log.jsonl ({"text_step", "contrastive"}), and the separation of the actions' descriptions
 // before and after ({"text_separation_before", "text_separation_after"}). Its own generator, so
@@ -176,8 +178,6 @@ nlohmann::json pretrain_text(TextEncoder& encoder, const std::vector<data::Motio
           {"separation_before", separation_json(before)}, {"separation_after", separation_json(after)}};
 }
 
-// The pooled vector of every description of `train` (eval mode, no gradients): the condition of a
-// frozen encoder, computed once.
 std::unordered_map<std::string, torch::Tensor> pooled_vectors_of(TextEncoder& encoder, const std::vector<data::MotionSequence>& train) {
   std::vector<std::string> texts;
   for (const auto& seq : train)
@@ -190,15 +190,34 @@ std::unordered_map<std::string, torch::Tensor> pooled_vectors_of(TextEncoder& en
   return out;
 }
 
+Normalisation training_normalisation(const TrainSettings& s, const data::InterXDataset& ds, const std::vector<data::MotionSequence>& train) {
+  torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat);
+  if (s.canonical_crops) {
+    std::tie(mean, std) = training::ground_frame_statistics(train, s.window_frames > 0 ? s.window_frames : s.crop_frames, s.window_frames > 0);
+  }
+  std = std.clamp_min(1e-2);
+  if (!s.normalise_rotations) {
+    const int64_t rotations = motion::kFeatures - motion::kTranslationSize;
+    mean.narrow(0, motion::kTranslationSize, rotations).zero_();
+    std.narrow(0, motion::kTranslationSize, rotations).fill_(1.0f);
+  }
+  return {mean, std};
+}
+
+void throw_if_diverged(double total, int64_t step, const fs::path& checkpoint) {
+  if (std::isfinite(total)) return;
+  DataError e(std::string("training diverged: the loss is ") + (std::isnan(total) ? "NaN" : "infinite") + " at step " + std::to_string(step) +
+              "; the last good checkpoint is untouched (lower training.learning_rate or raise warmup_steps)");
+  e.set_file(checkpoint.string());
+  throw e;
+}
+
+namespace {
+
 // The trained modules, built through their plugins from the experiment's seed.
 struct Modules {
   std::unique_ptr<TextEncoder> text;
   std::unique_ptr<Denoiser> denoiser;
-};
-
-// What the batches are expressed in: the representation's mean and std [D], and the frame rate.
-struct Normalisation {
-  torch::Tensor mean, std;
 };
 
 class TrainJob : public Job {
@@ -221,7 +240,7 @@ class TrainJob : public Job {
       throw e;
     }
     const int64_t steps_per_epoch = resolve_epochs(static_cast<int64_t>(train.size()));
-    const Normalisation norm = fit_normalisation(ds, train);
+    const Normalisation norm = training_normalisation(s_, ds, train);
     losses_.fps = static_cast<double>(data_.target_fps);
     Modules m = build_modules(context);
     std::vector<torch::Tensor> params = checkpoint_parameters(*m.text, *m.denoiser);
@@ -301,20 +320,6 @@ class TrainJob : public Job {
     log_info("train: ", s_.epochs, " epochs of ", steps_per_epoch, " steps (", sequences, " training sequences, batch ", s_.batch_size, ", ",
              sequences % s_.batch_size, " left out of each shuffle) = ", s_.steps, " steps");
     return steps_per_epoch;
-  }
-
-  Normalisation fit_normalisation(const data::InterXDataset& ds, const std::vector<data::MotionSequence>& train) const {
-    torch::Tensor mean = ds.mean.to(torch::kFloat).clone(), std = ds.std.to(torch::kFloat);
-    if (s_.canonical_crops) {
-      std::tie(mean, std) = training::ground_frame_statistics(train, s_.window_frames > 0 ? s_.window_frames : s_.crop_frames, s_.window_frames > 0);
-    }
-    std = std.clamp_min(1e-2);
-    if (!s_.normalise_rotations) {
-      const int64_t rotations = motion::kFeatures - motion::kTranslationSize;
-      mean.narrow(0, motion::kTranslationSize, rotations).zero_();
-      std.narrow(0, motion::kTranslationSize, rotations).fill_(1.0f);
-    }
-    return {mean, std};
   }
 
   Modules build_modules(const RunContext& context) const {
@@ -438,14 +443,6 @@ class TrainJob : public Job {
     return interrupted;
   }
 
-  static void throw_if_diverged(double total, int64_t step, const fs::path& checkpoint) {
-    if (std::isfinite(total)) return;
-    DataError e(std::string("training diverged: the loss is ") + (std::isnan(total) ? "NaN" : "infinite") + " at step " + std::to_string(step) +
-                "; the last good checkpoint is untouched (lower training.learning_rate or raise warmup_steps)");
-    e.set_file(checkpoint.string());
-    throw e;
-  }
-
   static nlohmann::json log_line(int64_t step, double total, double lr, double grad_norm, const diffusion::LossTerms& loss, int64_t steps_per_epoch) {
     nlohmann::json line = {{"step", step}, {"total", total}, {"lr", lr}, {"grad_norm", grad_norm}};
     if (steps_per_epoch > 0) line["epoch"] = (step - 1) / steps_per_epoch + 1;  // the epoch this step belongs to, from 1
@@ -475,30 +472,74 @@ class TrainJob : public Job {
 
 }  // namespace
 
+namespace {
+
+// A learned baseline's training: no diffusion losses, its stages' steps from training.stages, and
+// none of the settings that belong to diffusion windows, shards or bf16.
+void read_baseline_training(OptionReader& experiment, OptionReader& t, TrainSpec& spec) {
+  if (experiment.has("losses")) {
+    throw ConfigError("a learned baseline trains with its own losses (its plugin options in model.baseline); remove \"losses\"", "/losses");
+  }
+  for (const char* key : {"steps", "epochs"}) {
+    if (t.has(key)) t.fail(key, "a learned baseline's steps are given per stage in training.stages");
+  }
+  if (spec.settings.window_frames > 0) t.fail("window_frames", "a learned baseline trains on whole crops (window_frames 0)");
+  if (spec.settings.parallel_shards > 1) t.fail("parallel_shards", "a learned baseline trains its batch in one piece (parallel_shards 1)");
+  if (spec.settings.precision != "fp32") t.fail("precision", "a learned baseline trains in fp32");
+  const nlohmann::json stages = t.raw("stages", nullptr, "a learned baseline: optimiser steps of each of its training stages, in its order");
+  if (!stages.is_object() || stages.empty()) t.fail("stages", "give the steps of each stage of the baseline, e.g. {\"vqvae\": 1000, \"transformer\": 2000}");
+  int64_t total = 0;
+  for (const auto& [name, steps] : stages.items()) {
+    if (!steps.is_number_integer() || steps.get<int64_t>() < 1) {
+      throw ConfigError("the steps of stage \"" + name + "\" must be a whole number >= 1, got " + steps.dump(), t.pointer_of("stages") + "/" + name);
+    }
+    spec.stage_steps[name] = steps.get<int64_t>();
+    total += steps.get<int64_t>();
+  }
+  spec.settings.steps = total;
+  t.set_resolved("steps", total);
+}
+
+}  // namespace
+
 TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root) {
   TrainSpec spec;
   spec.data = read_data_section(experiment, "the dataset (data/interx.h options)", default_data_root);
-  OptionReader model(experiment.raw("model", nlohmann::json::object(), "text encoder and denoiser plugins"), "/model", "model");
+  OptionReader model(experiment.raw("model", nlohmann::json::object(), "text encoder and denoiser (or learned baseline) plugins"), "/model", "model");
   spec.text_encoder = model.raw("text_encoder", {{"type", "text_encoder.glove_transformer"}}, "text encoder plugin and its options");
-  spec.denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");
   model.set_resolved("text_encoder", registry.resolve(spec.text_encoder, "/model/text_encoder", PluginKind::kTextEncoder));
-  model.set_resolved("denoiser", registry.resolve(spec.denoiser, "/model/denoiser", PluginKind::kDenoiser));
+  const bool learned_baseline = model.has("baseline");
+  if (learned_baseline) {
+    if (model.has("denoiser")) model.fail("denoiser", "give a denoiser (a diffusion model) or a baseline, not both");
+    spec.baseline = model.raw("baseline", nullptr, "learned baseline plugin and its options (learned_baseline.h)");
+    model.set_resolved("baseline", registry.resolve(spec.baseline, "/model/baseline", PluginKind::kBaseline));
+  } else {
+    spec.denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");
+    model.set_resolved("denoiser", registry.resolve(spec.denoiser, "/model/denoiser", PluginKind::kDenoiser));
+  }
   model.finish();
   experiment.set_resolved("model", model.resolved());
-  OptionReader l(experiment.raw("losses", nlohmann::json::object(), "loss weights and thresholds"), "/losses", "losses");
-  spec.losses = diffusion::LossOptions::read(l);
-  l.finish();
-  experiment.set_resolved("losses", l.resolved());
+  if (!learned_baseline) {
+    OptionReader l(experiment.raw("losses", nlohmann::json::object(), "loss weights and thresholds"), "/losses", "losses");
+    spec.losses = diffusion::LossOptions::read(l);
+    l.finish();
+    experiment.set_resolved("losses", l.resolved());
+  }
   OptionReader t(experiment.raw("training", nlohmann::json::object(), "optimisation settings"), "/training", "training");
   spec.settings = TrainSettings::read(t);
-  spec.settings.memory = registry.resolve(spec.settings.memory, "/training/memory", PluginKind::kMemory);
-  t.set_resolved("memory", spec.settings.memory);
+  if (learned_baseline) {
+    read_baseline_training(experiment, t, spec);
+  } else {
+    spec.settings.memory = registry.resolve(spec.settings.memory, "/training/memory", PluginKind::kMemory);
+    t.set_resolved("memory", spec.settings.memory);
+  }
   t.finish();
   experiment.set_resolved("training", t.resolved());
   return spec;
 }
 
 std::unique_ptr<Job> make_train_job(const TrainSpec& spec) {
+  if (!spec.baseline.is_null()) return make_baseline_train_job(spec);
   return std::make_unique<TrainJob>(spec.data, spec.text_encoder, spec.denoiser, spec.losses, spec.settings);
 }
 
@@ -506,7 +547,7 @@ JobSpec train_job_spec() {
   JobSpec spec;
   spec.name = "train";
   spec.distributed = true;
-  spec.description = "train a text encoder and a denoiser as a diffusion model on an Inter-X-layout dataset";
+  spec.description = "train a text encoder and a denoiser as a diffusion model (or a learned baseline) on an Inter-X-layout dataset";
   spec.create = [](OptionReader& experiment, const PluginRegistry& registry) -> std::unique_ptr<Job> {
     return make_train_job(read_train_spec(experiment, registry));
   };

@@ -2,8 +2,14 @@
 // of their stages (quickstart). Internal to the jobs library.
 #pragma once
 
+#include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
 
 #include <nlohmann/json.hpp>
 
@@ -83,12 +89,38 @@ struct TrainSettings {
 
 // Everything the train job reads from an experiment: the "data", "model", "losses" and
 // "training" sections, each strict, with resolved values recorded in the experiment reader.
+// The model is a denoiser (a diffusion model) or a learned baseline (learned_baseline.h), whose
+// stages take their steps from training.stages and which has no "losses" section.
 struct TrainSpec {
   data::InterXOptions data;
-  nlohmann::json text_encoder, denoiser;
+  nlohmann::json text_encoder, denoiser, baseline;  // one of denoiser and baseline is null
   diffusion::LossOptions losses;
   TrainSettings settings;
+  std::map<std::string, int64_t> stage_steps;  // a learned baseline's training.stages
 };
+
+// --- Pieces the diffusion training and the learned baselines' training share (train.cc).
+
+// The representation's mean and std [D] the batches are expressed in (the ground-frame crops'
+// statistics when canonical_crops).
+struct Normalisation {
+  at::Tensor mean, std;
+};
+Normalisation training_normalisation(const TrainSettings& s, const data::InterXDataset& ds, const std::vector<data::MotionSequence>& train);
+
+// The text pretraining stage (s.text_pretraining), logged to log_file; its report for the summary.
+nlohmann::json pretrain_text(TextEncoder& encoder, const std::vector<data::MotionSequence>& train,
+                             const text::ContrastivePretrainingOptions& options, const RunContext& context, const std::filesystem::path& log_file);
+
+// The pooled vector of every description of `train` (eval mode, no gradients): the condition of a
+// frozen encoder, computed once.
+std::unordered_map<std::string, at::Tensor> pooled_vectors_of(TextEncoder& encoder, const std::vector<data::MotionSequence>& train);
+
+// DataError naming the checkpoint when `total` is NaN or infinite.
+void throw_if_diverged(double total, int64_t step, const std::filesystem::path& checkpoint);
+
+// The job that trains a learned baseline (train_baseline.cc).
+std::unique_ptr<Job> make_baseline_train_job(const TrainSpec& spec);
 
 // `default_data_root`: used when "data" has no "root" (a job that writes its own dataset).
 TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& registry, const std::string& default_data_root = "");

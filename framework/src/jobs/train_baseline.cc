@@ -1,0 +1,306 @@
+// The "train" job for a learned baseline (learned_baseline.h): the same data, crops,
+// normalisation, frozen text encoder, optimiser settings, logging, curves, moving average,
+// checkpoints and --resume as the diffusion training (train.cc), with the baseline's own losses
+// over its stages in order (training.stages gives each its steps; a fresh AdamW per stage, the
+// learning-rate schedule run once per stage).
+//
+// Outputs in the run folder: checkpoint.pt (the text encoder and the baseline's module under
+// "baseline", read by load_trained_model), train_log.jsonl (every `log_every` steps: the stage,
+// its loss terms, the total, the learning rate, the gradient norm) and loss_curve.png.
+#include <torch/torch.h>
+
+#include <fstream>
+#include <optional>
+
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/data/interx.h"
+#include "interact2ar/diffusion/diffusion.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/files.h"
+#include "interact2ar/learned_baseline.h"
+#include "interact2ar/logging.h"
+#include "interact2ar/plugin_registry.h"
+#include "interact2ar/progress.h"
+#include "interact2ar/seed.h"
+#include "interact2ar/text_encoder.h"
+#include "interact2ar/threads.h"
+#include "interact2ar/training/diffusion_batch.h"
+#include "interact2ar/training/distributed.h"
+#include "interact2ar/training/interrupt_guard.h"
+#include "interact2ar/training/loss_curves.h"
+#include "interact2ar/training/moving_average.h"
+#include "train_job.h"
+
+namespace interact2ar {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Where each stage's steps lie in the run's step count.
+struct StagePlan {
+  std::vector<std::string> names;
+  std::vector<int64_t> first, steps;  // first step (0-based) and length of each stage
+  // The stage that step `step` (0-based) belongs to.
+  size_t stage_of(int64_t step) const {
+    size_t k = 0;
+    while (k + 1 < names.size() && step >= first[k + 1]) ++k;
+    return k;
+  }
+};
+
+StagePlan plan_stages(const std::vector<std::string>& names, const std::map<std::string, int64_t>& given) {
+  StagePlan plan;
+  std::string expected;
+  for (const auto& n : names) expected += (expected.empty() ? "" : ", ") + n;
+  for (const auto& [name, steps] : given) {
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      throw ConfigError("the baseline has no stage \"" + name + "\" (its stages: " + expected + ")", "/training/stages/" + name);
+    }
+  }
+  int64_t first = 0;
+  for (const auto& name : names) {
+    const auto it = given.find(name);
+    if (it == given.end()) throw ConfigError("missing the steps of stage \"" + name + "\" (the baseline's stages: " + expected + ")", "/training/stages");
+    plan.names.push_back(name);
+    plan.first.push_back(first);
+    plan.steps.push_back(it->second);
+    first += it->second;
+  }
+  return plan;
+}
+
+class BaselineTrainJob : public Job {
+ public:
+  explicit BaselineTrainJob(TrainSpec spec) : spec_(std::move(spec)) {}
+
+  nlohmann::json run(const RunContext& context) override {
+    const TrainSettings& s = spec_.settings;
+    ScopedTorchThreads job_threads(static_cast<int>(s.threads));
+    if (context.group && context.group->world().size > 1) {
+      throw ConfigError("a learned baseline trains in one process (its codebook and recurrent state are not summed over ranks); run it without launch",
+                        "/model/baseline");
+    }
+    const text::ContrastivePretrainingOptions& pretraining = s.text_pretraining;
+    if (pretraining.steps == 0 || !pretraining.freeze) {
+      throw ConfigError("a learned baseline conditions on a pretrained, frozen text encoder (the recipe of the diffusion rows): set "
+                        "text_pretraining.steps > 0 and freeze true",
+                        "/training/text_pretraining");
+    }
+    const data::InterXDataset ds = data::load_interx(spec_.data);
+    const auto& train = ds.splits.at("train").sequences;
+    if (train.empty()) {
+      DataError e("the train split has no sequences");
+      e.set_file(spec_.data.root);
+      throw e;
+    }
+    const Normalisation norm = training_normalisation(s, ds, train);
+    torch::manual_seed(derive_seed(context.seed, "train/init"));
+    std::unique_ptr<TextEncoder> text = context.registry->create_as<TextEncoder>(spec_.text_encoder, "/model/text_encoder");
+    std::unique_ptr<LearnedBaseline> baseline = make_baseline(context);
+    const int64_t persons = train.front().motion.size(1);
+    baseline->attach(text.get(), norm.mean, norm.std, persons);
+    const StagePlan plan = plan_stages(baseline->stages(), spec_.stage_steps);
+
+    const fs::path checkpoint = context.output_dir / "checkpoint.pt", log_file = context.output_dir / "train_log.jsonl";
+    nlohmann::json text_report = nlohmann::json::object();
+    if (!context.resume) {
+      std::ofstream(log_file, std::ios::trunc);
+      text_report = pretrain_text(*text, train, pretraining, context, log_file);
+    }
+    std::vector<torch::Tensor> params = checkpoint_parameters(*text, baseline->module());
+    training::MovingAverage ema(params, s.ema_decay);
+    at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/batches"));
+    int64_t step = 0;
+    size_t stage = 0;
+    std::unique_ptr<torch::optim::AdamW> optimizer = stage_optimizer(*baseline, 0);
+    if (context.resume) {
+      if (!fs::exists(checkpoint)) throw IoError("nothing to resume: no checkpoint", checkpoint.string());
+      // A checkpoint holds the optimizer of the stage of its last step.
+      step = resume_step(checkpoint, *text, *baseline, ema, gen, plan, optimizer);
+      stage = plan.stage_of(std::max<int64_t>(step - 1, 0));
+      trim_log_after_step(log_file, step);
+      log_info("train: resuming ", context.name, " at step ", step, " (stage ", plan.names[stage], ")");
+    }
+    for (auto& p : text->module().parameters()) p.set_requires_grad(false);
+    const std::unordered_map<std::string, torch::Tensor> condition = pooled_vectors_of(*text, train);
+    Loop loop{context, *text, *baseline, params, ema, gen, norm, plan, checkpoint, log_file, condition, persons};
+    const LoopEnd end = train_loop(loop, train, step, stage, std::move(optimizer));
+    nlohmann::json result = {{"steps", end.step}, {"final_loss", end.last_total}, {"interrupted", end.interrupted}, {"checkpoint", checkpoint.string()},
+                             {"threads", s.threads}, {"world_size", 1}, {"blas_kernels", blas_kernels()}};
+    nlohmann::json stages = nlohmann::json::array();
+    for (size_t k = 0; k < plan.names.size(); ++k) stages.push_back({{"stage", plan.names[k]}, {"steps", plan.steps[k]}});
+    result["stages"] = stages;
+    if (!text_report.empty()) result["text_pretraining"] = text_report;
+    return result;
+  }
+
+ private:
+  struct Loop {
+    const RunContext& context;
+    TextEncoder& text;
+    LearnedBaseline& baseline;
+    std::vector<torch::Tensor>& params;
+    training::MovingAverage& ema;
+    at::Generator& gen;
+    const Normalisation& norm;
+    const StagePlan& plan;
+    fs::path checkpoint, log_file;
+    const std::unordered_map<std::string, torch::Tensor>& condition;
+    int64_t persons;
+  };
+  struct LoopEnd {
+    int64_t step = 0;
+    double last_total = 0;
+    bool interrupted = false;
+  };
+
+  std::unique_ptr<LearnedBaseline> make_baseline(const RunContext& context) const {
+    std::unique_ptr<Baseline> made = context.registry->create_as<Baseline>(spec_.baseline, "/model/baseline");
+    auto* learned = dynamic_cast<LearnedBaseline*>(made.get());
+    if (learned == nullptr) {
+      throw ConfigError(spec_.baseline.value("type", std::string("this baseline")) + " has nothing to train: list it as a \"baseline\" method of evaluate",
+                        "/model/baseline");
+    }
+    made.release();
+    return std::unique_ptr<LearnedBaseline>(learned);
+  }
+
+  std::unique_ptr<torch::optim::AdamW> stage_optimizer(LearnedBaseline& baseline, size_t stage) const {
+    const TrainSettings& s = spec_.settings;
+    return std::make_unique<torch::optim::AdamW>(baseline.stage_parameters(stage), torch::optim::AdamWOptions(s.learning_rate).weight_decay(s.weight_decay));
+  }
+
+  // Reads the checkpoint into the modules, averages and generator with the optimizer of the
+  // stage its last step belongs to (which `optimizer` becomes); returns its step.
+  int64_t resume_step(const fs::path& checkpoint, TextEncoder& text, LearnedBaseline& baseline, training::MovingAverage& ema, at::Generator& gen,
+                      const StagePlan& plan, std::unique_ptr<torch::optim::AdamW>& optimizer) const {
+    // The step decides the stage, so the archive's step is read first.
+    torch::serialize::InputArchive archive;
+    torch::Tensor saved_step;
+    try {
+      archive.load_from(checkpoint.string());
+      archive.read("step", saved_step);
+    } catch (const std::exception& e) {
+      throw IoError(std::string("cannot resume from checkpoint: ") + e.what(), checkpoint.string());
+    }
+    optimizer = stage_optimizer(baseline, plan.stage_of(std::max<int64_t>(saved_step.item<int64_t>() - 1, 0)));
+    return load_training_checkpoint(checkpoint, text, baseline.module(), kBaselineKey, ema.averages(), *optimizer, gen);
+  }
+
+  // The learning rate of `step` within its stage: the schedule run over the stage's steps.
+  double stage_learning_rate(const StagePlan& plan, size_t stage, int64_t step) const {
+    TrainSettings per_stage = spec_.settings;
+    per_stage.steps = plan.steps[stage];
+    return per_stage.learning_rate_at(step - plan.first[stage]);
+  }
+
+  training::DiffusionBatchOptions batch_options() const {
+    const TrainSettings& s = spec_.settings;
+    training::DiffusionBatchOptions o;
+    o.batch_size = s.batch_size;
+    o.crop_frames = s.crop_frames;
+    o.canonical_crops = s.canonical_crops;
+    o.closest_approach_crops = s.closest_approach_crops;
+    o.closest_approach_margin = s.closest_approach_margin;
+    o.condition_dropout = s.condition_dropout;
+    return o;
+  }
+
+  LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step, size_t stage,
+                     std::unique_ptr<torch::optim::AdamW> optimizer) {
+    const TrainSettings& s = spec_.settings;
+    const RunContext& context = loop.context;
+    const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
+    training::LossCurves curves("total", {"lr", "grad_norm", "stage"});
+    curves.read(loop.log_file, step);
+    LineLog log(loop.log_file);
+    const training::InterruptGuard interrupt;
+    ProgressOptions po;
+    po.unit = "step";
+    ProgressBar bar("train " + context.name, s.steps, po);
+    bar.advance(step);
+    loop.text.module().eval();
+    loop.baseline.module().train();
+    // The diffusion batches' crops, texts and condition dropout (their noise goes unused).
+    const diffusion::CosineSchedule schedule;
+    const training::DiffusionBatchSampler sampler(train, batch_options(), loop.norm.mean, loop.norm.std, schedule, nullptr);
+    training::SequencePicker picker(static_cast<int64_t>(train.size()), s.batch_size, 0, context.seed, "train/epoch/");
+    const std::string title = "training loss, " + context.name;
+    LoopEnd end{step, 0, false};
+    while (end.step < s.steps) {
+      if (end.step == loop.plan.first[stage] + loop.plan.steps[stage]) {
+        ++stage;
+        optimizer = stage_optimizer(loop.baseline, stage);
+        log_info("train: stage ", loop.plan.names[stage], " from step ", end.step);
+      }
+      const training::DiffusionBatch batch = sampler.draw(picker.pick(end.step, loop.gen), loop.gen);
+      BaselineTrainingBatch b{batch.x0, batch.valid, conditions_of(loop, batch.texts), batch.keep_condition};
+      optimizer->zero_grad();
+      const BaselineLoss loss = loop.baseline.training_loss(stage, b, loop.gen);
+      const auto total = loss.find("total");
+      if (total == loss.end()) throw DataError(spec_.baseline.value("type", std::string("the baseline")) + " returned no \"total\" loss");
+      end.last_total = total->second.item<double>();
+      throw_if_diverged(end.last_total, end.step + 1, loop.checkpoint);
+      total->second.backward();
+      const std::vector<torch::Tensor> trained = optimizer->param_groups().front().params();
+      const double grad_norm = s.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(trained, s.grad_clip) : 0.0;
+      const double lr = stage_learning_rate(loop.plan, stage, end.step);
+      for (auto& group : optimizer->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+      optimizer->step();
+      loop.ema.update();
+      ++end.step;
+      end.interrupted = interrupt.requested();
+      bar.set_field("loss", end.last_total);
+      bar.advance();
+      const bool stage_ends = end.step == loop.plan.first[stage] + loop.plan.steps[stage];
+      if (end.step % s.log_every == 0 || stage_ends) {
+        nlohmann::json line = {{"step", end.step}, {"stage", loop.plan.names[stage]}, {"total", end.last_total}, {"lr", lr}, {"grad_norm", grad_norm}};
+        for (const auto& [name, value] : loss)
+          if (name != "total") line[name] = value.item<double>();
+        log.write_line(line.dump());
+        curves.add(line);
+      }
+      if (end.step % s.checkpoint_every == 0 || stage_ends || end.interrupted) {
+        save(loop, *optimizer, end.step, config);
+        curves.plot(context.output_dir / "loss_curve.png", title);
+      }
+      if (end.interrupted) {
+        log_warn("train: interrupted at step ", end.step, "; checkpoint saved, continue with --resume");
+        break;
+      }
+    }
+    bar.finish();
+    curves.plot(context.output_dir / "loss_curve.png", title);
+    return end;
+  }
+
+  // [B, C] pooled conditions of the batch's texts (the frozen encoder's, computed once).
+  static torch::Tensor conditions_of(const Loop& loop, const std::vector<std::string>& texts) {
+    std::vector<torch::Tensor> rows;
+    for (const auto& t : texts) rows.push_back(loop.condition.at(t));
+    return torch::stack(rows);
+  }
+
+  void save(Loop& loop, torch::optim::Optimizer& optimizer, int64_t step, const nlohmann::json& config) const {
+    TrainingCheckpoint state;
+    state.averages = &loop.ema.averages();
+    state.optimizer = &optimizer;
+    state.generator = &loop.gen;
+    state.step = step;
+    state.config = config;
+    state.mean = loop.norm.mean;
+    state.std = loop.norm.std;
+    state.fps = static_cast<double>(spec_.data.target_fps);
+    state.persons = loop.persons;
+    save_training_checkpoint(loop.checkpoint, loop.text, loop.baseline.module(), kBaselineKey, state);
+  }
+
+  TrainSpec spec_;
+};
+
+}  // namespace
+
+std::unique_ptr<Job> make_baseline_train_job(const TrainSpec& spec) { return std::make_unique<BaselineTrainJob>(spec); }
+
+}  // namespace interact2ar

@@ -1,0 +1,3 @@
+interact2ar_add_plugin(interact2ar_baseline_intermask SOURCES vqvae.cc intermask_baseline.cc register.cc
+  LIBRARIES interact2ar_cooperative_denoisers)
+add_dependencies(interact2ar_plugins interact2ar_baseline_intermask)
