@@ -178,6 +178,11 @@ interact2ar_add_test(baseline_plugin_tests
   SOURCES plugins/baselines/retrieval_test.cc
   DEFINITIONS BASELINE_RETRIEVAL_PLUGIN="$<TARGET_FILE:interact2ar_baseline_retrieval>")
 add_dependencies(baseline_plugin_tests interact2ar_plugins)
+interact2ar_add_test(intermask_tests PER_TEST
+  SOURCES plugins/baselines/intermask_test.cc
+  LIBRARIES interact2ar_intermask
+  DEFINITIONS PLUGIN_DIR="${INTERACT2AR_PLUGIN_OUTPUT_DIR}")
+add_dependencies(intermask_tests interact2ar_plugins)
 
 # Crash drills (scripts/crash_drill.sh): 3 kills at random moments here, 20 in the documented run.
 add_test(NAME crash_drill COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_drill.sh 3 ${CMAKE_BINARY_DIR})

@@ -37,8 +37,8 @@ TEST(PluginRegistry, LoadsEveryShippedPluginFromItsOwnLibrary) {
   for (const PluginEntry* e : registry.list()) libraries.insert(e->library);
   EXPECT_EQ(registry.ids(PluginKind::kEvaluator),
             (std::vector<std::string>{"evaluator.positions_body", "evaluator.positions_full", "evaluator.positions_hands", "evaluator.rotations"}));
-  EXPECT_EQ(registry.ids(PluginKind::kBaseline), (std::vector<std::string>{"baseline.retrieval"}));
-  EXPECT_EQ(libraries.size(), 12u);
+  EXPECT_EQ(registry.ids(PluginKind::kBaseline), (std::vector<std::string>{"baseline.intermask", "baseline.retrieval"}));
+  EXPECT_EQ(libraries.size(), 13u);
 }
 
 TEST(PluginRegistry, LoadingTheSameLibraryTwiceIsHarmless) {

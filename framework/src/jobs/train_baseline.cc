@@ -159,7 +159,7 @@ class BaselineTrainJob : public Job {
     std::unique_ptr<Baseline> made = context.registry->create_as<Baseline>(spec_.baseline, "/model/baseline");
     auto* learned = dynamic_cast<LearnedBaseline*>(made.get());
     if (learned == nullptr) {
-      throw ConfigError(spec_.baseline.value("type", std::string("this baseline")) + " has nothing to train: list it as a \"baseline\" method of evaluate",
+      throw ConfigError(made->config().value("type", std::string("this baseline")) + " has nothing to train: list it as a \"baseline\" method of evaluate",
                         "/model/baseline");
     }
     made.release();
@@ -239,7 +239,7 @@ class BaselineTrainJob : public Job {
       optimizer->zero_grad();
       const BaselineLoss loss = loop.baseline.training_loss(stage, b, loop.gen);
       const auto total = loss.find("total");
-      if (total == loss.end()) throw DataError(spec_.baseline.value("type", std::string("the baseline")) + " returned no \"total\" loss");
+      if (total == loss.end()) throw DataError(loop.baseline.config().value("type", std::string("the baseline")) + " returned no \"total\" loss");
       end.last_total = total->second.item<double>();
       throw_if_diverged(end.last_total, end.step + 1, loop.checkpoint);
       total->second.backward();

@@ -1,0 +1,215 @@
+// baseline.intermask: trained by the train job on a tiny dataset (both stages learn, resume is
+// exact, the checkpoint samples what it trained), its VQ-VAE against held-out crops, iterative
+// decoding and continuation at the token level, and its strict options.
+#include <gtest/gtest.h>
+
+#include <torch/torch.h>
+
+#include "../../../plugins/baselines/intermask/intermask_baseline.h"
+#include "interact2ar/checkpoint.h"
+#include "interact2ar/data/interx.h"
+#include "interact2ar/errors.h"
+#include "interact2ar/generation.h"
+#include "interact2ar/learned_baseline.h"
+#include "interact2ar/motion/ground_frame.h"
+#include "interact2ar/motion/representation.h"
+#include "training/tiny_training.h"
+
+namespace interact2ar {
+namespace {
+
+using nlohmann::json;
+using plugins::IntermaskBaseline;
+using testing::TinyTraining;
+
+// The tiny InterMask: 16 codes of 8, one transformer block; crops of 12 frames (3 token steps).
+json tiny_intermask() {
+  return {{"type", "baseline.intermask"}, {"codebook", 32}, {"code_dim", 16}, {"width", 32}, {"depth", 1}, {"latent", 16}, {"heads", 2},
+          {"layers", 1}, {"ff", 16}, {"condition_dims", 8}, {"decoding_steps", 4}, {"context_frames", 8}, {"dropout", 0.0}, {"vq_dropout", 0.0}};
+}
+
+// TinyTraining's data and text encoder with the baseline in place of the denoiser.
+void use_intermask(TinyTraining& t, int64_t vq_steps, int64_t transformer_steps) {
+  json& e = t.experiment();
+  e["model"].erase("denoiser");
+  e["model"]["baseline"] = tiny_intermask();
+  json& tr = e["training"];
+  tr.erase("steps");
+  tr["stages"] = {{"vqvae", vq_steps}, {"transformer", transformer_steps}};
+  tr["text_pretraining"] = {{"steps", 2}};
+  tr["learning_rate"] = 3e-3;
+  tr["warmup_steps"] = 0;
+  tr["ema_decay"] = 0.0;
+}
+
+template <typename Error>
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// The normalised crops of a split of the tiny dataset, in their first ground frame.
+at::Tensor normalised_crops(TinyTraining& t, const TrainedModel& model, const std::string& split) {
+  data::InterXOptions o;
+  o.root = t.experiment()["data"]["root"];
+  o.cache_dir = t.experiment()["data"]["cache_dir"];
+  const data::InterXDataset ds = data::load_interx(o);
+  std::vector<const data::MotionSequence*> seqs;
+  for (const auto& s : ds.splits.at(split).sequences) seqs.push_back(&s);
+  const data::PaddedCrops crops = data::in_first_ground_frame(data::padded_crops(seqs, 12, nullptr));
+  return (crops.motion - model.mean) / model.std;
+}
+
+// The checkpoint's weights in a module built here, whose token-level pieces the test can reach.
+std::unique_ptr<IntermaskBaseline> load_here(const std::filesystem::path& checkpoint, const json& options) {
+  json o = options;
+  o.erase("type");
+  OptionReader reader(o, "/baseline", "baseline");
+  auto b = std::make_unique<IntermaskBaseline>(IntermaskBaseline::Options::read(reader));
+  torch::serialize::InputArchive archive, network;
+  archive.load_from(checkpoint.string());
+  archive.read(kBaselineKey, network);
+  b->module().load(network);
+  b->module().eval();
+  return b;
+}
+
+// Mean of `key` over the first or last `n` log lines of `stage`.
+double mean_of(const std::vector<json>& lines, const std::string& stage, const std::string& key, size_t n, bool first) {
+  std::vector<double> v;
+  for (const auto& l : lines)
+    if (l.at("stage") == stage) v.push_back(l.at(key).get<double>());
+  double s = 0;
+  for (size_t i = first ? 0 : v.size() - n; i < (first ? n : v.size()); ++i) s += v[i];
+  return s / static_cast<double>(n);
+}
+
+TEST(IntermaskBaseline, BothStagesLearnTheTinyDatasetAndTheCheckpointSamplesNearItNotLikeNoise) {
+  TinyTraining t;
+  use_intermask(t, 400, 150);
+  t.experiment()["training"]["learning_rate"] = 1e-3;
+  t.experiment()["training"]["batch_size"] = 8;
+  t.train("run");
+  const std::vector<json> log = t.log("run");
+  EXPECT_LT(mean_of(log, "transformer", "cross_entropy", 20, false), mean_of(log, "transformer", "cross_entropy", 20, true) - 0.2);
+
+  const TrainedModel model = load_trained_model(t.out("run") / "checkpoint.pt", t.registry());
+  ASSERT_TRUE(model.baseline);
+  EXPECT_EQ(model.denoiser, nullptr);
+  // The VQ-VAE on held-out crops, feature by feature against the training mean (0 in normalised
+  // units): a tokeniser that does not halve the error of that mean on the typical (median)
+  // feature has not learnt the motion. The median, because a feature the held-out crops spread
+  // far beyond the training crops (the second person's offset) can dominate a plain mean.
+  torch::NoGradGuard no_grad;
+  const std::unique_ptr<IntermaskBaseline> here = load_here(t.out("run") / "checkpoint.pt", tiny_intermask());
+  const at::Tensor test = normalised_crops(t, model, "test");
+  const at::Tensor error = (here->motion_of(here->tokens_of(test), 12) - test).pow(2).mean(std::vector<int64_t>{0, 1}).reshape({-1});
+  const at::Tensor of_the_mean = test.pow(2).mean(std::vector<int64_t>{0, 1}).reshape({-1});
+  const at::Tensor varying = of_the_mean > 1e-6;
+  const double median_ratio = (error.masked_select(varying) / of_the_mean.masked_select(varying)).median().item<double>();
+  EXPECT_LT(median_ratio, 0.5);
+
+  // A sample is nearer the training crops than noise of the data's spread.
+  const at::Tensor x = model.baseline->generate({"two people", "two people"}, 12, 3);  // world units, P1's first ground frame
+  ASSERT_EQ(x.sizes(), (std::vector<int64_t>{2, 12, 2, motion::kFeatures}));
+  const at::Tensor train = normalised_crops(t, model, "train");
+  auto nearest = [&](const at::Tensor& normalised) { return (train - normalised.unsqueeze(0)).pow(2).mean({1, 2, 3}).min().item<double>(); };
+  EXPECT_LT(nearest((x[0] - model.mean) / model.std), 0.5 * nearest(torch::randn({12, 2, motion::kFeatures})));
+}
+
+TEST(IntermaskBaseline, SameSeedSameSampleOtherSeedAnotherAndAContinuationKeepsTheGivenFrames) {
+  TinyTraining t;
+  use_intermask(t, 3, 3);
+  t.train("run");
+  TrainedModel model = load_trained_model(t.out("run") / "checkpoint.pt", t.registry());
+  const at::Tensor a = model.baseline->generate({"two people"}, 12, 7), b = model.baseline->generate({"two people"}, 12, 7);
+  const at::Tensor c = model.baseline->generate({"two people"}, 12, 8);
+  EXPECT_TRUE(a.equal(b));
+  EXPECT_FALSE(a.equal(c));
+  // Continued as evaluation's transitions continue a motion: the given frames stay, moved and
+  // turned elsewhere in the room, and the new ones follow.
+  motion::GroundFrame elsewhere;
+  elsewhere.yaw = torch::full({2}, 1.2);
+  elsewhere.origin = torch::full({2, 2}, 3.0);
+  const at::Tensor given = motion::from_ground_frame(model.baseline->generate({"two people", "an"}, 12, 1), elsewhere);
+  SamplingOptions o;
+  o.frames = 20;
+  o.seed = 2;
+  const at::Tensor x = sample_motions_for_prompts(model, {"two people", "an"}, o, given);
+  ASSERT_EQ(x.sizes(), (std::vector<int64_t>{2, 20, 2, motion::kFeatures}));
+  EXPECT_TRUE(x.narrow(1, 0, 12).equal(given.to(at::kFloat)));
+  // The continuation starts where the given motion stands, not at the origin.
+  const at::Tensor jump = (x.select(1, 12) - x.select(1, 11)).narrow(-1, 0, motion::kTranslationSize).norm(2, -1);
+  EXPECT_LT(jump.max().item<double>(), 1.0);
+}
+
+// Stopped inside the transformer stage and resumed: the log ends where an uninterrupted run's
+// does, bit for bit (modules, codebook buffers, the stage's optimizer and the generator restored).
+TEST(IntermaskBaseline, ResumedInsideAStageLogsWhatAnUninterruptedRunDoes) {
+  TinyTraining t;
+  use_intermask(t, 3, 4);
+  t.train("full");
+  t.train("split", {"training.stages.transformer=1"});
+  t.train("split", {}, /*resume=*/true);
+  EXPECT_EQ(t.log("split").back().dump(), t.log("full").back().dump());
+  EXPECT_EQ(t.log("full").back().at("stage"), "transformer");
+}
+
+TEST(IntermaskBaseline, OptionsAndTrainingSettingsAreStrictWithOneLineErrors) {
+  TinyTraining t;
+  use_intermask(t, 2, 2);
+  auto config_error = [&](const std::vector<std::string>& sets) { return error_of<ConfigError>([&] { t.train("bad", sets); }); };
+  EXPECT_NE(config_error({"model.baseline.colour=1"}).find("colour"), std::string::npos);
+  EXPECT_NE(config_error({"model.baseline.heads=3"}).find("multiple of heads"), std::string::npos);
+  EXPECT_NE(config_error({"model.baseline.context_frames=10"}).find("multiple of 4"), std::string::npos);
+  EXPECT_NE(config_error({"training.stages.decoder=3"}).find("no stage \"decoder\""), std::string::npos);
+  EXPECT_NE(config_error({"training.steps=5"}).find("per stage"), std::string::npos);
+  EXPECT_NE(config_error({"losses.distance_map=1"}).find("own losses"), std::string::npos);
+  EXPECT_NE(config_error({"training.text_pretraining.steps=0"}).find("frozen text encoder"), std::string::npos);
+  EXPECT_NE(config_error({"model.baseline.condition_dims=9"}).find("pooled_dims"), std::string::npos);
+  t.experiment()["model"]["baseline"] = "baseline.retrieval";
+  EXPECT_NE(config_error({}).find("nothing to train"), std::string::npos);
+  use_intermask(t, 2, 2);
+  t.experiment()["training"]["stages"].erase("transformer");
+  EXPECT_NE(config_error({}).find("missing the steps of stage \"transformer\""), std::string::npos);
+  use_intermask(t, 2, 2);
+  EXPECT_NE(error_of<DataError>([&] { t.train("bad", {"training.crop_frames=10"}); }).find("multiple of 4"), std::string::npos);
+}
+
+// A module built in the test, untrained: the token-level behaviour does not depend on training.
+struct Untrained {
+  Untrained() {
+    json o = tiny_intermask();
+    o.erase("type");
+    OptionReader reader(o, "/baseline", "baseline");
+    options = IntermaskBaseline::Options::read(reader);
+    reader.finish();
+    baseline = std::make_unique<IntermaskBaseline>(options);
+    baseline->module().eval();
+  }
+  IntermaskBaseline::Options options;
+  std::unique_ptr<IntermaskBaseline> baseline;
+};
+
+TEST(IntermaskBaseline, IterativeDecodingUnmasksEveryTokenAndKeepsTheGivenOnes) {
+  torch::manual_seed(0);
+  Untrained u;
+  torch::NoGradGuard no_grad;
+  at::Generator gen = at::detail::createCPUGenerator(1);
+  const at::Tensor condition = torch::randn({3, 8});
+  const at::Tensor ids = u.baseline->decode_tokens(condition, 5, at::Tensor(), gen);
+  ASSERT_EQ(ids.sizes(), (std::vector<int64_t>{3, 2, 5, plugins::intermask::kPartRows}));
+  EXPECT_TRUE((ids >= 0).all().item<bool>());
+  EXPECT_TRUE((ids < u.baseline->mask_id()).all().item<bool>());  // no mask token is left
+  const at::Tensor known = torch::randint(0, u.options.vq.codebook, {3, 2, 2, plugins::intermask::kPartRows}, torch::kLong);
+  const at::Tensor continued = u.baseline->decode_tokens(condition, 5, known, gen);
+  EXPECT_TRUE(continued.narrow(2, 0, 2).equal(known));
+  EXPECT_TRUE((continued < u.baseline->mask_id()).all().item<bool>());
+}
+
+}  // namespace
+}  // namespace interact2ar
