@@ -204,6 +204,20 @@ Normalisation training_normalisation(const TrainSettings& s, const data::InterXD
   return {mean, std};
 }
 
+training::DiffusionBatchOptions training_batch_options(const TrainSettings& s) {
+  training::DiffusionBatchOptions o;
+  o.batch_size = s.batch_size;
+  o.crop_frames = s.crop_frames;
+  o.window_frames = s.window_frames;
+  o.canonical_crops = s.canonical_crops;
+  o.closest_approach_crops = s.closest_approach_crops;
+  o.closest_approach_margin = s.closest_approach_margin;
+  o.memory_dropout = s.memory_dropout;
+  o.memory_noise = s.memory_noise;
+  o.condition_dropout = s.condition_dropout;
+  return o;
+}
+
 void throw_if_diverged(double total, int64_t step, const fs::path& checkpoint) {
   if (std::isfinite(total)) return;
   DataError e(std::string("training diverged: the loss is ") + (std::isnan(total) ? "NaN" : "infinite") + " at step " + std::to_string(step) +
@@ -336,20 +350,6 @@ class TrainJob : public Job {
     return m;
   }
 
-  training::DiffusionBatchOptions batch_options() const {
-    training::DiffusionBatchOptions o;
-    o.batch_size = s_.batch_size;
-    o.crop_frames = s_.crop_frames;
-    o.window_frames = s_.window_frames;
-    o.canonical_crops = s_.canonical_crops;
-    o.closest_approach_crops = s_.closest_approach_crops;
-    o.closest_approach_margin = s_.closest_approach_margin;
-    o.memory_dropout = s_.memory_dropout;
-    o.memory_noise = s_.memory_noise;
-    o.condition_dropout = s_.condition_dropout;
-    return o;
-  }
-
   // Steps from `step` to s_.steps (or to an interrupt), logging, checkpointing and plotting.
   LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step) {
     const RunContext& context = loop.context;
@@ -375,7 +375,7 @@ class TrainJob : public Job {
     std::unique_ptr<MemoryStrategy> memory;
     if (s_.window_frames > 0) memory = loop.context.registry->create_as<MemoryStrategy>(s_.memory, "/training/memory");
     const diffusion::CosineSchedule schedule;
-    const training::DiffusionBatchSampler sampler(train, batch_options(), loop.norm.mean, loop.norm.std, schedule, memory.get());
+    const training::DiffusionBatchSampler sampler(train, training_batch_options(s_), loop.norm.mean, loop.norm.std, schedule, memory.get());
     training::SequencePicker picker(static_cast<int64_t>(train.size()), s_.batch_size, loop.steps_per_epoch, loop.context.seed, "train/epoch/");
     const training::DiffusionStepModel step_model{loop.modules.text.get(), loop.modules.denoiser.get(), loop.frozen_condition};
     const training::ShardRows rows = training::rows_of_rank(context.group, s_.batch_size);

@@ -195,18 +195,6 @@ class BaselineTrainJob : public Job {
     return per_stage.learning_rate_at(step - plan.first[stage]);
   }
 
-  training::DiffusionBatchOptions batch_options() const {
-    const TrainSettings& s = spec_.settings;
-    training::DiffusionBatchOptions o;
-    o.batch_size = s.batch_size;
-    o.crop_frames = s.crop_frames;
-    o.canonical_crops = s.canonical_crops;
-    o.closest_approach_crops = s.closest_approach_crops;
-    o.closest_approach_margin = s.closest_approach_margin;
-    o.condition_dropout = s.condition_dropout;
-    return o;
-  }
-
   LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step, size_t stage,
                      std::unique_ptr<torch::optim::AdamW> optimizer) {
     const TrainSettings& s = spec_.settings;
@@ -224,7 +212,7 @@ class BaselineTrainJob : public Job {
     loop.baseline.module().train();
     // The diffusion batches' crops, texts and condition dropout (their noise goes unused).
     const diffusion::CosineSchedule schedule;
-    const training::DiffusionBatchSampler sampler(train, batch_options(), loop.norm.mean, loop.norm.std, schedule, nullptr);
+    const training::DiffusionBatchSampler sampler(train, training_batch_options(s), loop.norm.mean, loop.norm.std, schedule, nullptr);
     training::SequencePicker picker(static_cast<int64_t>(train.size()), s.batch_size, 0, context.seed, "train/epoch/");
     const std::string title = "training loss, " + context.name;
     LoopEnd end{step, 0, false};

@@ -18,6 +18,7 @@
 #include "interact2ar/job.h"
 #include "interact2ar/options.h"
 #include "interact2ar/text/contrastive_pretraining.h"
+#include "interact2ar/training/diffusion_batch.h"
 
 namespace interact2ar {
 
@@ -115,6 +116,9 @@ nlohmann::json pretrain_text(TextEncoder& encoder, const std::vector<data::Motio
 // The pooled vector of every description of `train` (eval mode, no gradients): the condition of a
 // frozen encoder, computed once.
 std::unordered_map<std::string, at::Tensor> pooled_vectors_of(TextEncoder& encoder, const std::vector<data::MotionSequence>& train);
+
+// The crops (or windows), texts and condition dropout the batches are drawn with.
+training::DiffusionBatchOptions training_batch_options(const TrainSettings& s);
 
 // DataError naming the checkpoint when `total` is NaN or infinite.
 void throw_if_diverged(double total, int64_t step, const std::filesystem::path& checkpoint);
