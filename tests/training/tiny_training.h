@@ -3,6 +3,7 @@
 #pragma once
 
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,6 +19,17 @@
 #include "interact2ar/text/glove.h"
 
 namespace interact2ar::testing {
+
+// The message of the `Error` that `f` throws ("(no error)" when it throws none).
+template <typename Error>
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
 
 class TinyTraining {
  public:

@@ -17,19 +17,11 @@ namespace {
 
 using nlohmann::json;
 using testing::TinyTraining;
+using testing::error_of;
 
 json first_line(const TinyTraining& t, const std::string& run) { return t.log(run).front(); }
 json last_line(const TinyTraining& t, const std::string& run) { return t.log(run).back(); }
 
-template <typename Error>
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 TEST(TrainJob, WritesItsOutputsWithEveryDefaultResolved) {
   TinyTraining t;

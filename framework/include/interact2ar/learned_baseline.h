@@ -57,7 +57,8 @@ class INTERACT2AR_API LearnedBaseline : public Baseline {
   virtual torch::nn::Module& module() = 0;
   virtual int64_t condition_dims() const = 0;  // C: the text encoder's pooled_dims must equal it
   // The training stages in order (e.g. "vqvae", "transformer"); the experiment gives each its
-  // steps (training.stages), and each stage trains stage_parameters(stage) with a fresh AdamW.
+  // steps (training.stages), and each stage trains stage_parameters(stage) (disjoint sets: one
+  // AdamW parameter group per stage, only the current one stepping).
   virtual std::vector<std::string> stages() const = 0;
   virtual std::vector<at::Tensor> stage_parameters(size_t stage) = 0;
   virtual BaselineLoss training_loss(size_t stage, const BaselineTrainingBatch& batch, at::Generator& generator) = 0;

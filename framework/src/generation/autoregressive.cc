@@ -99,6 +99,46 @@ at::Tensor blend_seam(const at::Tensor& history, const at::Tensor& window, int64
   return out;
 }
 
+namespace {
+
+// One window of `frames` frames by guided DDIM after `history` [K, H, P, D] (world units), the
+// condition [1, C] of its prompt; the memory the strategy picked for it goes to `selected`.
+at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrategy& memory, const at::Tensor& history, const at::Tensor& condition,
+                            int64_t window_start, int64_t frames, const diffusion::CosineSchedule& schedule, const diffusion::DdimOptions& ddim,
+                            at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
+  const int64_t K = history.size(0), P = model.persons, D = model.denoiser->features();
+  const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
+  // A model trained on windows in the ground frame of the frame before them sees its memory,
+  // and makes its window, in the frame of the last frame made so far (motion/ground_frame.h).
+  motion::GroundFrame frame;
+  at::Tensor seen = history;
+  if (model.canonical_crops && history.size(1) > 0) {
+    frame = motion::ground_frame_of(history.select(1, history.size(1) - 1));
+    seen = motion::to_ground_frame(history, frame);
+  }
+  const at::Tensor normalised = (seen - mean) / std;
+  selected = memory.select(normalised, at::full({K}, window_start, at::kLong));
+  const int64_t M = selected.frames.defined() ? selected.frames.size(1) : 0;
+  const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
+    DenoiserInput in;
+    in.x_t = x;
+    in.timesteps = t;
+    in.condition = condition.expand({x.size(0), condition.size(1)});
+    in.keep_condition = keep;
+    if (M > 0) {
+      const int64_t repeat = x.size(0) / K;  // 2 with guidance: conditional and unconditional halves
+      in.memory = selected.frames.to(at::kFloat).repeat({repeat, 1, 1, 1});
+      in.memory_offsets = selected.offsets.repeat({repeat, 1});
+      in.memory_valid = selected.valid.repeat({repeat, 1});
+    }
+    return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
+  };
+  const at::Tensor window = diffusion::ddim_sample(schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
+  return frame.yaw.defined() ? motion::from_ground_frame(window, frame) : window;
+}
+
+}  // namespace
+
 at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryStrategy& memory, std::vector<PromptSegment> schedule,
                                  std::vector<DisturbanceEvent> events, const AutoregressiveOptions& options,
                                  const AutoregressiveHooks& hooks) {
@@ -110,7 +150,6 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
   c10::NoGradGuard no_grad;
   Bf16Calls bf16(options.bf16);
   const int64_t K = options.samples, P = model.persons, D = model.denoiser ? model.denoiser->features() : motion::kFeatures, n = options.window_frames;
-  const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
   at::manual_seed(options.seed);
   const diffusion::CosineSchedule diffusion_schedule;
@@ -151,36 +190,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     const int64_t total = total_frames(schedule);
     const int64_t frames = std::min(n, total - start);
     const PromptSegment& segment = schedule[segment_at(schedule, start)];
-    if (segment.text != cached_text || !condition.defined()) {
-      condition = model.encode(segment.text).to(at::kFloat);  // [1, C]
-      cached_text = segment.text;
-    }
-
-    // A model trained on windows in the ground frame of the frame before them sees its memory,
-    // and makes its window, in the frame of the last frame made so far (motion/ground_frame.h).
-    motion::GroundFrame frame;
-    at::Tensor seen = history;
-    if (model.canonical_crops && history.size(1) > 0) {
-      frame = motion::ground_frame_of(history.select(1, history.size(1) - 1));
-      seen = motion::to_ground_frame(history, frame);
-    }
-    const at::Tensor normalised = (seen - mean) / std;
-    const MemorySelection selected = memory.select(normalised, at::full({K}, offset + start, at::kLong));
-    const int64_t M = selected.frames.defined() ? selected.frames.size(1) : 0;
-    const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
-      DenoiserInput in;
-      in.x_t = x;
-      in.timesteps = t;
-      in.condition = condition.expand({x.size(0), condition.size(1)});
-      in.keep_condition = keep;
-      if (M > 0) {
-        const int64_t repeat = x.size(0) / K;  // 2 with guidance: conditional and unconditional halves
-        in.memory = selected.frames.to(at::kFloat).repeat({repeat, 1, 1, 1});
-        in.memory_offsets = selected.offsets.repeat({repeat, 1});
-        in.memory_valid = selected.valid.repeat({repeat, 1});
-      }
-      return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
-    };
+    MemorySelection selected;  // a learned baseline takes its own context from the history
     at::Tensor window;
     if (model.baseline) {
       const std::vector<std::string> texts(static_cast<size_t>(K), segment.text);
@@ -188,8 +198,11 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
       window = history.size(1) > 0 ? model.baseline->continue_motion(history, texts, frames, window_seed)
                                    : model.baseline->generate(texts, frames, window_seed);
     } else {
-      window = diffusion::ddim_sample(diffusion_schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
-      if (frame.yaw.defined()) window = motion::from_ground_frame(window, frame);
+      if (segment.text != cached_text || !condition.defined()) {
+        condition = model.encode(segment.text).to(at::kFloat);  // [1, C]
+        cached_text = segment.text;
+      }
+      window = diffusion_window(model, memory, history, condition, offset + start, frames, diffusion_schedule, ddim, gen, bf16, selected);
     }
     window = blend_seam(history, window, options.seam_blend_frames);
     output = at::cat({output, window}, 1);
@@ -200,8 +213,8 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     record.start = start;
     record.frames = frames;
     record.text = segment.text;
-    record.memory_indices = memory.frame_indices(offset + start);
-    if (M > 0) {
+    if (!model.baseline) record.memory_indices = memory.frame_indices(offset + start);
+    if (selected.frames.defined() && selected.frames.size(1) > 0) {
       record.memory = selected.frames;
       record.memory_valid = selected.valid;
     }

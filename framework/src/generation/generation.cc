@@ -12,6 +12,7 @@
 #include "interact2ar/motion/exporters.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/motion_file.h"
+#include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/statistics.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/render/stick_figure.h"
@@ -45,22 +46,23 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
                                       const at::Tensor& known) {
   if (prompts.empty()) throw DataError("sample_motions_for_prompts: no prompts");
   c10::NoGradGuard no_grad;
-  if (model.baseline) {
-    if (!known.defined()) return model.baseline->generate(prompts, options.frames, options.seed);
-    if (known.dim() != 4 || known.size(1) >= options.frames) throw DataError("sample_motions_for_prompts: known frames must be [B, K < frames, P, D]");
-    const at::Tensor rest = model.baseline->continue_motion(known, prompts, options.frames - known.size(1), options.seed);
-    return at::cat({known.to(at::kFloat), rest.to(at::kFloat)}, 1).contiguous();
-  }
-  at::manual_seed(options.seed);
   const auto B = static_cast<int64_t>(prompts.size());
-  at::Tensor known_normalised;
-  motion::GroundFrame frame;
   if (known.defined()) {
-    const int64_t P = model.persons, D = model.denoiser->features();
+    const int64_t P = model.persons, D = motion::kFeatures;
     if (known.dim() != 4 || known.size(0) != B || known.size(1) >= options.frames || known.size(2) != P || known.size(3) != D) {
       throw DataError("sample_motions_for_prompts: known frames must be [" + std::to_string(B) + ", K < " + std::to_string(options.frames) + ", " +
                       std::to_string(P) + ", " + std::to_string(D) + "]");
     }
+  }
+  if (model.baseline) {  // its own method continues the known frames
+    if (!known.defined()) return model.baseline->generate(prompts, options.frames, options.seed);
+    const at::Tensor rest = model.baseline->continue_motion(known, prompts, options.frames - known.size(1), options.seed);
+    return at::cat({known.to(at::kFloat), rest.to(at::kFloat)}, 1).contiguous();
+  }
+  at::manual_seed(options.seed);
+  at::Tensor known_normalised;
+  motion::GroundFrame frame;
+  if (known.defined()) {
     at::Tensor k = known.to(at::kFloat);
     if (model.canonical_crops) {
       // Trained on crops in the ground frame of their first frame: continue in that of the first

@@ -486,6 +486,9 @@ void read_baseline_training(OptionReader& experiment, OptionReader& t, TrainSpec
   if (spec.settings.window_frames > 0) t.fail("window_frames", "a learned baseline trains on whole crops (window_frames 0)");
   if (spec.settings.parallel_shards > 1) t.fail("parallel_shards", "a learned baseline trains its batch in one piece (parallel_shards 1)");
   if (spec.settings.precision != "fp32") t.fail("precision", "a learned baseline trains in fp32");
+  if (spec.settings.text_pretraining.steps == 0 || !spec.settings.text_pretraining.freeze) {
+    t.fail("text_pretraining", "a learned baseline conditions on a pretrained, frozen text encoder (the recipe of the diffusion rows): set steps > 0 and freeze true");
+  }
   const nlohmann::json stages = t.raw("stages", nullptr, "a learned baseline: optimiser steps of each of its training stages, in its order");
   if (!stages.is_object() || stages.empty()) t.fail("stages", "give the steps of each stage of the baseline, e.g. {\"vqvae\": 1000, \"transformer\": 2000}");
   int64_t total = 0;

@@ -1,8 +1,9 @@
 // The "train" job for a learned baseline (learned_baseline.h): the same data, crops,
 // normalisation, frozen text encoder, optimiser settings, logging, curves, moving average,
 // checkpoints and --resume as the diffusion training (train.cc), with the baseline's own losses
-// over its stages in order (training.stages gives each its steps; a fresh AdamW per stage, the
-// learning-rate schedule run once per stage).
+// over its stages in order (training.stages gives each its steps; one AdamW with a parameter group
+// per stage, only the current stage's group stepping, the learning-rate schedule run once per
+// stage).
 //
 // Outputs in the run folder: checkpoint.pt (the text encoder and the baseline's module under
 // "baseline", read by load_trained_model), train_log.jsonl (every `log_every` steps: the stage,
@@ -82,11 +83,6 @@ class BaselineTrainJob : public Job {
                         "/model/baseline");
     }
     const text::ContrastivePretrainingOptions& pretraining = s.text_pretraining;
-    if (pretraining.steps == 0 || !pretraining.freeze) {
-      throw ConfigError("a learned baseline conditions on a pretrained, frozen text encoder (the recipe of the diffusion rows): set "
-                        "text_pretraining.steps > 0 and freeze true",
-                        "/training/text_pretraining");
-    }
     const data::InterXDataset ds = data::load_interx(spec_.data);
     const auto& train = ds.splits.at("train").sequences;
     if (train.empty()) {
@@ -112,20 +108,17 @@ class BaselineTrainJob : public Job {
     training::MovingAverage ema(params, s.ema_decay);
     at::Generator gen = at::detail::createCPUGenerator(derive_seed(context.seed, "train/batches"));
     int64_t step = 0;
-    size_t stage = 0;
-    std::unique_ptr<torch::optim::AdamW> optimizer = stage_optimizer(*baseline, 0);
+    torch::optim::AdamW optimizer = stage_optimizer(*baseline, plan);
     if (context.resume) {
       if (!fs::exists(checkpoint)) throw IoError("nothing to resume: no checkpoint", checkpoint.string());
-      // A checkpoint holds the optimizer of the stage of its last step.
-      step = resume_step(checkpoint, *text, *baseline, ema, gen, plan, optimizer);
-      stage = plan.stage_of(std::max<int64_t>(step - 1, 0));
+      step = load_training_checkpoint(checkpoint, *text, baseline->module(), kBaselineKey, ema.averages(), optimizer, gen);
       trim_log_after_step(log_file, step);
-      log_info("train: resuming ", context.name, " at step ", step, " (stage ", plan.names[stage], ")");
+      log_info("train: resuming ", context.name, " at step ", step, " (stage ", plan.names[plan.stage_of(step)], ")");
     }
     for (auto& p : text->module().parameters()) p.set_requires_grad(false);
     const std::unordered_map<std::string, torch::Tensor> condition = pooled_vectors_of(*text, train);
     Loop loop{context, *text, *baseline, params, ema, gen, norm, plan, checkpoint, log_file, condition, persons};
-    const LoopEnd end = train_loop(loop, train, step, stage, std::move(optimizer));
+    const LoopEnd end = train_loop(loop, train, step, optimizer);
     nlohmann::json result = {{"steps", end.step}, {"final_loss", end.last_total}, {"interrupted", end.interrupted}, {"checkpoint", checkpoint.string()},
                              {"threads", s.threads}, {"world_size", 1}, {"blas_kernels", blas_kernels()}};
     nlohmann::json stages = nlohmann::json::array();
@@ -166,26 +159,14 @@ class BaselineTrainJob : public Job {
     return std::unique_ptr<LearnedBaseline>(learned);
   }
 
-  std::unique_ptr<torch::optim::AdamW> stage_optimizer(LearnedBaseline& baseline, size_t stage) const {
+  // One parameter group per stage (the stages' parameters are disjoint): a group whose learning
+  // rate is 0 does not move, so each stage trains its own parameters with moments of their own,
+  // as a fresh AdamW per stage would, and one optimizer state is what a checkpoint holds.
+  torch::optim::AdamW stage_optimizer(LearnedBaseline& baseline, const StagePlan& plan) const {
     const TrainSettings& s = spec_.settings;
-    return std::make_unique<torch::optim::AdamW>(baseline.stage_parameters(stage), torch::optim::AdamWOptions(s.learning_rate).weight_decay(s.weight_decay));
-  }
-
-  // Reads the checkpoint into the modules, averages and generator with the optimizer of the
-  // stage its last step belongs to (which `optimizer` becomes); returns its step.
-  int64_t resume_step(const fs::path& checkpoint, TextEncoder& text, LearnedBaseline& baseline, training::MovingAverage& ema, at::Generator& gen,
-                      const StagePlan& plan, std::unique_ptr<torch::optim::AdamW>& optimizer) const {
-    // The step decides the stage, so the archive's step is read first.
-    torch::serialize::InputArchive archive;
-    torch::Tensor saved_step;
-    try {
-      archive.load_from(checkpoint.string());
-      archive.read("step", saved_step);
-    } catch (const std::exception& e) {
-      throw IoError(std::string("cannot resume from checkpoint: ") + e.what(), checkpoint.string());
-    }
-    optimizer = stage_optimizer(baseline, plan.stage_of(std::max<int64_t>(saved_step.item<int64_t>() - 1, 0)));
-    return load_training_checkpoint(checkpoint, text, baseline.module(), kBaselineKey, ema.averages(), *optimizer, gen);
+    std::vector<torch::optim::OptimizerParamGroup> groups;
+    for (size_t k = 0; k < plan.names.size(); ++k) groups.emplace_back(baseline.stage_parameters(k));
+    return torch::optim::AdamW(groups, torch::optim::AdamWOptions(s.learning_rate).weight_decay(s.weight_decay));
   }
 
   // The learning rate of `step` within its stage: the schedule run over the stage's steps.
@@ -195,8 +176,7 @@ class BaselineTrainJob : public Job {
     return per_stage.learning_rate_at(step - plan.first[stage]);
   }
 
-  LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step, size_t stage,
-                     std::unique_ptr<torch::optim::AdamW> optimizer) {
+  LoopEnd train_loop(Loop& loop, const std::vector<data::MotionSequence>& train, int64_t step, torch::optim::AdamW& optimizer) {
     const TrainSettings& s = spec_.settings;
     const RunContext& context = loop.context;
     const nlohmann::json config = read_json_file(context.output_dir / "config.resolved.json");
@@ -217,25 +197,22 @@ class BaselineTrainJob : public Job {
     const std::string title = "training loss, " + context.name;
     LoopEnd end{step, 0, false};
     while (end.step < s.steps) {
-      if (end.step == loop.plan.first[stage] + loop.plan.steps[stage]) {
-        ++stage;
-        optimizer = stage_optimizer(loop.baseline, stage);
-        log_info("train: stage ", loop.plan.names[stage], " from step ", end.step);
-      }
+      const size_t stage = loop.plan.stage_of(end.step);
+      if (end.step == loop.plan.first[stage] && end.step > 0) log_info("train: stage ", loop.plan.names[stage], " from step ", end.step);
       const training::DiffusionBatch batch = sampler.draw(picker.pick(end.step, loop.gen), loop.gen);
       BaselineTrainingBatch b{batch.x0, batch.valid, conditions_of(loop, batch.texts), batch.keep_condition};
-      optimizer->zero_grad();
+      optimizer.zero_grad();
       const BaselineLoss loss = loop.baseline.training_loss(stage, b, loop.gen);
       const auto total = loss.find("total");
       if (total == loss.end()) throw DataError(loop.baseline.config().value("type", std::string("the baseline")) + " returned no \"total\" loss");
       end.last_total = total->second.item<double>();
       throw_if_diverged(end.last_total, end.step + 1, loop.checkpoint);
       total->second.backward();
-      const std::vector<torch::Tensor> trained = optimizer->param_groups().front().params();
-      const double grad_norm = s.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(trained, s.grad_clip) : 0.0;
+      std::vector<torch::optim::OptimizerParamGroup>& groups = optimizer.param_groups();
+      const double grad_norm = s.grad_clip > 0 ? torch::nn::utils::clip_grad_norm_(groups[stage].params(), s.grad_clip) : 0.0;
       const double lr = stage_learning_rate(loop.plan, stage, end.step);
-      for (auto& group : optimizer->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-      optimizer->step();
+      for (size_t k = 0; k < groups.size(); ++k) static_cast<torch::optim::AdamWOptions&>(groups[k].options()).lr(k == stage ? lr : 0.0);
+      optimizer.step();
       loop.ema.update();
       ++end.step;
       end.interrupted = interrupt.requested();
@@ -250,7 +227,7 @@ class BaselineTrainJob : public Job {
         curves.add(line);
       }
       if (end.step % s.checkpoint_every == 0 || stage_ends || end.interrupted) {
-        save(loop, *optimizer, end.step, config);
+        save(loop, optimizer, end.step, config);
         curves.plot(context.output_dir / "loss_curve.png", title);
       }
       if (end.interrupted) {

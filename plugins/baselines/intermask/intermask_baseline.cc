@@ -122,7 +122,7 @@ TORCH_MODULE(Block);
 }  // namespace
 
 struct IntermaskBaseline::Network : nn::Module {
-  explicit Network(const Options& o) : codebook(o.vq.codebook) {
+  explicit Network(const Options& o) {
     vq = register_module("vq", intermask::VqVae(o.vq));
     token_embedding = register_module("token_embedding", nn::Embedding(o.vq.codebook + 1, o.latent));  // + the mask token
     part_embedding = register_parameter("part_embedding", torch::randn({kPartRows, o.latent}) * 0.02);
@@ -147,7 +147,6 @@ struct IntermaskBaseline::Network : nn::Module {
     return output(modulate(h, per_sample(m[0]), per_sample(m[1])));
   }
 
-  int64_t codebook;
   intermask::VqVae vq{nullptr};
   nn::Embedding token_embedding{nullptr};
   torch::Tensor part_embedding;

@@ -21,6 +21,7 @@ namespace {
 using nlohmann::json;
 using plugins::IntermaskBaseline;
 using testing::TinyTraining;
+using testing::error_of;
 
 // The tiny InterMask: 16 codes of 8, one transformer block; crops of 12 frames (3 token steps).
 json tiny_intermask() {
@@ -42,15 +43,6 @@ void use_intermask(TinyTraining& t, int64_t vq_steps, int64_t transformer_steps)
   tr["ema_decay"] = 0.0;
 }
 
-template <typename Error>
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 // The normalised crops of a split of the tiny dataset, in their first ground frame.
 at::Tensor normalised_crops(TinyTraining& t, const TrainedModel& model, const std::string& split) {
@@ -65,16 +57,28 @@ at::Tensor normalised_crops(TinyTraining& t, const TrainedModel& model, const st
 }
 
 // The checkpoint's weights in a module built here, whose token-level pieces the test can reach.
-std::unique_ptr<IntermaskBaseline> load_here(const std::filesystem::path& checkpoint, const json& options) {
-  json o = options;
+IntermaskBaseline::Options tiny_options() {
+  json o = tiny_intermask();
   o.erase("type");
   OptionReader reader(o, "/baseline", "baseline");
-  auto b = std::make_unique<IntermaskBaseline>(IntermaskBaseline::Options::read(reader));
+  IntermaskBaseline::Options options = IntermaskBaseline::Options::read(reader);
+  reader.finish();
+  return options;
+}
+
+// The tiny InterMask built here, in eval mode; untrained, or with a checkpoint's weights.
+std::unique_ptr<IntermaskBaseline> build_here() {
+  auto b = std::make_unique<IntermaskBaseline>(tiny_options());
+  b->module().eval();
+  return b;
+}
+
+std::unique_ptr<IntermaskBaseline> load_here(const std::filesystem::path& checkpoint) {
+  std::unique_ptr<IntermaskBaseline> b = build_here();
   torch::serialize::InputArchive archive, network;
   archive.load_from(checkpoint.string());
   archive.read(kBaselineKey, network);
   b->module().load(network);
-  b->module().eval();
   return b;
 }
 
@@ -105,7 +109,7 @@ TEST(IntermaskBaseline, BothStagesLearnTheTinyDatasetAndTheCheckpointSamplesNear
   // feature has not learnt the motion. The median, because a feature the held-out crops spread
   // far beyond the training crops (the second person's offset) can dominate a plain mean.
   torch::NoGradGuard no_grad;
-  const std::unique_ptr<IntermaskBaseline> here = load_here(t.out("run") / "checkpoint.pt", tiny_intermask());
+  const std::unique_ptr<IntermaskBaseline> here = load_here(t.out("run") / "checkpoint.pt");
   const at::Tensor test = normalised_crops(t, model, "test");
   const at::Tensor error = (here->motion_of(here->tokens_of(test), 12) - test).pow(2).mean(std::vector<int64_t>{0, 1}).reshape({-1});
   const at::Tensor of_the_mean = test.pow(2).mean(std::vector<int64_t>{0, 1}).reshape({-1});
@@ -180,35 +184,21 @@ TEST(IntermaskBaseline, OptionsAndTrainingSettingsAreStrictWithOneLineErrors) {
   EXPECT_NE(error_of<DataError>([&] { t.train("bad", {"training.crop_frames=10"}); }).find("multiple of 4"), std::string::npos);
 }
 
-// A module built in the test, untrained: the token-level behaviour does not depend on training.
-struct Untrained {
-  Untrained() {
-    json o = tiny_intermask();
-    o.erase("type");
-    OptionReader reader(o, "/baseline", "baseline");
-    options = IntermaskBaseline::Options::read(reader);
-    reader.finish();
-    baseline = std::make_unique<IntermaskBaseline>(options);
-    baseline->module().eval();
-  }
-  IntermaskBaseline::Options options;
-  std::unique_ptr<IntermaskBaseline> baseline;
-};
-
+// The token-level behaviour does not depend on training: an untrained module.
 TEST(IntermaskBaseline, IterativeDecodingUnmasksEveryTokenAndKeepsTheGivenOnes) {
   torch::manual_seed(0);
-  Untrained u;
+  const std::unique_ptr<IntermaskBaseline> baseline = build_here();
   torch::NoGradGuard no_grad;
   at::Generator gen = at::detail::createCPUGenerator(1);
   const at::Tensor condition = torch::randn({3, 8});
-  const at::Tensor ids = u.baseline->decode_tokens(condition, 5, at::Tensor(), gen);
+  const at::Tensor ids = baseline->decode_tokens(condition, 5, at::Tensor(), gen);
   ASSERT_EQ(ids.sizes(), (std::vector<int64_t>{3, 2, 5, plugins::intermask::kPartRows}));
   EXPECT_TRUE((ids >= 0).all().item<bool>());
-  EXPECT_TRUE((ids < u.baseline->mask_id()).all().item<bool>());  // no mask token is left
-  const at::Tensor known = torch::randint(0, u.options.vq.codebook, {3, 2, 2, plugins::intermask::kPartRows}, torch::kLong);
-  const at::Tensor continued = u.baseline->decode_tokens(condition, 5, known, gen);
+  EXPECT_TRUE((ids < baseline->mask_id()).all().item<bool>());  // no mask token is left
+  const at::Tensor known = torch::randint(0, tiny_options().vq.codebook, {3, 2, 2, plugins::intermask::kPartRows}, torch::kLong);
+  const at::Tensor continued = baseline->decode_tokens(condition, 5, known, gen);
   EXPECT_TRUE(continued.narrow(2, 0, 2).equal(known));
-  EXPECT_TRUE((continued < u.baseline->mask_id()).all().item<bool>());
+  EXPECT_TRUE((continued < baseline->mask_id()).all().item<bool>());
 }
 
 }  // namespace
