@@ -146,6 +146,7 @@ find_package(benchmark REQUIRED)
 # call the same command line in-process (commands.h: run) where they do not need a process of its own.
 add_library(interact2ar_cli STATIC
   cli/bench_allreduce.cc
+  cli/bench_baseline.cc
   cli/bench_compare.cc
   cli/bench_data_parallel.cc
   cli/bench_command.cc

@@ -208,7 +208,7 @@ void BM_Refine(benchmark::State& state) {
 }  // namespace
 
 int bench_command(const GlobalOptions& global, const Args& args) {
-  const std::vector<std::string> suites = {"fk", "data", "synth", "denoiser", "refine", "allreduce", "data-parallel", "compare"};
+  const std::vector<std::string> suites = {"fk", "data", "synth", "denoiser", "refine", "allreduce", "data-parallel", "compare", "baseline"};
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << "usage: interact2ar bench <suite> [--benchmark_* flags]\nsuites:\n"
                  "  fk     forward kinematics, 256 x 60 frames x 2 persons\n"
@@ -218,7 +218,8 @@ int bench_command(const GlobalOptions& global, const Args& args) {
                  "  denoiser  forward, training step and guided sampling, fp32 and bf16 [--preset=small|paper --model=multihead|intergen]\n"
                  "  allreduce the c10d/Gloo all-reduce between launched processes [--mb=M --repeats=K] (under interact2ar launch)\n"
                  "  data-parallel  one data-parallel training step: compute, all-reduce, optimizer [--preset --model --precision --batch --frames --steps]\n"
-                 "  compare  the denoiser against its PyTorch twin: forward, training step, guided window [--preset --model --precision --repeats]\n";
+                 "  compare  the denoiser against its PyTorch twin: forward, training step, guided window [--preset --model --precision --repeats]\n"
+                 "  baseline  a learned baseline: each stage's training step, sampling and continuing [--preset=small|paper --model=intermask]\n";
     return args.empty() ? 2 : 0;
   }
   const std::string suite = args[0];
@@ -226,6 +227,7 @@ int bench_command(const GlobalOptions& global, const Args& args) {
   if (suite == "allreduce") return bench_allreduce(global, Args(args.begin() + 1, args.end()));
   if (suite == "data-parallel") return bench_data_parallel(global, Args(args.begin() + 1, args.end()));
   if (suite == "compare") return bench_compare(global, Args(args.begin() + 1, args.end()));
+  if (suite == "baseline") return bench_baseline(global, Args(args.begin() + 1, args.end()));
   if (suite == "fk") {
     benchmark::RegisterBenchmark("fk/forward/256x60x2", BM_FkForward)->Unit(benchmark::kMillisecond)->UseRealTime();
     benchmark::RegisterBenchmark("fk/forward_backward/256x60x2", BM_FkForwardBackward)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -33,6 +33,7 @@ int bench_denoiser(const GlobalOptions& global, const Args& args);  // bench_den
 int bench_allreduce(const GlobalOptions& global, const Args& args);  // bench_allreduce.cc
 int bench_data_parallel(const GlobalOptions& global, const Args& args);  // bench_data_parallel.cc
 int bench_compare(const GlobalOptions& global, const Args& args);  // bench_compare.cc
+int bench_baseline(const GlobalOptions& global, const Args& args);  // bench_baseline.cc
 int launch_command(const GlobalOptions& global, const Args& args);
 // Runs the Google Benchmarks registered so far; `arguments` = program name + --benchmark_* flags.
 void run_registered_benchmarks(std::vector<std::string>& arguments);  // bench_command.cc
