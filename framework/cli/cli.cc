@@ -28,7 +28,7 @@ const CommandInfo kCommands[] = {
     {"plugins", "list plugins, or show one plugin's options (plugins show <id>)", cli::plugins_command},
     {"memory", "inspect a memory strategy (memory inspect --strategy <id> --history N)", cli::memory_command},
     {"run", "run an experiment file (run <experiment.json> [--set a.b=v] [--dry-run])", cli::run_command},
-    {"train", "train a diffusion model (train <experiment.json> [--resume]): run for job \"train\"", cli::train_command},
+    {"train", "train a diffusion model or a learned baseline (train <experiment.json> [--resume]): run for job \"train\"", cli::train_command},
     {"train-evaluator", "train an evaluator contrastively (train-evaluator <experiment.json> [--resume]): run for job \"train_evaluator\"", cli::train_evaluator_command},
     {"evaluate", "evaluate methods with trained evaluators, tables like the paper's (evaluate <experiment.json>): run for job \"evaluate\"", cli::evaluate_command},
     {"metrics", "distribution metrics from feature arrays (metrics --real A.npy --generated B.npy [--text T.npy])", cli::metrics_command},
@@ -43,7 +43,7 @@ const CommandInfo kCommands[] = {
     {"view", "a self-contained HTML page that plays motions in 3-D, side by side (view <motion | sample folder>... --out F.html)", cli::view_command},
     {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},
     {"launch", "start N worker processes of one c10d group, torchrun's way (launch --nproc-per-node N -- train exp.json)", cli::launch_command},
-    {"bench", "speed benchmarks (bench fk | data | synth | refine | denoiser | allreduce)", cli::bench_command},
+    {"bench", "speed benchmarks (bench fk | data | synth | refine | denoiser | allreduce | data-parallel | compare | baseline)", cli::bench_command},
 };
 
 void print_usage(const po::options_description& global) {

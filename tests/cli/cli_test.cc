@@ -977,6 +977,18 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   EXPECT_EQ(read_json_file(t.out("ev") + "/config.resolved.json").at("training").at("threads"), 1);  // 0 resolves to --threads
   expect_one_line_error(run_cli({"train-evaluator", t.experiment, "--dry-run"}), 3, "job is \"train_evaluator\"");
   expect_one_line_error(run_cli({"train", ev_file, "--dry-run"}), 3, "job is \"train\"");
+  // A learned baseline, trained by the same command and evaluated from its checkpoint.
+  json im = tiny;
+  im["model"].erase("denoiser");
+  im["model"]["baseline"] = {{"type", "baseline.intermask"}, {"codebook", 8}, {"code_dim", 4}, {"width", 4}, {"depth", 1}, {"latent", 8},
+                             {"heads", 2}, {"layers", 1}, {"ff", 8}, {"condition_dims", 8}, {"decoding_steps", 3}, {"context_frames", 4}};
+  im["training"].erase("steps");
+  im["training"]["stages"] = {{"vqvae", 2}, {"transformer", 2}};
+  im["training"]["crop_frames"] = 16;
+  im["training"]["text_pretraining"] = {{"steps", 1}};
+  im["output_dir"] = t.out("intermask");
+  const CliResult im_trained = run_cli({"train", t.dir.write("intermask.json", im.dump(2)).string()});
+  ASSERT_EQ(im_trained.code, 0) << im_trained.err;
 
   const json e = {
       {"name", "eval"}, {"seed", 3}, {"job", "evaluate"}, {"output_dir", t.out("eval")}, {"data", tiny.at("data")}, {"title", "Toy table"},
@@ -985,7 +997,8 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
                    {{"name", "model"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"steps", 2}},
                    {{"name", "model AR"}, {"type", "checkpoint"}, {"checkpoint", ckpt}, {"sampler", "autoregressive"},
                     {"memory", {{"type", "memory.regular"}, {"short_frames", 4}}}, {"window", 8}, {"steps", 2}},
-                   {{"name", "retrieval"}, {"type", "baseline"}, {"baseline", "baseline.retrieval"}}}},
+                   {{"name", "retrieval"}, {"type", "baseline"}, {"baseline", "baseline.retrieval"}},
+                   {{"name", "intermask"}, {"type", "checkpoint"}, {"checkpoint", t.out("intermask") + "/checkpoint.pt"}}}},
       {"protocol", {{"batch_size", 2}, {"top_k", 2}, {"replications", 3}, {"diversity_pairs", 5}, {"multimodality_texts", 2}, {"multimodality_samples", 2}}},
       {"transitions", {{"sequences", 2}, {"segments", 2}, {"segment_frames", 16}, {"window", 8}, {"inpaint_frames", 4}}},
       {"postprocess", {{{"type", "postprocess.foot_contact_ceres"}, {"max_iterations", 2}}}}};
@@ -998,9 +1011,11 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   EXPECT_EQ(results.at("samplers").at("model AR").at("sampler"), "autoregressive");
   EXPECT_EQ(results.at("samplers").at("model AR").at("memory").at("short_frames"), 4);
   EXPECT_EQ(results.at("samplers").at("retrieval").at("sampler"), "baseline");
+  EXPECT_EQ(results.at("samplers").at("intermask").at("steps"), 3);  // its own decoding steps, not DDIM's
+  EXPECT_EQ(results.at("samplers").at("intermask").at("eta"), nullptr);
   const std::string recipe = results.at("samplers").at("model").at("recipe").get<std::string>();  // how the checkpoint was trained
   for (const char* part : {"denoiser.", "text encoder trained with the model", "-frame crops", "batch "}) EXPECT_NE(recipe.find(part), std::string::npos) << recipe;
-  for (const char* m : {"model", "model AR", "retrieval"}) {
+  for (const char* m : {"model", "model AR", "retrieval", "intermask"}) {
     const json& row = results.at("results").at(m);
     EXPECT_TRUE(row.at("body").contains("multimodality")) << m;
     EXPECT_TRUE(row.at("jerk").contains("pj") && row.at("jerk").contains("auj")) << m;
@@ -1040,6 +1055,9 @@ TEST(Cli, TrainEvaluatorEvaluateAndMetrics) {
   bad = e;
   bad["methods"][3]["baseline"] = "baseline.retreival";
   expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 4, "did you mean 'baseline.retrieval'");
+  bad = e;
+  bad["methods"][4]["guidance"] = 1.5;  // a learned baseline decodes with its own settings
+  expect_one_line_error(run_cli({"evaluate", t.dir.write("bad.json", bad.dump()).string()}), 3, "/methods/4/guidance");
 
   // metrics: features as .npy; identical real and generated sets have FID 0.
   const at::Tensor features = at::randn({40, 6}, at::kDouble);

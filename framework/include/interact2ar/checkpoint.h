@@ -92,6 +92,10 @@ INTERACT2AR_API int64_t load_training_checkpoint(const std::filesystem::path& fi
                                                  std::vector<at::Tensor>& averages, torch::optim::Optimizer& optimizer,
                                                  at::Generator& generator);
 
+// The resolved experiment configuration `file` was trained with, without building its model.
+// IoError naming the file when it is not a checkpoint.
+INTERACT2AR_API nlohmann::json checkpoint_configuration(const std::filesystem::path& file);
+
 // Rebuilds the model of `checkpoint` (its configuration's model.denoiser or model.baseline)
 // through its plugins and loads its weights: the moving
 // averages when `ema` (what generation should use), else the raw weights. Modules are in eval

@@ -37,6 +37,30 @@ void check_model_values(const TrainedModel& m, const fs::path& file) {
   if (m.step < 0) bad("negative step " + std::to_string(m.step));
 }
 
+// The configuration entry of a loaded checkpoint archive.
+nlohmann::json configuration_of(torch::serialize::InputArchive& archive, const fs::path& file) {
+  c10::IValue config;
+  try {
+    archive.read("config", config);
+  } catch (const std::exception& e) {
+    throw IoError(std::string("not a checkpoint of interact2ar train: ") + archive_error_text(e), file.string());
+  }
+  if (!config.isString()) throw IoError("damaged checkpoint: its configuration is not text", file.string());
+  return nlohmann::json::parse(config.toStringRef(), nullptr, false);
+}
+
+// The archive of `file`, checked against its CRCs first.
+void load_archive(torch::serialize::InputArchive& archive, const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
+  check_archive_integrity(file, "checkpoint");
+  try {
+    archive.load_from(file.string());
+  } catch (const std::exception& e) {
+    throw IoError(std::string("not a checkpoint of interact2ar train: ") + archive_error_text(e), file.string());
+  }
+}
+
 }  // namespace
 
 TrainedModel::TrainedModel() = default;
@@ -111,21 +135,17 @@ int64_t load_training_checkpoint(const fs::path& file, TextEncoder& text, Denois
   return load_training_checkpoint(file, text, denoiser.module(), kDenoiserKey, averages, optimizer, generator);
 }
 
+nlohmann::json checkpoint_configuration(const fs::path& file) {
+  torch::serialize::InputArchive archive;
+  load_archive(archive, file);
+  return configuration_of(archive, file);
+}
+
 TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& registry, bool ema) {
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw IoError("checkpoint not found", file.string());
-  check_archive_integrity(file, "checkpoint");
   TrainedModel out;
   torch::serialize::InputArchive archive, text, network, averages;
-  c10::IValue config;
-  try {
-    archive.load_from(file.string());
-    archive.read("config", config);
-  } catch (const std::exception& e) {
-    throw IoError(std::string("not a checkpoint of interact2ar train: ") + archive_error_text(e), file.string());
-  }
-  if (!config.isString()) throw IoError("damaged checkpoint: its configuration is not text", file.string());
-  out.config = nlohmann::json::parse(config.toStringRef(), nullptr, false);
+  load_archive(archive, file);
+  out.config = configuration_of(archive, file);
   const bool has_model = out.config.is_object() && out.config.contains("model") && out.config["model"].is_object() &&
                          out.config["model"].contains("text_encoder") &&
                          (out.config["model"].contains(kDenoiserKey) != out.config["model"].contains(kBaselineKey));

@@ -96,6 +96,7 @@ struct MethodSpec {
   std::string checkpoint;
   std::string sampler = "auto";     // auto | whole | autoregressive
   SamplerSettings sampling = compared_as_made();
+  std::string ddim_key_given;       // "steps", "guidance" or "eta" when the method sets one (a learned baseline refuses them)
   bool postprocess = true;
   // Methods are compared on the windows their models make: no seam blending unless asked for.
   static SamplerSettings compared_as_made() {
@@ -988,6 +989,8 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
     m.checkpoint = r.require<std::string>("checkpoint", "checkpoint.pt of a trained model (interact2ar train)");
     m.sampler = r.choice("sampler", m.sampler, {"auto", "whole", "autoregressive"},
                          "whole sequences, window by window with memory, or auto (autoregressive for models trained in windows)");
+    for (const char* key : {"steps", "guidance", "eta"})
+      if (m.ddim_key_given.empty() && r.has(key)) m.ddim_key_given = key;
     m.sampling = SamplerSettings::read(r, SamplerSettings::Keys::kAll, m.sampling);
     if (!m.sampling.memory.is_null()) {
       m.sampling.memory = registry.resolve(m.sampling.memory, pointer + "/memory", PluginKind::kMemory);
@@ -996,6 +999,13 @@ MethodSpec read_method(const nlohmann::json& j, const std::string& pointer, cons
     m.postprocess = r.get<bool>("postprocess", m.postprocess, "apply the experiment's postprocess chain to this method's samples");
     std::error_code ec;
     if (!fs::exists(m.checkpoint, ec)) r.fail("checkpoint", "no checkpoint at " + m.checkpoint + " (train it first; see the experiment's description)");
+    // Read only when it matters: a learned baseline decodes with its own settings.
+    if (!m.ddim_key_given.empty()) {
+      const nlohmann::json config = checkpoint_configuration(m.checkpoint);
+      if (config.is_object() && config.contains("model") && config["model"].is_object() && config["model"].contains(kBaselineKey)) {
+        r.fail(m.ddim_key_given, m.checkpoint + " is a learned baseline, which decodes with its own settings (model.baseline in its configuration)");
+      }
+    }
   }
   r.finish();
   resolved = r.resolved();
