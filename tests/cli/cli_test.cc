@@ -381,7 +381,7 @@ TEST(Cli, BenchSuitesRunAndRejectBadArguments) {
   EXPECT_NE(s.out.find("seq/s="), std::string::npos) << s.out;
   const CliResult b = run_cli({"bench", "baseline", "--benchmark_filter=continue", "--benchmark_min_time=0.01"});
   ASSERT_EQ(b.code, 0) << b.err;
-  EXPECT_NE(b.out.find("baseline.intermask preset small: 2236038 parameters"), std::string::npos) << b.out;
+  EXPECT_NE(b.out.find("baseline.intermask preset small: 2236294 parameters"), std::string::npos) << b.out;
   EXPECT_NE(b.out.find("frames/s="), std::string::npos) << b.out;
   expect_one_line_error(run_cli({"bench", "baseline", "--model=intermsk"}), 2, "did you mean 'intermask'");
   expect_one_line_error(run_cli({"bench", "denoiser", "--preset=huge"}), 2, "small or paper");

@@ -126,6 +126,7 @@ struct IntermaskBaseline::Network : nn::Module {
     vq = register_module("vq", intermask::VqVae(o.vq));
     token_embedding = register_module("token_embedding", nn::Embedding(o.vq.codebook + 1, o.latent));  // + the mask token
     part_embedding = register_parameter("part_embedding", torch::randn({kPartRows, o.latent}) * 0.02);
+    person_embedding = register_parameter("person_embedding", torch::randn({2, o.latent}) * 0.02);
     condition_in = register_module("condition_in", nn::Linear(o.condition_dims, o.latent));
     for (int64_t i = 0; i < o.layers; ++i) blocks.push_back(register_module("block" + std::to_string(i), Block(o.latent, o.heads, o.ff, o.dropout)));
     output_modulation = register_module("output_modulation", nn::Linear(o.latent, 2 * o.latent));
@@ -140,7 +141,10 @@ struct IntermaskBaseline::Network : nn::Module {
   torch::Tensor logits(const torch::Tensor& ids, const torch::Tensor& condition, const torch::Tensor& keep, const torch::Tensor& valid) {
     const int64_t T = ids.size(2), d = part_embedding.size(1);
     const torch::Tensor time = cooperative::sinusoid(torch::arange(T, torch::kFloat), d);  // [T', d]
-    torch::Tensor h = token_embedding(ids) + time.view({1, 1, T, 1, d}) + part_embedding.view({1, 1, 1, kPartRows, d});
+    // The person embedding tells the two maps apart: person 1's map is in the ground frame of its
+    // own first frame and person 2's is not, so the maps are not exchangeable.
+    torch::Tensor h = token_embedding(ids) + time.view({1, 1, T, 1, d}) + part_embedding.view({1, 1, 1, kPartRows, d}) +
+                      person_embedding.view({1, 2, 1, 1, d});
     const torch::Tensor c = condition_in(condition * keep.to(condition.scalar_type()).unsqueeze(1));
     for (auto& block : blocks) h = block(h, c, valid);
     const std::vector<torch::Tensor> m = output_modulation(torch::silu(c)).chunk(2, 1);
@@ -149,7 +153,7 @@ struct IntermaskBaseline::Network : nn::Module {
 
   intermask::VqVae vq{nullptr};
   nn::Embedding token_embedding{nullptr};
-  torch::Tensor part_embedding;
+  torch::Tensor part_embedding, person_embedding;
   nn::Linear condition_in{nullptr}, output_modulation{nullptr}, output{nullptr};
   std::vector<Block> blocks;
 };
@@ -241,6 +245,11 @@ BaselineLoss IntermaskBaseline::training_loss(size_t stage, const BaselineTraini
   const torch::Tensor ce = torch::cross_entropy_loss(chosen, target);
   const torch::Tensor accuracy = (chosen.argmax(1) == target).to(torch::kFloat).mean();
   return {{"total", ce}, {"cross_entropy", ce.detach()}, {"accuracy", accuracy.detach()}};
+}
+
+at::Tensor IntermaskBaseline::logits(const at::Tensor& tokens, const at::Tensor& condition) {
+  const at::Tensor valid = torch::ones({tokens.size(0), tokens.size(1), tokens.size(2)}, torch::kBool);
+  return network_->logits(tokens, condition, torch::ones({tokens.size(0)}, torch::kBool), valid);
 }
 
 at::Tensor IntermaskBaseline::tokens_of(const at::Tensor& motion) {

@@ -60,6 +60,8 @@ class IntermaskBaseline : public LearnedBaseline {
   // the first K' steps. Every token of the result is a codebook index.
   at::Tensor decode_tokens(const at::Tensor& condition, int64_t time_tokens, const at::Tensor& known, at::Generator& generator);
   int64_t mask_id() const { return options_.vq.codebook; }
+  // Logits [B, P, T', 5, codebook] of token maps with every token real and the text kept.
+  at::Tensor logits(const at::Tensor& tokens, const at::Tensor& condition);
 
  private:
   struct Network;

@@ -185,6 +185,17 @@ TEST(IntermaskBaseline, OptionsAndTrainingSettingsAreStrictWithOneLineErrors) {
 }
 
 // The token-level behaviour does not depend on training: an untrained module.
+// Person 1's map is in the frame of their own first frame, person 2's is not: the transformer
+// must tell them apart even where their tokens are the same (all masked, as decoding starts).
+TEST(IntermaskBaseline, TheTransformerTellsTheTwoPeopleApart) {
+  torch::manual_seed(0);
+  const std::unique_ptr<IntermaskBaseline> baseline = build_here();
+  torch::NoGradGuard no_grad;
+  const at::Tensor masked = torch::full({1, 2, 3, plugins::intermask::kPartRows}, baseline->mask_id(), torch::kLong);
+  const at::Tensor logits = baseline->logits(masked, torch::randn({1, 8}));
+  EXPECT_GT((logits.select(1, 0) - logits.select(1, 1)).abs().max().item<double>(), 1e-4);
+}
+
 TEST(IntermaskBaseline, IterativeDecodingUnmasksEveryTokenAndKeepsTheGivenOnes) {
   torch::manual_seed(0);
   const std::unique_ptr<IntermaskBaseline> baseline = build_here();
