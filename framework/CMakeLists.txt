@@ -31,7 +31,12 @@ endfunction()
 
 # The plugin ABI version is the core library's SOVERSION: one number, read from the header.
 file(STRINGS include/interact2ar/plugin_abi.h abi_line REGEX "^#define INTERACT2AR_PLUGIN_ABI_VERSION")
-string(REGEX MATCH "[0-9]+" INTERACT2AR_PLUGIN_ABI_VERSION "${abi_line}")
+string(REGEX REPLACE "^#define INTERACT2AR_PLUGIN_ABI_VERSION ([0-9]+)u.*$" "\\1" INTERACT2AR_PLUGIN_ABI_VERSION "${abi_line}")
+if(NOT INTERACT2AR_PLUGIN_ABI_VERSION MATCHES "^[0-9]+$")
+  message(FATAL_ERROR "plugin_abi.h: cannot read INTERACT2AR_PLUGIN_ABI_VERSION from '${abi_line}'")
+endif()
+# Configure again when the header changes, so that a bumped version renames the library.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS include/interact2ar/plugin_abi.h)
 
 interact2ar_add_library(core
   SOURCES

@@ -1,6 +1,9 @@
 // Seeds, progress lines, atomic files, logging levels, threads, autocast.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <optional>
+
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
@@ -189,6 +192,23 @@ TEST(Threads, ConfigureSetsTorchAndScopedGuardRestores) {
   }
   EXPECT_EQ(at::get_num_threads(), 2);
   EXPECT_GE(configure_threads(0), 1);  // all cores
+}
+
+TEST(Threads, KernelPinsAreTheVariablesThisProcessGot) {
+  // The variables as ctest started us (scripts/test.sh may pin them), put back at the end.
+  std::vector<std::pair<std::string, std::optional<std::string>>> saved;
+  for (const char* name : {"ATEN_CPU_CAPABILITY", "DNNL_MAX_CPU_ISA"}) {
+    const char* v = std::getenv(name);
+    saved.emplace_back(name, v ? std::optional<std::string>(v) : std::nullopt);
+  }
+  ::unsetenv("ATEN_CPU_CAPABILITY");
+  ::unsetenv("DNNL_MAX_CPU_ISA");
+  EXPECT_EQ(kernel_pins(), "");
+  ::setenv("DNNL_MAX_CPU_ISA", "AVX2", 1);
+  EXPECT_EQ(kernel_pins(), "DNNL_MAX_CPU_ISA=AVX2");
+  ::setenv("ATEN_CPU_CAPABILITY", "avx2", 1);
+  EXPECT_EQ(kernel_pins(), "ATEN_CPU_CAPABILITY=avx2 DNNL_MAX_CPU_ISA=AVX2");
+  for (const auto& [name, value] : saved) value ? ::setenv(name.c_str(), value->c_str(), 1) : ::unsetenv(name.c_str());
 }
 
 // Under the guard a linear layer computes in bf16 on this thread only; the state comes back after.

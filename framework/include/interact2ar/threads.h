@@ -23,6 +23,12 @@ INTERACT2AR_API int configured_threads();
 // so the training jobs record them; scripts/cpu_kernels.sh pins them for the documented numbers.
 INTERACT2AR_API std::string blas_kernels();
 
+// The other kernel choices a run depends on, as this process got them from its environment:
+// "ATEN_CPU_CAPABILITY=avx2 DNNL_MAX_CPU_ISA=AVX2" (ATen's and oneDNN's instruction sets, the
+// variables scripts/cpu_kernels.sh pins), the unset ones left out; "" when neither is set (each
+// library then picks the CPU's best). Recorded by the training jobs beside blas_kernels().
+INTERACT2AR_API std::string kernel_pins();
+
 // Sets torch's intra-op thread count for the current thread's scope and restores it after.
 class INTERACT2AR_API ScopedTorchThreads {
  public:

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include <cstdlib>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -46,6 +47,15 @@ std::string blas_kernels() {
   if (corename == nullptr) return "";
   const char* name = corename();
   return name == nullptr ? "" : name;
+}
+
+std::string kernel_pins() {
+  std::string out;
+  for (const char* name : {"ATEN_CPU_CAPABILITY", "DNNL_MAX_CPU_ISA"}) {
+    const char* value = std::getenv(name);
+    if (value != nullptr && *value != '\0') out += (out.empty() ? "" : " ") + std::string(name) + "=" + value;
+  }
+  return out;
 }
 
 ScopedTorchThreads::ScopedTorchThreads(int threads) : previous_(at::get_num_threads()) {

@@ -300,6 +300,7 @@ class TrainJob : public Job {
     result["threads"] = s_.threads;
     result["world_size"] = group ? group->world().size : 1;
     result["blas_kernels"] = kernels;
+    result["kernel_pins"] = kernel_pins();
     if (!text_report.empty()) result["text_pretraining"] = text_report;
     return result;
   }

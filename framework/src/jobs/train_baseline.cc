@@ -147,7 +147,7 @@ class BaselineTrainJob : public Job {
     Loop loop{context, *text, *baseline, params, ema, gen, norm, plan, checkpoint, log_file, condition, persons};
     const LoopEnd end = train_loop(loop, train, step, optimizer);
     nlohmann::json result = {{"steps", end.step}, {"final_loss", end.last_total}, {"interrupted", end.interrupted}, {"checkpoint", checkpoint.string()},
-                             {"threads", s.threads}, {"world_size", 1}, {"blas_kernels", blas_kernels()}};
+                             {"threads", s.threads}, {"world_size", 1}, {"blas_kernels", blas_kernels()}, {"kernel_pins", kernel_pins()}};
     nlohmann::json stages = nlohmann::json::array();
     for (size_t k = 0; k < plan.names.size(); ++k) stages.push_back({{"stage", plan.names[k]}, {"steps", plan.steps[k]}});
     result["stages"] = stages;

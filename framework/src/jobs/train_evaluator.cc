@@ -151,7 +151,7 @@ class TrainEvaluatorJob : public Job {
     state.frames = s_.crop_frames;
     const LoopEnd end = train_loop(context, train, *ev, params, state, step, checkpoint, log_file);
     nlohmann::json summary = {{"steps", end.step}, {"final_loss", end.loss}, {"batch_accuracy", end.accuracy}, {"checkpoint", checkpoint.string()},
-                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()}, {"evaluator", ev->input_name()},
+                              {"threads", s_.threads}, {"blas_kernels", blas_kernels()}, {"kernel_pins", kernel_pins()}, {"evaluator", ev->input_name()},
                               {"world_size", context.group ? context.group->world().size : 1}};
     if (context.writes_outputs) add_test_ground_truth(summary, ds, *ev, context.seed, context.name);
     return summary;
