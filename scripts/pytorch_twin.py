@@ -57,14 +57,22 @@ class Attention(nn.Module):
         self.heads = heads
         self.q, self.k, self.v, self.out = (nn.Linear(dim, dim) for _ in range(4))
 
+    def keys_values(self, source):
+        Ns, Lk, d = source.shape
+        H = self.heads
+        return (self.k(source).view(Ns, 1, Lk, H, d // H).permute(0, 1, 3, 2, 4),
+                self.v(source).view(Ns, 1, Lk, H, d // H).permute(0, 1, 3, 2, 4))
+
     def forward(self, query, source, allowed):
+        return self.attend(query, self.keys_values(source), allowed)
+
+    def attend(self, query, keys_values, allowed):
+        K, V = keys_values
         N, Lq, d = query.shape
-        Ns, Lk = source.shape[0], source.shape[1]
+        Ns, Lk = K.shape[0], K.shape[3]
         G, H = N // Ns, self.heads
         dh = d // H
         Q = self.q(query).view(Ns, G, Lq, H, dh).permute(0, 1, 3, 2, 4)
-        K = self.k(source).view(Ns, 1, Lk, H, dh).permute(0, 1, 3, 2, 4)
-        V = self.v(source).view(Ns, 1, Lk, H, dh).permute(0, 1, 3, 2, 4)
         scores = torch.matmul(Q, K.transpose(-2, -1)) / math.sqrt(dh)
         mask = allowed.view(Ns, G, 1, allowed.shape[1], Lk)
         weights = torch.softmax(scores.masked_fill(mask.logical_not(), -1e9), -1)
@@ -79,17 +87,32 @@ class CooperativeBlock(nn.Module):
         self.self_attention, self.cross_attention = Attention(dim, heads), Attention(dim, heads)
         self.ff_in, self.ff_out = nn.Linear(dim, ff), nn.Linear(ff, dim)
 
-    def forward(self, h, embedding, valid):
+    def forward(self, h, embedding, valid, prefix=None, keys_out=None):
+        """prefix: (memory keys, memory valid [B, P, M]) that the attention also reaches (step-free
+        memory); keys_out: a list this block's own (self, cross) keys and values are put in."""
         B, P, L, d = h.shape
         emb = embedding.repeat_interleave(P, 0)
         flat = h.reshape(B * P, L, d)
         a = self.norm_self(flat, emb)
-        x = flat + self.self_attention(a, a, valid.reshape(B * P, 1, L))
-        source = self.norm_cross(flat, emb).view(B, P * L, d)
+        self_kv = self.self_attention.keys_values(a)
+        own_valid = valid.reshape(B * P, 1, L)
+        cross_kv = self.cross_attention.keys_values(self.norm_cross(flat, emb).view(B, P * L, d))
         person_of_key = torch.arange(P).repeat_interleave(L)
+        key_valid = valid.reshape(B, 1, P * L)
+        if keys_out is not None:
+            keys_out.append((self_kv, cross_kv))
+        if prefix is not None:
+            (memory_self, memory_cross), memory_valid = prefix
+            M = memory_valid.shape[2]
+            self_kv = tuple(torch.cat([m, o], 3) for m, o in zip(memory_self, self_kv))
+            own_valid = torch.cat([memory_valid.reshape(B * P, 1, M), own_valid], 2)
+            cross_kv = tuple(torch.cat([m, o], 3) for m, o in zip(memory_cross, cross_kv))
+            person_of_key = torch.cat([torch.arange(P).repeat_interleave(M), person_of_key])
+            key_valid = torch.cat([memory_valid.reshape(B, 1, P * M), key_valid], 2)
+        x = flat + self.self_attention.attend(a, self_kv, own_valid)
         other = person_of_key.unsqueeze(0) != torch.arange(P).unsqueeze(1)
-        allowed = (other.unsqueeze(0) & valid.reshape(B, 1, P * L)).reshape(B * P, 1, P * L)
-        x = x + self.cross_attention(self.norm_cross(x, emb), source, allowed)
+        allowed = (other.unsqueeze(0) & key_valid).reshape(B * P, 1, -1)
+        x = x + self.cross_attention.attend(self.norm_cross(x, emb), cross_kv, allowed)
         x = x + self.ff_out(F.gelu(self.ff_in(self.norm_ff(x, emb))))
         return x.view(B, P, L, d)
 
@@ -100,13 +123,32 @@ class CooperativeStack(nn.Module):
         self.blocks = nn.ModuleList(CooperativeBlock(latent, heads, ff, embedding) for _ in range(blocks))
 
     def forward(self, h, embedding, valid):
+        h = h.float()  # the residual stream in fp32 (a head's input projection is bf16 under autocast)
         for block in self.blocks:
             h = block(h, embedding, valid)
         return h
 
+    def memory_forward(self, h, memory_embedding, valid):
+        """Step-free memory tokens through every block on their own: (output, each block's keys)."""
+        keys = []
+        h = h.float()
+        for block in self.blocks:
+            h = block(h, memory_embedding, valid, keys_out=keys)
+        return h, keys
+
+    def window_forward(self, h, embedding, valid, keys, memory_valid):
+        h = h.float()
+        for block, block_keys in zip(self.blocks, keys):
+            h = block(h, embedding, valid, prefix=(block_keys, memory_valid))
+        return h
+
+
+def has_memory(x):
+    return "memory" in x and x["memory"].shape[1] > 0
+
 
 class Tokenizer(nn.Module):
-    def __init__(self, features, latent, condition_dims):
+    def __init__(self, features, latent, condition_dims, step_free):
         super().__init__()
         self.latent = latent
         self.input = nn.Linear(features, latent)
@@ -114,22 +156,37 @@ class Tokenizer(nn.Module):
         self.time_in, self.time_out = nn.Linear(latent, latent), nn.Linear(latent, latent)
         self.null_condition = nn.Parameter(torch.zeros(condition_dims))
         self.memory_marker = nn.Parameter(torch.zeros(latent))
+        if step_free:
+            self.memory_embedding = nn.Parameter(torch.zeros(latent))
 
-    def forward(self, x):
+    def window_tokens(self, x):
         x_t = x["x_t"]
         B, T, P, _ = x_t.shape
         h = self.input(x_t.permute(0, 2, 1, 3)) + sinusoid(torch.arange(T, dtype=torch.float32), self.latent)
         valid = x["frame_valid"].unsqueeze(1).expand(B, P, T) if "frame_valid" in x else torch.ones(B, P, T, dtype=torch.bool)
-        if "memory" in x and x["memory"].shape[1] > 0:
-            M = x["memory"].shape[1]
-            m = self.input(x["memory"].permute(0, 2, 1, 3)) + sinusoid(x["memory_offsets"], self.latent).unsqueeze(1) + self.memory_marker
-            h = torch.cat([m, h], 2)
-            valid = torch.cat([x["memory_valid"].unsqueeze(1).expand(B, P, M), valid], 2)
+        return h, valid.contiguous()
+
+    def memory_tokens(self, x):
+        B, M, P, _ = x["memory"].shape
+        m = self.input(x["memory"].permute(0, 2, 1, 3)) + sinusoid(x["memory_offsets"], self.latent).unsqueeze(1) + self.memory_marker
+        return m, x["memory_valid"].unsqueeze(1).expand(B, P, M).contiguous()
+
+    def forward(self, x):
+        """Per-step memory: memory tokens before the window's, and the step-and-text embedding."""
+        h, valid = self.window_tokens(x)
+        if has_memory(x):
+            m, memory_valid = self.memory_tokens(x)
+            h, valid = torch.cat([m, h], 2), torch.cat([memory_valid, valid], 2)
+        return h, valid, self.embedding(x)
+
+    def embedding(self, x):
         c = x["condition"]
         if "keep_condition" in x:
             c = torch.where(x["keep_condition"].unsqueeze(1), c, self.null_condition.unsqueeze(0).expand_as(c))
-        embedding = self.time_out(F.silu(self.time_in(sinusoid(x["timesteps"], self.latent)))) + self.condition(c)
-        return h, valid.contiguous(), embedding
+        return self.time_out(F.silu(self.time_in(sinusoid(x["timesteps"], self.latent)))) + self.condition(c)
+
+    def memory_embedding_for(self, batch):
+        return self.memory_embedding.unsqueeze(0).expand(batch, self.latent)
 
 
 class OutputHead(nn.Module):
@@ -151,11 +208,16 @@ def stack_of(config, prefix):
     return [config[prefix + key] for key in ("blocks", "heads", "latent", "ff")]
 
 
+def step_free(config):
+    return config.get("memory_conditioning", "per_step") == "step_free"
+
+
 class MultiHeadDenoiser(nn.Module):
     def __init__(self, config):
         super().__init__()
         blocks, heads, e, ff = stack_of(config, "encoder_")
-        self.tokenizer = Tokenizer(FEATURES, e, config["condition_dims"])
+        self.step_free = step_free(config)
+        self.tokenizer = Tokenizer(FEATURES, e, config["condition_dims"], self.step_free)
         self.encoder = CooperativeStack(blocks, heads, e, ff, e)
         for name, out in PARTS:
             b, h, d, f = stack_of(config, name + "_")
@@ -163,13 +225,30 @@ class MultiHeadDenoiser(nn.Module):
             setattr(self, name + "_stack", CooperativeStack(b, h, d, f, e))
             setattr(self, name + "_out", OutputHead(d, e, out))
 
-    def forward(self, x):
-        h, valid, embedding = self.tokenizer(x)
-        latent = self.encoder(h, embedding, valid)
+    def memory_of(self, x):
+        """Step-free memory: (memory valid, the encoder's keys then each head's), from the memory alone."""
+        h, valid = self.tokenizer.memory_tokens(x)
+        embedding = self.tokenizer.memory_embedding_for(h.shape[0])
+        latent, keys = self.encoder.memory_forward(h, embedding, valid)
+        stacks = [keys]
+        for name, _ in PARTS:
+            stacks.append(getattr(self, name + "_stack").memory_forward(getattr(self, name + "_in")(latent), embedding, valid)[1])
+        return valid, stacks
+
+    def forward(self, x, memory=None):
+        embedding = self.tokenizer.embedding(x)
+        if self.step_free and has_memory(x):
+            memory = memory or self.memory_of(x)
+            h, valid = self.tokenizer.window_tokens(x)
+            run = lambda stack, i, h: stack.window_forward(h, embedding, valid, memory[1][i], memory[0])
+        else:
+            h, valid, _ = self.tokenizer(x)
+            run = lambda stack, i, h: stack(h, embedding, valid)
+        latent = run(self.encoder, 0, h)
         window = x["x_t"].shape[1]
         parts = []
-        for name, _ in PARTS:
-            head = getattr(self, name + "_stack")(getattr(self, name + "_in")(latent), embedding, valid)
+        for i, (name, _) in enumerate(PARTS):
+            head = run(getattr(self, name + "_stack"), i + 1, getattr(self, name + "_in")(latent))
             parts.append(getattr(self, name + "_out")(head, embedding, window))
         return torch.cat(parts, -1)
 
@@ -178,13 +257,25 @@ class InterGenDenoiser(nn.Module):
     def __init__(self, config):
         super().__init__()
         blocks, heads, latent, ff = stack_of(config, "")
-        self.tokenizer = Tokenizer(FEATURES, latent, config["condition_dims"])
+        self.step_free = step_free(config)
+        self.tokenizer = Tokenizer(FEATURES, latent, config["condition_dims"], self.step_free)
         self.stack = CooperativeStack(blocks, heads, latent, ff, latent)
         self.output = OutputHead(latent, latent, FEATURES)
 
-    def forward(self, x):
-        h, valid, embedding = self.tokenizer(x)
-        return self.output(self.stack(h, embedding, valid), embedding, x["x_t"].shape[1])
+    def memory_of(self, x):
+        h, valid = self.tokenizer.memory_tokens(x)
+        return valid, [self.stack.memory_forward(h, self.tokenizer.memory_embedding_for(h.shape[0]), valid)[1]]
+
+    def forward(self, x, memory=None):
+        embedding = self.tokenizer.embedding(x)
+        if self.step_free and has_memory(x):
+            memory = memory or self.memory_of(x)
+            h, valid = self.tokenizer.window_tokens(x)
+            h = self.stack.window_forward(h, embedding, valid, memory[1][0], memory[0])
+        else:
+            h, valid, _ = self.tokenizer(x)
+            h = self.stack(h, embedding, valid)
+        return self.output(h, embedding, x["x_t"].shape[1])
 
 
 TWINS = {"denoiser.multihead": MultiHeadDenoiser, "denoiser.intergen": InterGenDenoiser}
@@ -276,9 +367,10 @@ def bench(args):
 
     def generate_window():
         x_t = torch.randn(1, args.window_frames, 2, FEATURES)
+        memory = twin.memory_of(guided) if twin.step_free else None  # step-free memory: once per window
         for k, t in enumerate(steps):
             guided["x_t"], guided["timesteps"] = torch.cat([x_t, x_t]), torch.full((2,), t)
-            both = twin(guided).float()
+            both = twin(guided, memory).float()
             x0 = both[1:] + args.guidance * (both[:1] - both[1:])
             ab, ab_prev = alpha_bars[t], alpha_bars[steps[k + 1]] if k + 1 < len(steps) else 1.0
             eps = (x_t - math.sqrt(ab) * x0) / math.sqrt(1 - ab)

@@ -1,12 +1,13 @@
 // `interact2ar bench compare [--preset=small|paper] [--model=multihead|intergen]
-// [--precision=fp32|bf16] [--repeats=K]`: the toolkit's denoiser against its PyTorch twin
+// [--precision=fp32|bf16] [--memory-conditioning=per_step|step_free] [--repeats=K]`: the toolkit's denoiser against its PyTorch twin
 // (scripts/pytorch_twin.py, Debian's python3-torch) in one run: the same architecture and weights
 // (the twin loads the toolkit's), the same inputs' shapes, threads (--threads) and dtype:
 //   forward    one forward of a 54-frame two-person window (batch 1)
 //   train      one training step: forward, mean squared error of the x0 prediction, backward,
 //              AdamW (batch 16 x 54 frames; dropout 0 on both sides, the twin has none)
 //   window     one autoregressive window: 10 guided DDIM steps of 30 frames after 24 memory
-//              frames (the mixed memory's size), as generated frames per second
+//              frames (the mixed memory's size), as generated frames per second; with
+//              step-free memory, both sides compute the memory's keys once per window
 // Each is timed after a warm-up. Prints a table, then one JSON line with both sides, the ratios
 // (PyTorch time over the toolkit's: above 1, the toolkit is faster) and each process's peak RSS.
 #include <sys/resource.h>
@@ -40,7 +41,7 @@ namespace {
 constexpr int64_t kPersons = 2, kForwardFrames = 54, kTrainBatch = 16, kWindowFrames = 30, kMemoryFrames = 24, kDdimSteps = 10;
 
 struct Settings {
-  std::string preset = "paper", model = "multihead", precision = "bf16";
+  std::string preset = "paper", model = "multihead", precision = "bf16", memory_conditioning = "per_step";
   int64_t repeats = 5;
 };
 
@@ -98,8 +99,10 @@ nlohmann::json time_toolkit(Denoiser& d, const Settings& s) {
   diffusion::DdimOptions o;
   o.steps = kDdimSteps;
   o.guidance = SamplerSettings::kGuidance;
+  std::shared_ptr<const MemoryCache> cache;  // step-free memory: made once per window
   const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
     DenoiserInput in = memory;
+    in.memory_cache = cache;
     in.x_t = x;
     in.timesteps = t;
     in.keep_condition = keep;
@@ -109,7 +112,10 @@ nlohmann::json time_toolkit(Denoiser& d, const Settings& s) {
   at::Generator gen = at::detail::createCPUGenerator(1);
   torch::NoGradGuard no_grad;
   ScopedBf16Autocast autocast(bf16);
-  const double seconds = seconds_per_call(s.repeats, [&] { (void)diffusion::ddim_sample(schedule, call, {1, kWindowFrames, kPersons, motion::kFeatures}, o, gen); });
+  const double seconds = seconds_per_call(s.repeats, [&] {
+    cache = d.cache_memory(memory);
+    (void)diffusion::ddim_sample(schedule, call, {1, kWindowFrames, kPersons, motion::kFeatures}, o, gen);
+  });
   r["window_seconds"] = seconds;
   r["generated_frames_per_second"] = static_cast<double>(kWindowFrames) / seconds;
   return r;
@@ -170,15 +176,19 @@ Settings parse(const Args& args) {
       ("preset", po::value<std::string>(&s.preset)->default_value(s.preset), "denoiser preset: small or paper")
       ("model", po::value<std::string>(&s.model)->default_value(s.model), "denoiser: multihead or intergen")
       ("precision", po::value<std::string>(&s.precision)->default_value(s.precision), "fp32 or bf16 (CPU autocast on both sides)")
+      ("memory-conditioning", po::value<std::string>(&s.memory_conditioning)->default_value(s.memory_conditioning), "the denoiser's memory_conditioning: per_step or step_free")
       ("repeats", po::value<int64_t>(&s.repeats)->default_value(s.repeats), "timed forwards and windows (training steps: a quarter, at least 1)");
   po::variables_map vm;
-  if (!parse_command("bench compare", "bench compare [--preset=P --model=M --precision=fp32|bf16 --repeats=K]", args, options, {}, vm)) {
+  if (!parse_command("bench compare", "bench compare [--preset=P --model=M --precision=fp32|bf16 --memory-conditioning=C --repeats=K]", args, options, {}, vm)) {
     s.repeats = 0;
     return s;
   }
   if (s.preset != "small" && s.preset != "paper") throw UsageError("bench compare: --preset must be small or paper, got '" + s.preset + "'");
   if (s.model != "multihead" && s.model != "intergen") throw UsageError("bench compare: --model must be multihead or intergen, got '" + s.model + "'");
   if (s.precision != "fp32" && s.precision != "bf16") throw UsageError("bench compare: --precision must be fp32 or bf16, got '" + s.precision + "'");
+  if (s.memory_conditioning != "per_step" && s.memory_conditioning != "step_free") {
+    throw UsageError("bench compare: --memory-conditioning must be per_step or step_free, got '" + s.memory_conditioning + "'");
+  }
   if (s.repeats < 1 || s.repeats > 1000) throw UsageError("bench compare: --repeats must be 1..1000, got " + std::to_string(s.repeats));
   return s;
 }
@@ -191,7 +201,7 @@ int bench_compare(const GlobalOptions& global, const Args& args) {
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
   torch::manual_seed(0);
-  std::unique_ptr<Denoiser> d = registry.create_as<Denoiser>({{"type", "denoiser." + s.model}, {"preset", s.preset}, {"dropout", 0.0}}, "--model");
+  std::unique_ptr<Denoiser> d = registry.create_as<Denoiser>({{"type", "denoiser." + s.model}, {"preset", s.preset}, {"dropout", 0.0}, {"memory_conditioning", s.memory_conditioning}}, "--model");
   struct RemovedAtExit {
     std::filesystem::path file;
     ~RemovedAtExit() {
@@ -209,7 +219,8 @@ int bench_compare(const GlobalOptions& global, const Args& args) {
   const nlohmann::json twin = time_twin(archive, s);
   nlohmann::json ratio;
   for (const char* key : {"forward_seconds", "train_step_seconds", "window_seconds"}) ratio[key] = twin.at(key).get<double>() / ours.at(key).get<double>();
-  std::cout << "denoiser." << s.model << " preset " << s.preset << ", " << s.precision << ", " << configured_threads() << " thread(s)\n"
+  std::cout << "denoiser." << s.model << " preset " << s.preset << ", " << s.precision << ", memory " << s.memory_conditioning << ", "
+            << configured_threads() << " thread(s)\n"
             << std::fixed << std::setprecision(1)
             << "| | toolkit (libtorch) | PyTorch eager twin | PyTorch / toolkit |\n|---|---|---|---|\n";
   for (const auto& [key, label] : {std::pair<const char*, const char*>{"forward_seconds", "forward 54 x 2 (ms)"},
@@ -221,7 +232,8 @@ int bench_compare(const GlobalOptions& global, const Args& args) {
   std::cout << "| generated frames/s | " << ours.at("generated_frames_per_second").get<double>() << " | "
             << twin.at("generated_frames_per_second").get<double>() << " | |\n"
             << "| peak RSS (MiB) | " << ours.at("peak_rss_mib").get<double>() << " | " << twin.at("peak_rss_mib").get<double>() << " | |\n";
-  std::cout << nlohmann::json{{"model", s.model}, {"preset", s.preset}, {"precision", s.precision}, {"threads", configured_threads()},
+  std::cout << nlohmann::json{{"model", s.model}, {"preset", s.preset}, {"precision", s.precision}, {"memory_conditioning", s.memory_conditioning},
+                              {"threads", configured_threads()},
                               {"toolkit", ours}, {"pytorch", twin}, {"pytorch_over_toolkit", ratio}}
                    .dump()
             << std::endl;

@@ -352,6 +352,93 @@ TEST(Autoregressive, SeamBlendingContinuesTheHistoryAndFadesOut) {
   EXPECT_LT(blended.at("after_mean_m").get<double>(), 0.6 * step);
 }
 
+// Offers a memory cache: which calls the sampler makes one for, and which forwards receive it.
+class CachingDenoiser : public RecordingDenoiser {
+ public:
+  struct Cache : MemoryCache {
+    at::Tensor memory;
+  };
+  int caches_made = 0;
+  std::vector<std::shared_ptr<const MemoryCache>> handed;  // per forward (kept alive: pointers stay distinct)
+  std::vector<bool> made_from_this_memory;
+
+  std::shared_ptr<const MemoryCache> cache_memory(const DenoiserInput& in) override {
+    ++caches_made;
+    auto cache = std::make_shared<Cache>();
+    cache->memory = in.memory;
+    return cache;
+  }
+  at::Tensor forward(const DenoiserInput& in) override {
+    handed.push_back(in.memory_cache);
+    if (in.memory_cache) made_from_this_memory.push_back(in.memory.is_same(static_cast<const Cache&>(*in.memory_cache).memory));
+    return RecordingDenoiser::forward(in);
+  }
+};
+
+TEST(Autoregressive, AMemoryCacheIsMadeOncePerWindowForEveryCallOfIt) {
+  Fixture f;
+  CachingDenoiser caching;
+  f.model.denoiser = &caching;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 5;
+  o.steps = 3;
+  o.guidance = 2.0;  // both halves in one batch: one cache for the doubled batch
+  sample_autoregressive(f.model, *memory, {{"two people hug", 20}}, {}, o);
+  ASSERT_EQ(caching.handed.size(), 12u);  // 4 windows x 3 steps
+  EXPECT_EQ(caching.caches_made, 4);      // the first window's memory is there, all invalid
+  for (size_t window = 0; window < 4; ++window) {
+    const auto& first = caching.handed[3 * window];
+    ASSERT_NE(first, nullptr) << "window " << window;
+    for (size_t step = 1; step < 3; ++step) EXPECT_EQ(caching.handed[3 * window + step], first) << "window " << window;
+    if (window > 0) EXPECT_NE(first, caching.handed[3 * (window - 1)]) << "a window reused the last one's memory";
+  }
+  ASSERT_EQ(caching.made_from_this_memory.size(), 12u);
+  for (const bool same : caching.made_from_this_memory) EXPECT_TRUE(same);
+}
+
+// A denoiser that offers no cache: the sampler's other path, to compare the cached one with.
+class WithoutCache : public Denoiser {
+ public:
+  explicit WithoutCache(Denoiser& inner) : inner_(inner) {}
+  at::Tensor forward(const DenoiserInput& in) override { return inner_.forward(in); }
+  torch::nn::Module& module() override { return inner_.module(); }
+  int64_t features() const override { return inner_.features(); }
+  int64_t condition_dims() const override { return inner_.condition_dims(); }
+
+ private:
+  Denoiser& inner_;
+};
+
+TEST(Autoregressive, StepFreeMemoryCachedGivesTheUncachedMotion) {
+  Fixture f;
+  auto network = f.registry.create_as<Denoiser>(
+      nlohmann::json{{"type", "denoiser.multihead"}, {"condition_dims", 4}, {"memory_conditioning", "step_free"}, {"encoder_latent", 16},
+                     {"encoder_heads", 2}, {"encoder_ff", 16}, {"trajectory_latent", 8}, {"trajectory_heads", 2}, {"trajectory_ff", 8},
+                     {"body_latent", 8}, {"body_heads", 2}, {"body_ff", 8}, {"hands_latent", 8}, {"hands_heads", 2}, {"hands_ff", 8}},
+      "test");
+  network->module().eval();
+  {
+    torch::NoGradGuard no_grad;
+    torch::manual_seed(5);
+    for (auto& p : network->module().parameters()) p.normal_(0, 0.2);  // away from the zero start: outputs depend on everything
+  }
+  const auto memory = f.registry.create_as<MemoryStrategy>(
+      nlohmann::json{{"type", "memory.mixed"}, {"short_frames", 3}, {"long_frames", 6}, {"stride", 2}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 5;
+  o.steps = 3;
+  o.guidance = 2.5;
+  o.samples = 2;
+  f.model.denoiser = network.get();
+  const at::Tensor cached = sample_autoregressive(f.model, *memory, {{"two people hug", 17}}, {}, o);
+  WithoutCache uncached_network(*network);
+  f.model.denoiser = &uncached_network;
+  const at::Tensor uncached = sample_autoregressive(f.model, *memory, {{"two people hug", 17}}, {}, o);
+  ASSERT_GT((uncached.narrow(1, 5, 12) - uncached.narrow(1, 0, 12)).abs().max().item<float>(), 1e-3) << "windows that all look alike";
+  EXPECT_TRUE(at::allclose(cached, uncached, 1e-4, 1e-5)) << (cached - uncached).abs().max().item<float>();
+}
+
 TEST(Autoregressive, BadSchedulesAndEventsAreConfigErrors) {
   Fixture f;
   const auto none = f.registry.create_as<MemoryStrategy>(nlohmann::json("memory.none"), "test");

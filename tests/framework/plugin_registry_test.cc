@@ -5,6 +5,7 @@
 #include "interact2ar/errors.h"
 #include "interact2ar/memory_strategy.h"
 #include "interact2ar/plugin_registry.h"
+#include "interact2ar/plugin_abi.h"
 
 namespace interact2ar {
 namespace {
@@ -131,7 +132,8 @@ TEST(BrokenPlugins, LibraryThatIsNoPlugin) {
 
 TEST(BrokenPlugins, EachDescriptorMismatchNamesTheField) {
   EXPECT_NE(load_error(bad("bad_wrong_magic")).find("descriptor magic 0xdeadbeef"), std::string::npos);
-  EXPECT_NE(load_error(bad("bad_abi_version")).find("plugin ABI version 4, host 3"), std::string::npos);
+  const std::string abi = "plugin ABI version " + std::to_string(INTERACT2AR_PLUGIN_ABI_VERSION + 1) + ", host " + std::to_string(INTERACT2AR_PLUGIN_ABI_VERSION);
+  EXPECT_NE(load_error(bad("bad_abi_version")).find(abi), std::string::npos);
   EXPECT_NE(load_error(bad("bad_cxx11_abi")).find("_GLIBCXX_USE_CXX11_ABI=0, host 1"), std::string::npos);
   EXPECT_NE(load_error(bad("bad_torch_version")).find("libtorch 1.14.0, host 1.13.0"), std::string::npos)
       << load_error(bad("bad_torch_version"));

@@ -45,6 +45,8 @@ class INTERACT2AR_API Bf16Calls {
   Bf16Calls& operator=(const Bf16Calls&) = delete;
 
   at::Tensor run(const std::function<at::Tensor()>& call) const;
+  // Any other call under the same scope (a denoiser's cache_memory, say).
+  void run_void(const std::function<void()>& call) const;
 
  private:
   bool enabled_;

@@ -19,6 +19,9 @@
 //   plugin is built from the same options: a checkpoint stores the moving averages by index in
 //   that order (checkpoint.h), and the optimizer state is matched to it.
 // - Shapes are checked at the boundary (check_denoiser_input) with a DataError naming the tensor.
+// - A denoiser whose memory tokens do not depend on the step or the condition may offer
+//   cache_memory(): what it computes from the memory alone, made once per window and handed to
+//   every forward() of that window (memory_cache). Its output must equal an uncached forward's.
 //
 // The interface keeps torch out of this header: the network itself is reached through module()
 // (a torch::nn::Module, for parameters, train/eval and saving), which only code that trains or
@@ -26,6 +29,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 #include <ATen/core/Tensor.h>
 
@@ -38,6 +42,13 @@ class Module;
 
 namespace interact2ar {
 
+// What a denoiser computed from a window's memory alone (Denoiser::cache_memory), for every
+// forward() on that same memory: opaque to callers, only read by the denoiser that made it.
+class INTERACT2AR_API MemoryCache {
+ public:
+  virtual ~MemoryCache();
+};
+
 struct INTERACT2AR_API DenoiserInput {
   at::Tensor x_t;             // [B, T, P, D] float, noised motion
   at::Tensor timesteps;       // [B] int64, diffusion steps
@@ -48,6 +59,9 @@ struct INTERACT2AR_API DenoiserInput {
   at::Tensor memory;          // [B, M, P, D] float
   at::Tensor memory_offsets;  // [B, M] int64, frame index - window start (< 0)
   at::Tensor memory_valid;    // [B, M] bool
+  // Optional: made by this denoiser's cache_memory() from these very memory tensors (the same
+  // objects, unmodified: forward() refuses another memory with a DataError).
+  std::shared_ptr<const MemoryCache> memory_cache;
 };
 
 // Throws DataError naming the first tensor with a wrong shape, dtype or device.
@@ -63,6 +77,9 @@ class INTERACT2AR_API Denoiser : public Component {
   virtual torch::nn::Module& module() = 0;
   virtual int64_t features() const = 0;        // D, 315
   virtual int64_t condition_dims() const = 0;  // C
+  // The memory's share of forward() for input's memory tensors (the other fields unread), or
+  // null where this denoiser's memory tokens change with the step or condition (the default).
+  virtual std::shared_ptr<const MemoryCache> cache_memory(const DenoiserInput& input);
 };
 
 // One call of `denoiser` as diffusion sampling makes it (diffusion::Denoiser): x_t [B, ...], t [B],

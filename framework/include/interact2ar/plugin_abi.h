@@ -24,7 +24,7 @@
 
 // Bumped whenever a framework type used across the boundary changes layout or meaning, or the
 // library plugins link changes; it is also libinteract2ar_core's SOVERSION (framework/CMakeLists.txt).
-#define INTERACT2AR_PLUGIN_ABI_VERSION 3u
+#define INTERACT2AR_PLUGIN_ABI_VERSION 4u
 #define INTERACT2AR_PLUGIN_ABI_MAGIC 0x50413249u  // "I2AP" little-endian
 
 extern "C" {

@@ -56,18 +56,23 @@ Bf16Calls::~Bf16Calls() {
   if (enabled_ && !at::autocast::is_cpu_enabled()) at::autocast::clear_cache();
 }
 
-at::Tensor Bf16Calls::run(const std::function<at::Tensor()>& call) const {
+void Bf16Calls::run_void(const std::function<void()>& call) const {
   if (!enabled_ || at::autocast::is_cpu_enabled()) return call();
   at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
   at::autocast::set_cpu_enabled(true);
   try {
-    at::Tensor out = call();
+    call();
     at::autocast::set_cpu_enabled(false);
-    return out;
   } catch (...) {
     at::autocast::set_cpu_enabled(false);
     throw;
   }
+}
+
+at::Tensor Bf16Calls::run(const std::function<at::Tensor()>& call) const {
+  at::Tensor out;
+  run_void([&] { out = call(); });
+  return out;
 }
 
 ScopedBf16Autocast::~ScopedBf16Autocast() {

@@ -8,6 +8,8 @@
 namespace interact2ar {
 
 Denoiser::~Denoiser() = default;
+MemoryCache::~MemoryCache() = default;
+std::shared_ptr<const MemoryCache> Denoiser::cache_memory(const DenoiserInput&) { return nullptr; }
 TextEncoder::~TextEncoder() = default;
 
 namespace {

@@ -119,17 +119,23 @@ at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrate
   const at::Tensor normalised = (seen - mean) / std;
   selected = memory.select(normalised, at::full({K}, window_start, at::kLong));
   const int64_t M = selected.frames.defined() ? selected.frames.size(1) : 0;
+  // The memory is the same in every call of the window: built once for the sampler's batch (both
+  // guidance halves), with whatever the denoiser caches of it (cache_memory).
+  DenoiserInput remembered;
   const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
-    DenoiserInput in;
+    DenoiserInput in = remembered;
     in.x_t = x;
     in.timesteps = t;
     in.condition = condition.expand({x.size(0), condition.size(1)});
     in.keep_condition = keep;
-    if (M > 0) {
+    if (M > 0 && (!remembered.memory.defined() || remembered.memory.size(0) != x.size(0))) {
       const int64_t repeat = x.size(0) / K;  // 2 with guidance: conditional and unconditional halves
       in.memory = selected.frames.to(at::kFloat).repeat({repeat, 1, 1, 1});
       in.memory_offsets = selected.offsets.repeat({repeat, 1});
       in.memory_valid = selected.valid.repeat({repeat, 1});
+      in.memory_cache = nullptr;
+      bf16.run_void([&] { in.memory_cache = model.denoiser->cache_memory(in); });
+      remembered = in;
     }
     return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
   };

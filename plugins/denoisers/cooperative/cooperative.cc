@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "interact2ar/errors.h"
+
 namespace interact2ar::plugins::cooperative {
 
 namespace nn = torch::nn;
@@ -16,6 +18,13 @@ StackOptions StackOptions::read(OptionReader& r, const std::string& prefix, cons
     r.fail(prefix + "latent", what + ": latent " + std::to_string(o.latent) + " is not a multiple of heads " + std::to_string(o.heads));
   }
   return o;
+}
+
+MemoryConditioning read_memory_conditioning(OptionReader& r) {
+  const std::string c = r.choice("memory_conditioning", "per_step", {"per_step", "step_free"},
+                                 "memory tokens: per_step (they see the step, the text and the window) or step_free (memory only, "
+                                 "computed once per window)");
+  return c == "step_free" ? MemoryConditioning::kStepFree : MemoryConditioning::kPerStep;
 }
 
 torch::Tensor sinusoid(const torch::Tensor& positions, int64_t dim) {
@@ -47,14 +56,27 @@ AttentionImpl::AttentionImpl(int64_t dim, int64_t h, double dropout) : heads(h) 
   drop = register_module("drop", nn::Dropout(dropout));
 }
 
+KeysValues concatenated(const KeysValues& prefix, const KeysValues& rest) {
+  return {torch::cat({prefix.k, rest.k}, 3), torch::cat({prefix.v, rest.v}, 3)};
+}
+
+KeysValues AttentionImpl::keys_values(const torch::Tensor& source) {
+  const int64_t Ns = source.size(0), Lk = source.size(1), dh = source.size(2) / heads;
+  return {k(source).view({Ns, 1, Lk, heads, dh}).permute({0, 1, 3, 2, 4}), v(source).view({Ns, 1, Lk, heads, dh}).permute({0, 1, 3, 2, 4})};
+}
+
 torch::Tensor AttentionImpl::forward(const torch::Tensor& query, const torch::Tensor& source, const torch::Tensor& allowed) {
+  return attend(query, keys_values(source), allowed);
+}
+
+torch::Tensor AttentionImpl::attend(const torch::Tensor& query, const KeysValues& source, const torch::Tensor& allowed) {
   // `source` may hold one sequence per group of G consecutive queries (N = N' G): keys and values
   // are projected once per group and broadcast, not copied G times.
-  const int64_t N = query.size(0), Ns = source.size(0), G = N / Ns;
-  const int64_t Lq = query.size(1), Lk = source.size(1), d = query.size(2), dh = d / heads;
-  const torch::Tensor Q = q(query).view({Ns, G, Lq, heads, dh}).permute({0, 1, 3, 2, 4});       // [N', G, H, Lq, dh]
-  const torch::Tensor K = k(source).view({Ns, 1, Lk, heads, dh}).permute({0, 1, 3, 2, 4});      // [N', 1, H, Lk, dh]
-  const torch::Tensor V = v(source).view({Ns, 1, Lk, heads, dh}).permute({0, 1, 3, 2, 4});
+  const torch::Tensor& K = source.k;  // [N', 1, H, Lk, dh]
+  const torch::Tensor& V = source.v;
+  const int64_t N = query.size(0), Ns = K.size(0), G = N / Ns;
+  const int64_t Lq = query.size(1), Lk = K.size(3), d = query.size(2), dh = d / heads;
+  const torch::Tensor Q = q(query).view({Ns, G, Lq, heads, dh}).permute({0, 1, 3, 2, 4});  // [N', G, H, Lq, dh]
   torch::Tensor scores = torch::matmul(Q, K.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh));  // [N', G, H, Lq, Lk]
   const torch::Tensor mask = allowed.view({Ns, G, 1, allowed.size(1), Lk});
   scores = scores.masked_fill(mask.logical_not(), -1e9);
@@ -76,20 +98,32 @@ CooperativeBlockImpl::CooperativeBlockImpl(int64_t dim, int64_t heads, int64_t f
   drop = register_module("drop", nn::Dropout(dropout));
 }
 
-torch::Tensor CooperativeBlockImpl::forward(const torch::Tensor& h, const torch::Tensor& embedding, const torch::Tensor& valid) {
+torch::Tensor CooperativeBlockImpl::forward(const torch::Tensor& h, const torch::Tensor& embedding, const torch::Tensor& valid,
+                                            const MemoryPrefix* prefix, MemoryKeys* keys_out) {
   const int64_t B = h.size(0), P = h.size(1), L = h.size(2), d = h.size(3);
   const torch::Tensor emb = embedding.repeat_interleave(P, 0);  // [B*P, e], person-major within a sample
   const torch::Tensor flat = h.reshape({B * P, L, d});
-  const torch::Tensor own_valid = valid.reshape({B * P, 1, L});
-  // Self-attention within each person's own tokens.
+  // Self-attention within each person's own tokens (and memory, after the prefix's keys).
   const torch::Tensor a = norm_self(flat, emb);
-  torch::Tensor x = flat + drop(self_attention(a, a, own_valid));
+  KeysValues self_kv = self_attention->keys_values(a);
+  torch::Tensor own_valid = valid.reshape({B * P, 1, L});
   // Cross-attention: each person's queries to every other person's tokens of this block's input.
-  const torch::Tensor source = norm_cross(flat, emb).view({B, P * L, d});  // one key sequence per sample
-  const torch::Tensor person_of_key = torch::arange(P, torch::kLong).repeat_interleave(L);  // [P*L]
-  const torch::Tensor other = person_of_key.unsqueeze(0) != torch::arange(P, torch::kLong).unsqueeze(1);  // [P, P*L]
-  const torch::Tensor allowed = (other.unsqueeze(0) & valid.reshape({B, 1, P * L})).reshape({B * P, 1, P * L});
-  x = x + drop(cross_attention(norm_cross(x, emb), source, allowed));
+  KeysValues cross_kv = cross_attention->keys_values(norm_cross(flat, emb).view({B, P * L, d}));  // one key sequence per sample
+  torch::Tensor person_of_key = torch::arange(P, torch::kLong).repeat_interleave(L);  // [P*L]
+  torch::Tensor key_valid = valid.reshape({B, 1, P * L});
+  if (keys_out != nullptr) *keys_out = {self_kv, cross_kv};
+  if (prefix != nullptr) {
+    const int64_t M = prefix->valid.size(2);
+    self_kv = concatenated(prefix->keys.self, self_kv);
+    own_valid = torch::cat({prefix->valid.reshape({B * P, 1, M}), own_valid}, 2);
+    cross_kv = concatenated(prefix->keys.cross, cross_kv);
+    person_of_key = torch::cat({torch::arange(P, torch::kLong).repeat_interleave(M), person_of_key});
+    key_valid = torch::cat({prefix->valid.reshape({B, 1, P * M}), key_valid}, 2);
+  }
+  torch::Tensor x = flat + drop(self_attention->attend(a, self_kv, own_valid));
+  const torch::Tensor other = person_of_key.unsqueeze(0) != torch::arange(P, torch::kLong).unsqueeze(1);  // [P, keys]
+  const torch::Tensor allowed = (other.unsqueeze(0) & key_valid).reshape({B * P, 1, -1});
+  x = x + drop(cross_attention->attend(norm_cross(x, emb), cross_kv, allowed));
   x = x + drop(ff_out(drop(torch::gelu(ff_in(norm_ff(x, emb))))));
   return x.view({B, P, L, d});
 }
@@ -99,42 +133,82 @@ CooperativeStackImpl::CooperativeStackImpl(const StackOptions& o, int64_t embedd
   for (int64_t i = 0; i < o.blocks; ++i) blocks->push_back(CooperativeBlock(o.latent, o.heads, o.ff, embedding, dropout));
 }
 
+// The residual stream stays fp32: under bf16 autocast a head's input projection comes back in
+// bf16, and ATen's bf16 layer norm and elementwise kernels are lossy and many times slower.
+namespace {
+torch::Tensor residual(const torch::Tensor& h) { return h.to(torch::kFloat); }
+}  // namespace
+
 torch::Tensor CooperativeStackImpl::forward(torch::Tensor h, const torch::Tensor& embedding, const torch::Tensor& valid) {
+  h = residual(h);
   for (const auto& block : *blocks) h = block->as<CooperativeBlockImpl>()->forward(h, embedding, valid);
   return h;
 }
 
-TokenizerImpl::TokenizerImpl(int64_t features, int64_t l, int64_t condition_dims) : latent(l) {
+torch::Tensor CooperativeStackImpl::memory_forward(torch::Tensor h, const torch::Tensor& memory_embedding, const torch::Tensor& valid,
+                                                   std::vector<MemoryKeys>& keys) {
+  h = residual(h);
+  for (const auto& block : *blocks) {
+    keys.emplace_back();
+    h = block->as<CooperativeBlockImpl>()->forward(h, memory_embedding, valid, nullptr, &keys.back());
+  }
+  return h;
+}
+
+torch::Tensor CooperativeStackImpl::window_forward(torch::Tensor h, const torch::Tensor& embedding, const torch::Tensor& valid,
+                                                   const std::vector<MemoryKeys>& keys, const torch::Tensor& memory_valid) {
+  if (keys.size() != blocks->size()) throw std::logic_error("window_forward: memory keys of another stack");
+  h = residual(h);
+  for (size_t i = 0; i < blocks->size(); ++i) {
+    const MemoryPrefix prefix{keys[i], memory_valid};
+    h = blocks[i]->as<CooperativeBlockImpl>()->forward(h, embedding, valid, &prefix);
+  }
+  return h;
+}
+
+TokenizerImpl::TokenizerImpl(int64_t features, int64_t l, int64_t condition_dims, MemoryConditioning conditioning)
+    : latent(l), memory_conditioning(conditioning) {
   input = register_module("input", nn::Linear(features, latent));
   condition = register_module("condition", nn::Linear(condition_dims, latent));
   time_in = register_module("time_in", nn::Linear(latent, latent));
   time_out = register_module("time_out", nn::Linear(latent, latent));
   null_condition = register_parameter("null_condition", torch::zeros({condition_dims}));
   memory_marker = register_parameter("memory_marker", torch::zeros({latent}));
+  // Zero: the memory's norms start as the identity, like every other norm.
+  if (conditioning == MemoryConditioning::kStepFree) memory_embedding = register_parameter("memory_embedding", torch::zeros({latent}));
+}
+
+TokenizerImpl::Tokens TokenizerImpl::window_tokens(const DenoiserInput& in) {
+  const int64_t B = in.x_t.size(0), T = in.x_t.size(1), P = in.x_t.size(2);
+  // Window tokens at times 0..T-1, [B, P, T, latent].
+  const torch::Tensor window_time = sinusoid(torch::arange(T, torch::kFloat), latent);  // [T, latent]
+  const torch::Tensor valid = in.frame_valid.defined() ? in.frame_valid.unsqueeze(1).expand({B, P, T}) : torch::ones({B, P, T}, torch::kBool);
+  return {input(in.x_t.permute({0, 2, 1, 3})) + window_time, valid.contiguous()};
+}
+
+TokenizerImpl::Tokens TokenizerImpl::memory_tokens(const DenoiserInput& in) {
+  const int64_t B = in.memory.size(0), M = in.memory.size(1), P = in.memory.size(2);
+  const torch::Tensor memory_time = sinusoid(in.memory_offsets, latent).unsqueeze(1);  // [B, 1, M, latent]
+  return {input(in.memory.permute({0, 2, 1, 3})) + memory_time + memory_marker, in.memory_valid.unsqueeze(1).expand({B, P, M}).contiguous()};
 }
 
 TokenizerImpl::Tokens TokenizerImpl::forward(const DenoiserInput& in) {
-  const int64_t B = in.x_t.size(0), T = in.x_t.size(1), P = in.x_t.size(2);
-  Tokens out;
-  // Window tokens at times 0..T-1, [B, P, T, latent].
-  const torch::Tensor window_time = sinusoid(torch::arange(T, torch::kFloat), latent);  // [T, latent]
-  torch::Tensor h = input(in.x_t.permute({0, 2, 1, 3})) + window_time;
-  torch::Tensor valid = in.frame_valid.defined() ? in.frame_valid.unsqueeze(1).expand({B, P, T}) : torch::ones({B, P, T}, torch::kBool);
-  if (in.memory.defined() && in.memory.size(1) > 0) {
-    const int64_t M = in.memory.size(1);
-    const torch::Tensor memory_time = sinusoid(in.memory_offsets, latent).unsqueeze(1);  // [B, 1, M, latent]
-    const torch::Tensor m = input(in.memory.permute({0, 2, 1, 3})) + memory_time + memory_marker;
-    h = torch::cat({m, h}, 2);
-    valid = torch::cat({in.memory_valid.unsqueeze(1).expand({B, P, M}), valid}, 2);
-    out.memory = M;
-  }
-  out.h = h;
-  out.valid = valid.contiguous();
+  Tokens window = window_tokens(in);
+  if (!in.memory.defined() || in.memory.size(1) == 0) return window;
+  const Tokens memory = memory_tokens(in);
+  return {torch::cat({memory.h, window.h}, 2), torch::cat({memory.valid, window.valid}, 2)};
+}
+
+torch::Tensor TokenizerImpl::embedding(const DenoiserInput& in) {
   // Step and condition embedding; a dropped condition is the learned null condition.
   torch::Tensor c = in.condition;
   if (in.keep_condition.defined()) c = torch::where(in.keep_condition.unsqueeze(1), c, null_condition.unsqueeze(0).expand_as(c));
-  out.embedding = time_out(torch::silu(time_in(sinusoid(in.timesteps, latent)))) + condition(c);
-  return out;
+  return time_out(torch::silu(time_in(sinusoid(in.timesteps, latent)))) + condition(c);
+}
+
+torch::Tensor TokenizerImpl::memory_embedding_for(int64_t batch) {
+  if (!memory_embedding.defined()) throw std::logic_error("memory_embedding_for: the memory is conditioned per step");
+  return memory_embedding.unsqueeze(0).expand({batch, latent});
 }
 
 OutputHeadImpl::OutputHeadImpl(int64_t latent, int64_t embedding, int64_t out) {
@@ -149,6 +223,34 @@ torch::Tensor OutputHeadImpl::forward(const torch::Tensor& h, const torch::Tenso
   const torch::Tensor last = h.narrow(2, L - window, window).reshape({B * P, window, d});
   const torch::Tensor y = proj(norm(last, embedding.repeat_interleave(P, 0)));  // [B*P, T, out]
   return y.view({B, P, window, -1}).permute({0, 2, 1, 3});
+}
+
+StepFreeMemory::StepFreeMemory(const DenoiserInput& in)
+    : memory(in.memory),
+      offsets(in.memory_offsets),
+      memory_valid(in.memory_valid),
+      memory_version(in.memory._version()),
+      offsets_version(in.memory_offsets._version()),
+      valid_version(in.memory_valid._version()) {}
+
+bool StepFreeMemory::made_from(const DenoiserInput& in) const {
+  // Holding the tensors keeps them alive, so the same object cannot be another memory in
+  // disguise; the version counters catch an in-place change since.
+  return in.memory.is_same(memory) && in.memory._version() == memory_version && in.memory_offsets.is_same(offsets) &&
+         in.memory_offsets._version() == offsets_version && in.memory_valid.is_same(memory_valid) && in.memory_valid._version() == valid_version;
+}
+
+std::shared_ptr<const StepFreeMemory> StepFreeMemory::handed_in(const DenoiserInput& in) {
+  auto cache = std::dynamic_pointer_cast<const StepFreeMemory>(in.memory_cache);
+  if (cache == nullptr) throw DataError("denoiser input: memory_cache was made by another denoiser (not a cooperative step-free memory)");
+  if (!cache->made_from(in)) {
+    throw DataError("denoiser input: memory_cache was made from other memory tensors than this input's (or they changed since)");
+  }
+  return cache;
+}
+
+bool uses_step_free_memory(MemoryConditioning conditioning, const DenoiserInput& in) {
+  return conditioning == MemoryConditioning::kStepFree && in.memory.defined() && in.memory.size(1) > 0;
 }
 
 }  // namespace interact2ar::plugins::cooperative

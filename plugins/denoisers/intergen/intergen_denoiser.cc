@@ -18,16 +18,26 @@ InterGenDenoiser::Options InterGenDenoiser::Options::read(OptionReader& r) {
   o.ff = s.ff;
   o.dropout = r.get<double>("dropout", o.dropout, "dropout in attention and feed-forward layers", Bounds::in_range(0.0, 0.9));
   o.condition_dims = r.get<int64_t>("condition_dims", o.condition_dims, "width of the text condition vector (the text encoder's output)", Bounds::in_range(1, 8192));
+  o.step_free_memory = read_memory_conditioning(r) == MemoryConditioning::kStepFree;
   return o;
 }
 
 struct InterGenDenoiser::Network : torch::nn::Module {
-  explicit Network(const Options& o) {
+  explicit Network(const Options& o) : memory_conditioning(o.step_free_memory ? MemoryConditioning::kStepFree : MemoryConditioning::kPerStep) {
     const StackOptions s{o.blocks, o.heads, o.latent, o.ff};
-    tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, o.latent, o.condition_dims));
+    tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, o.latent, o.condition_dims, memory_conditioning));
     stack = register_module("stack", CooperativeStack(s, o.latent, o.dropout));
     output = register_module("output", OutputHead(o.latent, o.latent, motion::kFeatures));
   }
+  std::shared_ptr<const StepFreeMemory> memory_of(const DenoiserInput& in) {
+    auto memory = std::make_shared<StepFreeMemory>(in);
+    const TokenizerImpl::Tokens tokens = tokenizer->memory_tokens(in);
+    memory->valid = tokens.valid;
+    memory->stacks.resize(1);
+    stack->memory_forward(tokens.h, tokenizer->memory_embedding_for(in.memory.size(0)), tokens.valid, memory->stacks[0]);
+    return memory;
+  }
+  MemoryConditioning memory_conditioning;
   Tokenizer tokenizer{nullptr};
   CooperativeStack stack{nullptr};
   OutputHead output{nullptr};
@@ -38,9 +48,24 @@ InterGenDenoiser::~InterGenDenoiser() = default;
 
 at::Tensor InterGenDenoiser::forward(const DenoiserInput& in) {
   check_denoiser_input(in, motion::kFeatures, options_.condition_dims);
-  const TokenizerImpl::Tokens tokens = network_->tokenizer->forward(in);
-  const torch::Tensor h = network_->stack->forward(tokens.h, tokens.embedding, tokens.valid);
-  return network_->output->forward(h, tokens.embedding, in.x_t.size(1));
+  Network& n = *network_;
+  const torch::Tensor embedding = n.tokenizer->embedding(in);
+  torch::Tensor h;
+  if (uses_step_free_memory(n.memory_conditioning, in)) {
+    const auto memory = in.memory_cache ? StepFreeMemory::handed_in(in) : n.memory_of(in);
+    const TokenizerImpl::Tokens tokens = n.tokenizer->window_tokens(in);
+    h = n.stack->window_forward(tokens.h, embedding, tokens.valid, memory->stacks[0], memory->valid);
+  } else {
+    const TokenizerImpl::Tokens tokens = n.tokenizer->forward(in);
+    h = n.stack->forward(tokens.h, embedding, tokens.valid);
+  }
+  return n.output->forward(h, embedding, in.x_t.size(1));
+}
+
+std::shared_ptr<const MemoryCache> InterGenDenoiser::cache_memory(const DenoiserInput& in) {
+  check_denoiser_input(in, motion::kFeatures, options_.condition_dims);
+  if (!uses_step_free_memory(network_->memory_conditioning, in)) return nullptr;
+  return network_->memory_of(in);
 }
 
 torch::nn::Module& InterGenDenoiser::module() { return *network_; }

@@ -18,6 +18,7 @@ class InterGenDenoiser : public Denoiser {
     int64_t blocks = 2, heads = 4, latent = 128, ff = 256;
     double dropout = 0.1;
     int64_t condition_dims = 256;
+    bool step_free_memory = false;  // "memory_conditioning" (cooperative.h)
     static Options read(OptionReader& reader);
   };
   explicit InterGenDenoiser(const Options& options);
@@ -27,6 +28,7 @@ class InterGenDenoiser : public Denoiser {
   torch::nn::Module& module() override;
   int64_t features() const override;
   int64_t condition_dims() const override { return options_.condition_dims; }
+  std::shared_ptr<const MemoryCache> cache_memory(const DenoiserInput& input) override;
 
  private:
   struct Network;

@@ -27,6 +27,7 @@ MultiHeadDenoiser::Options MultiHeadDenoiser::Options::read(OptionReader& r) {
   o.hands = from_stack(StackOptions::read(r, "hands_", to_stack(o.hands), "hands head"));
   o.dropout = r.get<double>("dropout", o.dropout, "dropout in attention and feed-forward layers", Bounds::in_range(0.0, 0.9));
   o.condition_dims = r.get<int64_t>("condition_dims", o.condition_dims, "width of the text condition vector (the text encoder's output)", Bounds::in_range(1, 8192));
+  o.step_free_memory = read_memory_conditioning(r) == MemoryConditioning::kStepFree;
   return o;
 }
 
@@ -36,9 +37,9 @@ struct MultiHeadDenoiser::Network : torch::nn::Module {
     CooperativeStack stack{nullptr};
     OutputHead out{nullptr};
   };
-  explicit Network(const Options& o) {
+  explicit Network(const Options& o) : memory_conditioning(o.step_free_memory ? MemoryConditioning::kStepFree : MemoryConditioning::kPerStep) {
     const int64_t e = o.encoder.latent;
-    tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, e, o.condition_dims));
+    tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, e, o.condition_dims, memory_conditioning));
     encoder = register_module("encoder", CooperativeStack(to_stack(o.encoder), e, o.dropout));
     const std::pair<const char*, std::pair<Stack, int64_t>> parts[] = {
         {"trajectory", {o.trajectory, motion::kTrajectorySize}}, {"body", {o.body, motion::kBodySize}}, {"hands", {o.hands, motion::kHandsSize}}};
@@ -50,6 +51,18 @@ struct MultiHeadDenoiser::Network : torch::nn::Module {
       heads.push_back(h);
     }
   }
+  // The step-free memory's keys for the encoder, then for each head's stack.
+  std::shared_ptr<const StepFreeMemory> memory_of(const DenoiserInput& in) {
+    auto memory = std::make_shared<StepFreeMemory>(in);
+    const TokenizerImpl::Tokens tokens = tokenizer->memory_tokens(in);
+    const torch::Tensor embedding = tokenizer->memory_embedding_for(in.memory.size(0));
+    memory->valid = tokens.valid;
+    memory->stacks.resize(1 + heads.size());
+    const torch::Tensor latent = encoder->memory_forward(tokens.h, embedding, tokens.valid, memory->stacks[0]);
+    for (size_t i = 0; i < heads.size(); ++i) heads[i].stack->memory_forward(heads[i].in(latent), embedding, tokens.valid, memory->stacks[i + 1]);
+    return memory;
+  }
+  MemoryConditioning memory_conditioning;
   Tokenizer tokenizer{nullptr};
   CooperativeStack encoder{nullptr};
   std::vector<Head> heads;
@@ -60,14 +73,27 @@ MultiHeadDenoiser::~MultiHeadDenoiser() = default;
 
 at::Tensor MultiHeadDenoiser::forward(const DenoiserInput& in) {
   check_denoiser_input(in, motion::kFeatures, options_.condition_dims);
-  const TokenizerImpl::Tokens tokens = network_->tokenizer->forward(in);
-  const torch::Tensor latent = network_->encoder->forward(tokens.h, tokens.embedding, tokens.valid);
+  Network& n = *network_;
+  std::shared_ptr<const StepFreeMemory> memory;
+  if (uses_step_free_memory(n.memory_conditioning, in)) memory = in.memory_cache ? StepFreeMemory::handed_in(in) : n.memory_of(in);
+  const TokenizerImpl::Tokens tokens = memory ? n.tokenizer->window_tokens(in) : n.tokenizer->forward(in);
+  const torch::Tensor embedding = n.tokenizer->embedding(in);
+  auto run = [&](CooperativeStack& stack, size_t index, const torch::Tensor& h) {
+    return memory ? stack->window_forward(h, embedding, tokens.valid, memory->stacks[index], memory->valid) : stack->forward(h, embedding, tokens.valid);
+  };
+  const torch::Tensor latent = run(n.encoder, 0, tokens.h);
   std::vector<torch::Tensor> parts;
-  for (auto& head : network_->heads) {
-    const torch::Tensor h = head.stack->forward(head.in(latent), tokens.embedding, tokens.valid);
-    parts.push_back(head.out->forward(h, tokens.embedding, in.x_t.size(1)));
+  for (size_t i = 0; i < n.heads.size(); ++i) {
+    const torch::Tensor h = run(n.heads[i].stack, i + 1, n.heads[i].in(latent));
+    parts.push_back(n.heads[i].out->forward(h, embedding, in.x_t.size(1)));
   }
   return torch::cat(parts, -1);  // trajectory | body | hands = the representation's order
+}
+
+std::shared_ptr<const MemoryCache> MultiHeadDenoiser::cache_memory(const DenoiserInput& in) {
+  check_denoiser_input(in, motion::kFeatures, options_.condition_dims);
+  if (!uses_step_free_memory(network_->memory_conditioning, in)) return nullptr;
+  return network_->memory_of(in);
 }
 
 torch::nn::Module& MultiHeadDenoiser::module() { return *network_; }

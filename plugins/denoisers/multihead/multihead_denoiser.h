@@ -23,6 +23,7 @@ class MultiHeadDenoiser : public Denoiser {
     Stack encoder{2, 4, 128, 256}, trajectory{1, 2, 64, 128}, body{1, 4, 128, 256}, hands{1, 4, 128, 256};
     double dropout = 0.1;
     int64_t condition_dims = 256;
+    bool step_free_memory = false;  // "memory_conditioning" (cooperative.h)
     static Options read(OptionReader& reader);
   };
   explicit MultiHeadDenoiser(const Options& options);
@@ -32,6 +33,7 @@ class MultiHeadDenoiser : public Denoiser {
   torch::nn::Module& module() override;
   int64_t features() const override;
   int64_t condition_dims() const override { return options_.condition_dims; }
+  std::shared_ptr<const MemoryCache> cache_memory(const DenoiserInput& input) override;
 
  private:
   struct Network;

@@ -31,8 +31,8 @@ std::unique_ptr<Denoiser> make(const nlohmann::json& config) {
 }
 
 // Small sizes; random output layers so that outputs are not identically zero.
-std::unique_ptr<Denoiser> make_live(const std::string& type) {
-  nlohmann::json c = {{"type", type}, {"condition_dims", 8}};
+std::unique_ptr<Denoiser> make_live(const std::string& type, const std::string& memory_conditioning = "per_step") {
+  nlohmann::json c = {{"type", type}, {"condition_dims", 8}, {"memory_conditioning", memory_conditioning}};
   if (type == "denoiser.intergen") {
     c.update({{"blocks", 2}, {"heads", 2}, {"latent", 16}, {"ff", 32}});
   } else {
@@ -44,7 +44,10 @@ std::unique_ptr<Denoiser> make_live(const std::string& type) {
   torch::manual_seed(3);
   torch::NoGradGuard no_grad;
   for (auto& p : d->module().named_parameters()) {
-    if (p.key().find("proj") != std::string::npos || p.key().find("modulation") != std::string::npos) p.value().normal_(0, 0.2);
+    const std::string& k = p.key();
+    if (k.find("proj") != std::string::npos || k.find("modulation") != std::string::npos || k.find("memory_embedding") != std::string::npos) {
+      p.value().normal_(0, 0.2);
+    }
   }
   return d;
 }
@@ -59,6 +62,20 @@ DenoiserInput input(int64_t B, int64_t T, int64_t P, uint64_t seed = 1) {
 }
 
 const char* kTypes[] = {"denoiser.intergen", "denoiser.multihead"};
+const char* kMemoryConditionings[] = {"per_step", "step_free"};
+
+// Two samples of 10 frames (the last 3 padding), 4 memory frames (the first invalid), the second
+// sample's condition dropped.
+DenoiserInput input_with_memory() {
+  DenoiserInput in = input(2, 10, 2);
+  in.frame_valid = torch::ones({2, 10}, torch::kBool);
+  in.frame_valid.narrow(1, 7, 3).fill_(false);
+  in.memory = torch::randn({2, 4, 2, 315});
+  in.memory_offsets = torch::tensor({-8, -6, -4, -2}, torch::kLong).repeat({2, 1});
+  in.memory_valid = torch::tensor({false, true, true, true}).repeat({2, 1});
+  in.keep_condition = torch::tensor({true, false});
+  return in;
+}
 
 TEST(Denoisers, OutputShapeAndZeroInitialisedOutput) {
   for (const char* type : kTypes) {
@@ -92,41 +109,96 @@ TEST(Denoisers, PeopleShareWeightsAndSeeEachOther) {
 
 TEST(Denoisers, PaddingInvalidMemoryAndDroppedConditionsHaveNoInfluence) {
   for (const char* type : kTypes) {
-    auto d = make_live(type);
+    for (const char* conditioning : kMemoryConditionings) {
+      SCOPED_TRACE(std::string(type) + ", memory " + conditioning);
+      auto d = make_live(type, conditioning);
+      torch::NoGradGuard no_grad;
+      const DenoiserInput in = input_with_memory();
+      const at::Tensor y = d->forward(in);
+
+      DenoiserInput changed = in;
+      changed.x_t = in.x_t.clone();
+      changed.x_t.narrow(1, 7, 3).normal_();        // padding frames
+      changed.memory = in.memory.clone();
+      changed.memory.select(1, 0).normal_();        // an invalid memory frame
+      changed.condition = in.condition.clone();
+      changed.condition[1].normal_();               // a dropped condition
+      const at::Tensor y2 = d->forward(changed);
+      EXPECT_TRUE(torch::allclose(y.narrow(1, 0, 7), y2.narrow(1, 0, 7), 1e-4, 1e-5));
+
+      DenoiserInput remembered = in;
+      remembered.memory = in.memory.clone();
+      remembered.memory.select(1, 3).add_(1.0);     // a valid memory frame matters
+      EXPECT_GT((d->forward(remembered) - y).narrow(1, 0, 7).abs().max().item<float>(), 1e-4);
+      DenoiserInput conditioned = in;
+      conditioned.condition = in.condition.clone();
+      conditioned.condition[0].add_(1.0);           // a kept condition matters
+      EXPECT_GT((d->forward(conditioned)[0] - y[0]).abs().max().item<float>(), 1e-4);
+    }
+  }
+}
+
+// Step-free memory: what cache_memory() makes from the memory alone, at another step, condition
+// and window, gives every forward() on that memory the uncached output; so memory tokens depend
+// on neither step, text nor window. A cache is refused for another or a changed memory.
+TEST(Denoisers, StepFreeMemoryIsCachedOncePerWindow) {
+  for (const char* type : kTypes) {
+    SCOPED_TRACE(type);
+    auto d = make_live(type, "step_free");
     torch::NoGradGuard no_grad;
-    DenoiserInput in = input(2, 10, 2);
-    in.frame_valid = torch::ones({2, 10}, torch::kBool);
-    in.frame_valid.narrow(1, 7, 3).fill_(false);  // the last 3 frames are padding
-    in.memory = torch::randn({2, 4, 2, 315});
-    in.memory_offsets = torch::tensor({-8, -6, -4, -2}, torch::kLong).repeat({2, 1});
-    in.memory_valid = torch::tensor({false, true, true, true}).repeat({2, 1});
-    in.keep_condition = torch::tensor({true, false});
-    const at::Tensor y = d->forward(in);
+    DenoiserInput in = input_with_memory();
+    const at::Tensor uncached = d->forward(in);
+    DenoiserInput elsewhere = in;
+    elsewhere.x_t = torch::randn_like(in.x_t);
+    elsewhere.timesteps = torch::tensor({999, 0}, torch::kLong);
+    elsewhere.condition = torch::randn_like(in.condition);
+    elsewhere.keep_condition = torch::tensor({false, true});
+    in.memory_cache = d->cache_memory(elsewhere);
+    ASSERT_NE(in.memory_cache, nullptr);
+    EXPECT_TRUE(torch::allclose(d->forward(in), uncached, 1e-5, 1e-6));
+    // Another step's output differs (the window still sees the step): the cache does not freeze it.
+    DenoiserInput later = in;
+    later.timesteps = torch::tensor({500, 500}, torch::kLong);
+    EXPECT_GT((d->forward(later) - uncached).abs().max().item<float>(), 1e-4);
 
-    DenoiserInput changed = in;
-    changed.x_t = in.x_t.clone();
-    changed.x_t.narrow(1, 7, 3).normal_();        // padding frames
-    changed.memory = in.memory.clone();
-    changed.memory.select(1, 0).normal_();        // an invalid memory frame
-    changed.condition = in.condition.clone();
-    changed.condition[1].normal_();               // a dropped condition
-    const at::Tensor y2 = d->forward(changed);
-    EXPECT_TRUE(torch::allclose(y.narrow(1, 0, 7), y2.narrow(1, 0, 7), 1e-4, 1e-5)) << type;
+    DenoiserInput other = in;
+    other.memory = in.memory.clone();  // equal values, another tensor
+    EXPECT_THROW(d->forward(other), DataError);
+    in.memory.add_(0.5);  // changed in place since the cache was made
+    try {
+      d->forward(in);
+      ADD_FAILURE() << "a cache of a changed memory was used";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("memory_cache was made from other memory tensors"), std::string::npos) << e.what();
+    }
+    DenoiserInput no_memory = input(2, 10, 2);
+    EXPECT_EQ(d->cache_memory(no_memory), nullptr);
+  }
+  // Per-step memory changes with the step: nothing to cache.
+  for (const char* type : kTypes) EXPECT_EQ(make_live(type)->cache_memory(input_with_memory()), nullptr) << type;
+}
 
-    DenoiserInput remembered = in;
-    remembered.memory = in.memory.clone();
-    remembered.memory.select(1, 3).add_(1.0);     // a valid memory frame matters
-    EXPECT_GT((d->forward(remembered) - y).narrow(1, 0, 7).abs().max().item<float>(), 1e-4) << type;
-    DenoiserInput conditioned = in;
-    conditioned.condition = in.condition.clone();
-    conditioned.condition[0].add_(1.0);           // a kept condition matters
-    EXPECT_GT((d->forward(conditioned)[0] - y[0]).abs().max().item<float>(), 1e-4) << type;
+TEST(Denoisers, StepFreeMemoryDiffersFromPerStep) {
+  // The same weights read both ways (per-step has no memory embedding; it is zero here, so only
+  // the attention pattern and the memory's norms differ): the outputs are not the same network's.
+  for (const char* type : kTypes) {
+    auto per_step = make_live(type), step_free = make_live(type, "step_free");
+    torch::NoGradGuard no_grad;
+    auto target = step_free->module().named_parameters();
+    for (const auto& p : per_step->module().named_parameters()) target[p.key()].copy_(p.value());
+    target["tokenizer.memory_embedding"].zero_();
+    const DenoiserInput in = input_with_memory();
+    EXPECT_GT((per_step->forward(in) - step_free->forward(in)).abs().max().item<float>(), 1e-4) << type;
+    DenoiserInput without = input(2, 10, 2);
+    EXPECT_TRUE(torch::allclose(per_step->forward(without), step_free->forward(without), 1e-5, 1e-6)) << type << ": no memory, one network";
   }
 }
 
 TEST(Denoisers, GradientsReachEveryParameterGroup) {
   for (const char* type : kTypes) {
-    auto d = make_live(type);
+    for (const char* conditioning : kMemoryConditionings) {
+    SCOPED_TRACE(std::string(type) + ", memory " + conditioning);
+    auto d = make_live(type, conditioning);
     d->module().train();
     DenoiserInput in = input(2, 6, 2);
     in.keep_condition = torch::tensor({true, false});
@@ -139,7 +211,8 @@ TEST(Denoisers, GradientsReachEveryParameterGroup) {
       ++total;
       if (p.grad().defined() && p.grad().abs().sum().item<float>() > 0) ++with_grad;
     }
-    EXPECT_EQ(with_grad, total) << type;
+    EXPECT_EQ(with_grad, total);
+    }
   }
 }
 
@@ -163,6 +236,7 @@ TEST(Denoisers, PresetsAndBadOptions) {
   EXPECT_THROW(make({{"type", "denoiser.multihead"}, {"body_blocks", 0}}), ConfigError);
   EXPECT_THROW(make({{"type", "denoiser.intergen"}, {"preset", "huge"}}), ConfigError);
   EXPECT_THROW(make({{"type", "denoiser.intergen"}, {"latnet", 64}}), ConfigError);
+  EXPECT_THROW(make({{"type", "denoiser.multihead"}, {"memory_conditioning", "cached"}}), ConfigError);
   auto d = make({{"type", "denoiser.intergen"}, {"condition_dims", 8}});
   DenoiserInput bad = input(2, 5, 2);
   bad.condition = torch::randn({2, 7});

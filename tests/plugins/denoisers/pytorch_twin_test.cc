@@ -1,6 +1,7 @@
 // The PyTorch twin (scripts/pytorch_twin.py, Debian's python3-torch) against the plugins: a small
 // checkpoint of each cooperative denoiser, trained by the toolkit, run by both on the same inputs
-// (memory, padding and a dropped condition included).
+// (memory, padding and a dropped condition included), with memory conditioned per step and
+// step-free.
 #include <gtest/gtest.h>
 
 #include <torch/torch.h>
@@ -48,14 +49,21 @@ DenoiserInput test_input() {
   return in;
 }
 
-class PytorchTwin : public ::testing::TestWithParam<std::string> {};
+// (denoiser type, memory conditioning)
+class PytorchTwin : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
 TEST_P(PytorchTwin, GivesTheToolkitsOutputOnTheSameInputs) {
   testing::TinyTraining t;
-  t.experiment()["model"]["denoiser"] = tiny_denoiser(GetParam());
-  t.train("model", {"training.learning_rate=0.03", "training.warmup_steps=0", "training.steps=4"});
+  t.experiment()["model"]["denoiser"] = tiny_denoiser(std::get<0>(GetParam()));
+  t.experiment()["model"]["denoiser"]["memory_conditioning"] = std::get<1>(GetParam());
+  // Windows after memory, so that the memory's own parameters move too.
+  t.train("model", {"training.learning_rate=0.03", "training.warmup_steps=0", "training.steps=4", "training.window_frames=6",
+                    R"(training.memory={"type": "memory.mixed", "short_frames": 3, "long_frames": 2, "stride": 2})"});
   const std::filesystem::path checkpoint = t.out("model") / "checkpoint.pt";
   const TrainedModel model = load_trained_model(checkpoint, t.registry(), /*ema=*/false);
+  for (const auto& p : model.denoiser->module().named_parameters()) {
+    if (p.key().find("memory_") != std::string::npos) EXPECT_GT(p.value().abs().sum().item<double>(), 0) << p.key() << " never trained";
+  }
   const DenoiserInput in = test_input();
   torch::Tensor output;
   {
@@ -82,8 +90,9 @@ TEST_P(PytorchTwin, GivesTheToolkitsOutputOnTheSameInputs) {
   EXPECT_EQ(testing::run_shell(command + " --perturb tokenizer.input.weight 2>&1", perturbed), 1) << perturbed;
 }
 
-INSTANTIATE_TEST_SUITE_P(Denoisers, PytorchTwin, ::testing::Values("denoiser.multihead", "denoiser.intergen"),
-                         [](const auto& info) { return info.param == "denoiser.multihead" ? std::string("multihead") : std::string("intergen"); });
+INSTANTIATE_TEST_SUITE_P(Denoisers, PytorchTwin,
+                         ::testing::Combine(::testing::Values("denoiser.multihead", "denoiser.intergen"), ::testing::Values("per_step", "step_free")),
+                         [](const auto& info) { return std::get<0>(info.param).substr(9) + "_" + std::get<1>(info.param); });
 
 }  // namespace
 }  // namespace interact2ar
