@@ -10,7 +10,10 @@
 #   3. the five evaluators of experiments/evaluation/evaluator_*.json (unless trained);
 #   4. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
 #      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png);
-#   5. the tables, findings and Table 2's picture copied to docs/results/ (what docs/results.md links).
+#   5. the memory-conditioning ablation: experiments/evaluation/memory_conditioning_training.json
+#      (Table 2's autoregressive model, per-step and step-free memory, two training seeds each;
+#      unless trained) and memory_conditioning_ablation.json, to runs/evaluation/memory_conditioning/;
+#   6. the tables, findings and Table 2's picture copied to docs/results/ (what docs/results.md links).
 # Pass --retrain to train the evaluators again. Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,13 +33,15 @@ for v in positions_full positions_body positions_hands rotations positions_full_
     timed "$exe" train-evaluator "experiments/evaluation/evaluator_$v.json"
   fi
 done
+[[ -f runs/memory_conditioning/run-003/checkpoint.pt ]] || timed "$exe" run experiments/evaluation/memory_conditioning_training.json
 mkdir -p docs/results
-for t in table1_evaluators table2_comparison table3_memory; do
+for t in table1_evaluators table2_comparison table3_memory memory_conditioning_ablation; do
   k="${t%%_*}"
+  [[ $t == memory_conditioning_ablation ]] && k=memory_conditioning
   timed "$exe" evaluate "experiments/evaluation/$t.json"
   cp "runs/evaluation/$k/table.md" "docs/results/$k.md"
   cp "runs/evaluation/$k/findings.md" "docs/results/${k}_findings.md"
 done
 cp runs/evaluation/table2/side_by_side.png docs/results/table2_side_by_side.png  # the picture docs/results.md shows
-echo "tables: runs/evaluation/table{1,2,3}/table.md, copied with their findings to docs/results/"
+echo "tables: runs/evaluation/{table1,table2,table3,memory_conditioning}/table.md, copied with their findings to docs/results/"
 echo "[evaluation.sh] total $SECONDS s"
