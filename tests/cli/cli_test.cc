@@ -608,15 +608,17 @@ TEST(Cli, TrainEpochErrorsNameTheirKey) {
                         "/training/epochs: an epoch needs at least batch_size (1000) training sequences");
 }
 
-// A training logs the threads and BLAS kernels it ran on (the model depends on both; its
+// A training logs and records the threads and kernels it ran on (the model depends on them; its
 // semantics: tests/training), and a bad thread count is a config error.
 TEST(Cli, TrainLogsItsThreadsAndBlasKernels) {
   TinyTraining t;
   const CliResult r = run_cli({"--threads", "1", "train", t.experiment, "--output-dir", t.out("one"), "--set", "training.steps=1", "--set",
                                "training.threads=2"},
-                              "OPENBLAS_CORETYPE=Haswell");
+                              "OPENBLAS_CORETYPE=Haswell DNNL_MAX_CPU_ISA=AVX2");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("train: 2 torch thread(s), BLAS kernels: OpenBLAS Haswell"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("DNNL_MAX_CPU_ISA=AVX2"), std::string::npos) << r.err;
+  EXPECT_NE(read_text_file(t.out("one") + "/summary.csv").find("DNNL_MAX_CPU_ISA=AVX2"), std::string::npos);
   expect_one_line_error(run_cli({"train", t.experiment, "--dry-run", "--set", "training.threads=-1"}), 3, "/training/threads");
 }
 

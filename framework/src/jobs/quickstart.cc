@@ -218,9 +218,10 @@ class QuickstartJob : public Job {
          << text << "× the data's (speed made of jitter does not count).";
     }
     md << "\n\n";
-    const std::string kernels = train_row.value("blas_kernels", std::string());
+    const std::string kernels = train_row.value("blas_kernels", std::string()), pins = train_row.value("kernel_pins", std::string());
     md << "Trained on " << train_row.value("threads", int64_t{0}) << " torch thread(s) with "
-       << (kernels.empty() ? std::string("a BLAS other than OpenBLAS") : "OpenBLAS's " + kernels + " kernels") << ".\n\n";
+       << (kernels.empty() ? std::string("a BLAS other than OpenBLAS") : "OpenBLAS's " + kernels + " kernels") << (pins.empty() ? "" : " (" + pins + ")")
+       << ".\n\n";
     if (train_row.contains("text_pretraining")) {
       // The text pretraining of this run (absent when the training had already finished).
       const nlohmann::json& tp = train_row["text_pretraining"];

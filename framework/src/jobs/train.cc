@@ -247,8 +247,9 @@ class TrainJob : public Job {
   nlohmann::json run(const RunContext& context) override {
     // The whole job on s_.threads (the shards on one each): not on the machine's count.
     ScopedTorchThreads job_threads(static_cast<int>(s_.threads));
-    const std::string kernels = blas_kernels();
-    log_info("train: ", s_.threads, " torch thread(s), BLAS kernels: ", kernels.empty() ? "not OpenBLAS" : "OpenBLAS " + kernels);
+    const std::string kernels = blas_kernels(), pins = kernel_pins();
+    log_info("train: ", s_.threads, " torch thread(s), BLAS kernels: ", kernels.empty() ? "not OpenBLAS" : "OpenBLAS " + kernels,
+             pins.empty() ? "" : ", " + pins);
     training::ProcessGroup* group = context.group;
     (void)training::rows_of_rank(group, s_.batch_size);  // a batch too small for the ranks fails before any work
     const data::InterXDataset ds = data::load_interx(data_);
@@ -300,7 +301,7 @@ class TrainJob : public Job {
     result["threads"] = s_.threads;
     result["world_size"] = group ? group->world().size : 1;
     result["blas_kernels"] = kernels;
-    result["kernel_pins"] = kernel_pins();
+    result["kernel_pins"] = pins;
     if (!text_report.empty()) result["text_pretraining"] = text_report;
     return result;
   }

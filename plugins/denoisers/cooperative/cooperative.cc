@@ -249,6 +249,15 @@ std::shared_ptr<const StepFreeMemory> StepFreeMemory::handed_in(const DenoiserIn
   return cache;
 }
 
+StepFreeStart start_step_free_memory(TokenizerImpl& tokenizer, const DenoiserInput& in, size_t stacks) {
+  StepFreeStart start{std::make_shared<StepFreeMemory>(in), {}, tokenizer.memory_embedding_for(in.memory.size(0))};
+  const TokenizerImpl::Tokens tokens = tokenizer.memory_tokens(in);
+  start.h = tokens.h;
+  start.memory->valid = tokens.valid;
+  start.memory->stacks.resize(stacks);
+  return start;
+}
+
 bool uses_step_free_memory(MemoryConditioning conditioning, const DenoiserInput& in) {
   return conditioning == MemoryConditioning::kStepFree && in.memory.defined() && in.memory.size(1) > 0;
 }

@@ -161,6 +161,14 @@ struct StepFreeMemory : MemoryCache {
   std::vector<std::vector<MemoryKeys>> stacks;
 };
 
+// A StepFreeMemory of `input` with its validity and `stacks` empty slots, and the memory tokens
+// and memory embedding its stacks start from: the denoiser runs them and fills the slots.
+struct StepFreeStart {
+  std::shared_ptr<StepFreeMemory> memory;
+  torch::Tensor h, embedding;
+};
+StepFreeStart start_step_free_memory(TokenizerImpl& tokenizer, const DenoiserInput& input, size_t stacks);
+
 // The window's denoising needs the memory as step-free memory (memory present, step_free).
 bool uses_step_free_memory(MemoryConditioning conditioning, const DenoiserInput& input);
 

@@ -30,12 +30,9 @@ struct InterGenDenoiser::Network : torch::nn::Module {
     output = register_module("output", OutputHead(o.latent, o.latent, motion::kFeatures));
   }
   std::shared_ptr<const StepFreeMemory> memory_of(const DenoiserInput& in) {
-    auto memory = std::make_shared<StepFreeMemory>(in);
-    const TokenizerImpl::Tokens tokens = tokenizer->memory_tokens(in);
-    memory->valid = tokens.valid;
-    memory->stacks.resize(1);
-    stack->memory_forward(tokens.h, tokenizer->memory_embedding_for(in.memory.size(0)), tokens.valid, memory->stacks[0]);
-    return memory;
+    const StepFreeStart s = start_step_free_memory(*tokenizer, in, 1);
+    stack->memory_forward(s.h, s.embedding, s.memory->valid, s.memory->stacks[0]);
+    return s.memory;
   }
   MemoryConditioning memory_conditioning;
   Tokenizer tokenizer{nullptr};

@@ -53,14 +53,11 @@ struct MultiHeadDenoiser::Network : torch::nn::Module {
   }
   // The step-free memory's keys for the encoder, then for each head's stack.
   std::shared_ptr<const StepFreeMemory> memory_of(const DenoiserInput& in) {
-    auto memory = std::make_shared<StepFreeMemory>(in);
-    const TokenizerImpl::Tokens tokens = tokenizer->memory_tokens(in);
-    const torch::Tensor embedding = tokenizer->memory_embedding_for(in.memory.size(0));
-    memory->valid = tokens.valid;
-    memory->stacks.resize(1 + heads.size());
-    const torch::Tensor latent = encoder->memory_forward(tokens.h, embedding, tokens.valid, memory->stacks[0]);
-    for (size_t i = 0; i < heads.size(); ++i) heads[i].stack->memory_forward(heads[i].in(latent), embedding, tokens.valid, memory->stacks[i + 1]);
-    return memory;
+    const StepFreeStart s = start_step_free_memory(*tokenizer, in, 1 + heads.size());
+    StepFreeMemory& m = *s.memory;
+    const torch::Tensor latent = encoder->memory_forward(s.h, s.embedding, m.valid, m.stacks[0]);
+    for (size_t i = 0; i < heads.size(); ++i) heads[i].stack->memory_forward(heads[i].in(latent), s.embedding, m.valid, m.stacks[i + 1]);
+    return s.memory;
   }
   MemoryConditioning memory_conditioning;
   Tokenizer tokenizer{nullptr};
