@@ -7,12 +7,14 @@
 #      (Interact2Ar, windows with mixed memory), table2_intergen.json (InterGen), table2_t2m.json
 #      and table2_intermask.json (T2M and InterMask, learned baselines: each splits the same steps
 #      between its two stages);
-#   3. the five evaluators of experiments/evaluation/evaluator_*.json (unless trained);
-#   4. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
-#      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png);
-#   5. the memory-conditioning ablation: experiments/evaluation/memory_conditioning_training.json
-#      (Table 2's autoregressive model, per-step and step-free memory, two training seeds each;
-#      unless trained) and memory_conditioning_ablation.json, to runs/evaluation/memory_conditioning/;
+#   3. the six evaluators of experiments/evaluation/evaluator_*.json (unless trained; one of them,
+#      positions_full_150, on 150-frame crops for Table 3);
+#   4. the models of the memory-conditioning ablation, experiments/evaluation/memory_conditioning_training.json
+#      (Table 2's autoregressive model, per-step and step-free memory, two training seeds each),
+#      and Table 3's, table3_training.json (the same model trained with each other memory), unless trained;
+#   5. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
+#      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png), and the
+#      memory-conditioning ablation, memory_conditioning_ablation.json, to runs/evaluation/memory_conditioning/;
 #   6. the tables, findings and Table 2's picture copied to docs/results/ (what docs/results.md links).
 # Pass --retrain to train the evaluators again. Times are printed per step and in total.
 set -euo pipefail
@@ -28,12 +30,13 @@ timed() { local t0=$SECONDS; "$@"; echo "[evaluation.sh] $((SECONDS - t0)) s: $*
 for m in autoregressive intergen t2m intermask; do
   [[ -f runs/table2/$m/checkpoint.pt ]] || timed "$exe" train "experiments/evaluation/table2_$m.json"
 done
-for v in positions_full positions_body positions_hands rotations positions_full_no_velocities; do
+for v in positions_full positions_body positions_hands rotations positions_full_no_velocities positions_full_150; do
   if [[ $retrain == 1 || ! -f runs/evaluators/$v/evaluator.pt ]]; then
     timed "$exe" train-evaluator "experiments/evaluation/evaluator_$v.json"
   fi
 done
 [[ -f runs/memory_conditioning/run-003/checkpoint.pt ]] || timed "$exe" run experiments/evaluation/memory_conditioning_training.json
+[[ -f runs/table3_training/run-006/checkpoint.pt ]] || timed "$exe" run experiments/evaluation/table3_training.json
 mkdir -p docs/results
 for t in table1_evaluators table2_comparison table3_memory memory_conditioning_ablation; do
   k="${t%%_*}"

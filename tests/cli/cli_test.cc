@@ -235,10 +235,19 @@ TEST(Cli, DryRunPrintsResolvedRunsAndWritesNothing) {
   EXPECT_FALSE(std::filesystem::exists(out.path() / "x"));
 }
 
+// The job an experiment file runs, following its "extends" chain ("" when none names one).
+std::string job_of(const std::filesystem::path& file) {
+  const json j = read_json_file(file);
+  if (j.contains("job")) return j.at("job").get<std::string>();
+  return j.contains("extends") ? job_of(file.parent_path() / j.at("extends").get<std::string>()) : std::string();
+}
+
 // The experiments the README tells users to run are validated in full (every plugin option and
 // nested block, strictly) by --dry-run, so a misspelt key in a shipped file fails here rather
-// than ten minutes into someone's training. The evaluation tables and scenario schedules are left
-// out: the tables need trained checkpoints to validate, the schedules are not experiments.
+// than ten minutes into someone's training: the top-level ones and every training of
+// experiments/evaluation (models and evaluators; not the bases without an output_dir). The
+// evaluation tables and scenario schedules are left out: the tables need trained checkpoints to
+// validate, the schedules are not experiments.
 TEST(Cli, EveryShippedExperimentValidates) {
   namespace fs = std::filesystem;
   const fs::path root(SOURCE_DIR);
@@ -246,10 +255,14 @@ TEST(Cli, EveryShippedExperimentValidates) {
   for (const auto& e : fs::directory_iterator(root / "experiments")) {
     if (e.path().extension() == ".json") files.push_back(fs::relative(e.path(), root));
   }
+  int64_t trainings = 0;
   for (const auto& e : fs::directory_iterator(root / "experiments/evaluation")) {
-    if (e.path().stem().string().rfind("evaluator_", 0) == 0) files.push_back(fs::relative(e.path(), root));
+    if (job_of(e.path()) == "evaluate" || !read_json_file(e.path()).contains("output_dir")) continue;
+    files.push_back(fs::relative(e.path(), root));
+    ++trainings;
   }
-  ASSERT_GE(files.size(), 11u);  // 6 top-level experiments and 5 evaluator trainings at the time of writing
+  // 6 evaluators, 4 Table 2 models, the memory-conditioning and Table 3 sweeps at the time of writing.
+  ASSERT_GE(trainings, 12);
   TempDir out;
   for (const fs::path& file : files) {
     const CliResult r = run_cli({"run", file.string(), "--dry-run", "--output-dir", (out.path() / "x").string()});

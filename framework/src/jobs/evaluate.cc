@@ -110,6 +110,7 @@ struct MethodSpec {
 struct Protocol {
   std::string split = "test";  // the split evaluated ("val" to choose sampling settings without touching the test split)
   int64_t frames = 0, sequences = 0, replications = 20, batch_size = 32, top_k = 3, diversity_pairs = 300;
+  int64_t min_sequence_frames = 0;  // only sequences at least this long (set to `frames`: no crop is padded)
   int64_t multimodality_texts = 10, multimodality_samples = 5, multimodality_pairs = 10, sampling_batch = 16;
 };
 
@@ -494,11 +495,13 @@ class EvaluateJob : public Job {
     std::vector<const data::MotionSequence*> seqs;
     for (const auto& s : split->second.sequences) {
       if (p_.sequences > 0 && static_cast<int64_t>(seqs.size()) >= p_.sequences) break;
+      if (s.motion.size(0) < p_.min_sequence_frames) continue;
       seqs.push_back(&s);
     }
     if (static_cast<int64_t>(seqs.size()) < p_.batch_size) {
-      DataError e("the " + p_.split + " split has " + std::to_string(seqs.size()) + " sequences, R-Precision needs at least protocol.batch_size = " +
-                  std::to_string(p_.batch_size));
+      const std::string at_least = p_.min_sequence_frames > 0 ? " of at least " + std::to_string(p_.min_sequence_frames) + " frames (protocol.min_sequence_frames)" : "";
+      DataError e("the " + p_.split + " split has " + std::to_string(seqs.size()) + " sequences" + at_least +
+                  ", R-Precision needs at least protocol.batch_size = " + std::to_string(p_.batch_size));
       e.set_file(data_.root);
       throw e;
     }
@@ -746,7 +749,8 @@ class EvaluateJob : public Job {
       actions += ")";
     }
     std::ostringstream md;
-    md << ev.N() << " " << p_.split << " sequences of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps
+    const std::string long_enough = p_.min_sequence_frames > 0 ? " (those of at least " + std::to_string(p_.min_sequence_frames) + " frames)" : "";
+    md << ev.N() << " " << p_.split << " sequences" << long_enough << " of " << data_.root << ", " << actions << ", " << ev.frames << " frames at " << data_.target_fps
        << " fps, every set in the ground frame of person 1's first frame. " << p_.replications
        << " replications, each a fresh set of motions per method (ground truth: fresh random crops; the real reference for FID: other fresh crops); "
        << "mean ± 1.96 s/√R over replications. R-Precision: texts rank the motions of batches of " << p_.batch_size
@@ -1069,6 +1073,8 @@ Protocol read_protocol(OptionReader& experiment) {
   pr.split = p.choice("split", pr.split, {"test", "val", "train"},
                       "the split evaluated: test for the tables, val to choose sampling settings (guidance, steps) without touching the test split");
   pr.sequences = p.get<int64_t>("sequences", pr.sequences, "sequences of the split used (0: all)", Bounds::at_least(0));
+  pr.min_sequence_frames = p.get<int64_t>("min_sequence_frames", pr.min_sequence_frames,
+                                          "only sequences at least this long (0: all; set to frames so that no real crop is padded)", Bounds::at_least(0));
   pr.replications = p.get<int64_t>("replications", pr.replications,
                                    "independent replications R: each generates a fresh set for every method and computes every metric on it",
                                    Bounds::at_least(2));

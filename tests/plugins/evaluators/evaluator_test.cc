@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <fstream>
 #include <random>
 #include <set>
@@ -311,6 +312,29 @@ TEST(EvaluatorTraining, LearnsToMatchMotionsAndTextsAndReloads) {
   const std::string csv = read_text_file(p.dir.path() / "table" / "table.csv");
   EXPECT_NE(csv.find("\"swapped\",full,fid,"), std::string::npos) << csv;
   EXPECT_TRUE(std::filesystem::exists(p.dir.path() / "table" / "config.resolved.json"));
+
+  // protocol.min_sequence_frames keeps only the test sequences at least that long (here the
+  // median length, so some are left out), and says so; longer than all of them is a clear error.
+  std::vector<int64_t> lengths;
+  for (const auto& s : ds.splits.at("test").sequences) lengths.push_back(s.motion.size(0));
+  std::sort(lengths.begin(), lengths.end());
+  const int64_t median = lengths[lengths.size() / 2];
+  const auto long_enough = std::count_if(lengths.begin(), lengths.end(), [&](int64_t n) { return n >= median; });
+  ASSERT_LT(long_enough, static_cast<int64_t>(lengths.size()));
+  json only_long = evaluate;
+  only_long["output_dir"] = (p.dir.path() / "long").string();
+  only_long["methods"] = {{{"name", "GT"}, {"type", "ground_truth"}}};
+  only_long["protocol"] = {{"batch_size", 4}, {"replications", 2}, {"diversity_pairs", 20}, {"frames", 16}, {"min_sequence_frames", median}};
+  run_experiment(p.write("long.json", only_long), registry(), {});
+  EXPECT_EQ(read_json_file(p.dir.path() / "long" / "results.json").at("sequences").get<int64_t>(), long_enough);
+  EXPECT_NE(read_text_file(p.dir.path() / "long" / "table.md").find("(those of at least " + std::to_string(median) + " frames)"), std::string::npos);
+  only_long["protocol"]["min_sequence_frames"] = lengths.back() + 1;
+  try {
+    run_experiment(p.write("too_long.json", only_long), registry(), {});
+    ADD_FAILURE() << "no error for min_sequence_frames beyond every sequence";
+  } catch (const DataError& err) {
+    EXPECT_NE(std::string(err.what()).find("protocol.min_sequence_frames"), std::string::npos) << err.what();
+  }
 }
 
 TEST(EvaluatorTraining, BadExperimentsFailBeforeAnythingRuns) {
