@@ -12,7 +12,9 @@
 #   4. the models of the memory-conditioning ablation, experiments/evaluation/memory_conditioning_training.json
 #      (Table 2's autoregressive model, per-step and step-free memory, two training seeds each),
 #      and Table 3's, table3_training.json (the same model trained with each other memory), unless trained;
-#   5. Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
+#   5. the guidance chosen on the validation split, experiments/evaluation/guidance_validation.json
+#      (to runs/evaluation/guidance_validation/), then
+#      Tables 1-3: experiments/evaluation/table{1_evaluators,2_comparison,3_memory}.json, written
 #      to runs/evaluation/table<k>/ (table.md, findings.md, results.json, side_by_side.png), and the
 #      memory-conditioning ablation, memory_conditioning_ablation.json, to runs/evaluation/memory_conditioning/;
 #   6. the tables, findings and Table 2's picture copied to docs/results/ (what docs/results.md links).
@@ -38,13 +40,14 @@ done
 [[ -f runs/memory_conditioning/run-003/checkpoint.pt ]] || timed "$exe" run experiments/evaluation/memory_conditioning_training.json
 [[ -f runs/table3_training/run-006/checkpoint.pt ]] || timed "$exe" run experiments/evaluation/table3_training.json
 mkdir -p docs/results
-for t in table1_evaluators table2_comparison table3_memory memory_conditioning_ablation; do
+for t in guidance_validation table1_evaluators table2_comparison table3_memory memory_conditioning_ablation; do
   k="${t%%_*}"
   [[ $t == memory_conditioning_ablation ]] && k=memory_conditioning
+  [[ $t == guidance_validation ]] && k=guidance_validation
   timed "$exe" evaluate "experiments/evaluation/$t.json"
   cp "runs/evaluation/$k/table.md" "docs/results/$k.md"
   cp "runs/evaluation/$k/findings.md" "docs/results/${k}_findings.md"
 done
 cp runs/evaluation/table2/side_by_side.png docs/results/table2_side_by_side.png  # the picture docs/results.md shows
-echo "tables: runs/evaluation/{table1,table2,table3,memory_conditioning}/table.md, copied with their findings to docs/results/"
+echo "tables: runs/evaluation/{guidance_validation,table1,table2,table3,memory_conditioning}/table.md, copied with their findings to docs/results/"
 echo "[evaluation.sh] total $SECONDS s"
