@@ -75,7 +75,7 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
       ("no-data-reference", po::bool_switch(&a.no_data_reference), "skip the training data's motion statistics beside the samples'")
       ("postprocess", po::value<std::string>(&a.postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --disturbances E --postprocess P]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --disturbances E --postprocess P]",
                      args, options, {}, vm)) {
     return false;
   }
@@ -129,7 +129,7 @@ at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest&
   };
   const at::Tensor x = r.scene ? sample_four_person_scene(autoregressive_model(model), *memory, *r.scene, o, hooks)
                                : sample_autoregressive(autoregressive_model(model), *memory, r.schedule, r.events, o, hooks);
-  summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames},
+  summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames}, {"seam_anchor", o.seam_anchor},
                                {"windows", windows}};
   nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
   for (const auto& segment : r.schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});

@@ -11,7 +11,7 @@
 
 namespace interact2ar::cli {
 
-// --steps, --guidance, --eta, --memory, --window and --seam-blend into `s` (and --memory's raw
+// --steps, --guidance, --eta, --memory, --window, --seam-blend and --seam-anchor into `s` (and --memory's raw
 // text into `memory_arg`: a plugin id, JSON text or a JSON file, see memory_argument()).
 inline void add_sampler_options(boost::program_options::options_description& options, SamplerSettings& s, std::string& memory_arg) {
   namespace po = boost::program_options;
@@ -25,7 +25,9 @@ inline void add_sampler_options(boost::program_options::options_description& opt
       ("window", po::value<int64_t>(&s.window),
        ("autoregressive: frames per window (default: the checkpoint's window_frames, else " + std::to_string(SamplerSettings::kWindowFrames) + ")").c_str())
       ("seam-blend", po::value<int64_t>(&s.seam_blend_frames)->default_value(s.seam_blend_frames),
-       "autoregressive: frames over which each window's jump from the history fades out (0: raw windows)");
+       "autoregressive: frames over which each window's jump from the history fades out (0: raw windows)")
+      ("seam-anchor", po::bool_switch(&s.seam_anchor),
+       "autoregressive: at every DDIM step, shift each window's root translation so that it starts where the history was going");
 }
 
 // The bounds SamplerSettings::read checks in JSON, as usage errors of `command`.

@@ -718,9 +718,17 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
     EXPECT_EQ(g.code, 0) << g.err;
     const json summary = read_json_file(t.out(out) + "/generate.json");
     EXPECT_EQ(summary.at("autoregressive").at("seam_blend_frames"), blend.empty() ? 8 : 0);
+    EXPECT_EQ(summary.at("autoregressive").at("seam_anchor"), std::find(blend.begin(), blend.end(), "--seam-anchor") != blend.end());
     return summary.at("samples");
   };
   const json blended = seams("blended", {}), raw = seams("raw", {"--seam-blend", "0"});
+  // Anchored raw windows start where the history was going: the jump at a window start (what is
+  // left is the pose's, not the root's) is below the unanchored one's.
+  const json anchored = seams("anchored", {"--seam-blend", "0", "--seam-anchor"});
+  const auto mean_jump = [](const json& samples) {
+    return (samples[0].at("seams").at("boundary_mean_m").get<double>() + samples[1].at("seams").at("boundary_mean_m").get<double>()) / 2;
+  };
+  EXPECT_LT(mean_jump(anchored), 0.8 * mean_jump(raw)) << anchored.dump() << raw.dump();
   for (size_t k = 0; k < 2; ++k) {
     const json& b = blended[k].at("seams");
     const double raw_jump = raw[k].at("seams").at("boundary_mean_m").get<double>();

@@ -352,6 +352,36 @@ TEST(Autoregressive, SeamBlendingContinuesTheHistoryAndFadesOut) {
   EXPECT_LT(blended.at("after_mean_m").get<double>(), 0.6 * step);
 }
 
+TEST(Autoregressive, SeamAnchoringStartsEveryWindowWhereTheHistoryWasGoing) {
+  // One DDIM step, so a window is the denoiser's prediction from the same noise with and without
+  // anchoring; anchored, each person's window is shifted so that its first frame continues the
+  // last two frames before it, and nothing else changes.
+  const auto run = [](bool anchor) {
+    Fixture f;
+    const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
+    AutoregressiveOptions o;
+    o.window_frames = 4;
+    o.steps = 1;
+    o.prefix = placed_prefix(7);
+    o.seam_anchor = anchor;
+    return at::cat({o.prefix, sample_autoregressive(f.model, *memory, {{"a", 12}}, {}, o)}, 1);
+  };
+  const at::Tensor plain = run(false), anchored = run(true);
+  const auto translation = [](const at::Tensor& m, int64_t t) { return m.select(1, t).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize); };
+  for (int64_t start : {7, 11, 15}) {
+    const at::Tensor continued = 2 * translation(anchored, start - 1) - translation(anchored, start - 2);
+    EXPECT_TRUE(at::allclose(translation(anchored, start), continued, 1e-4, 1e-4)) << start;
+    EXPECT_GT((translation(plain, start) - (2 * translation(plain, start - 1) - translation(plain, start - 2))).abs().max().item<double>(), 0.05)
+        << "the model alone must jump for this test to mean anything";
+    for (int64_t j = 1; j < 4; ++j) {
+      EXPECT_TRUE(at::allclose(translation(anchored, start + j) - translation(anchored, start), translation(plain, start + j) - translation(plain, start),
+                               1e-4, 1e-4));
+    }
+  }
+  const int64_t rest = motion::kFeatures - motion::kTranslationSize;
+  EXPECT_TRUE(at::allclose(anchored.narrow(-1, motion::kTranslationSize, rest), plain.narrow(-1, motion::kTranslationSize, rest)));
+}
+
 // Offers a memory cache: which calls the sampler makes one for, and which forwards receive it.
 class CachingDenoiser : public RecordingDenoiser {
  public:
@@ -391,7 +421,9 @@ TEST(Autoregressive, AMemoryCacheIsMadeOncePerWindowForEveryCallOfIt) {
     const auto& first = caching.handed[3 * window];
     ASSERT_NE(first, nullptr) << "window " << window;
     for (size_t step = 1; step < 3; ++step) EXPECT_EQ(caching.handed[3 * window + step], first) << "window " << window;
-    if (window > 0) EXPECT_NE(first, caching.handed[3 * (window - 1)]) << "a window reused the last one's memory";
+    if (window > 0) {
+      EXPECT_NE(first, caching.handed[3 * (window - 1)]) << "a window reused the last one's memory";
+    }
   }
   ASSERT_EQ(caching.made_from_this_memory.size(), 12u);
   for (const bool same : caching.made_from_this_memory) EXPECT_TRUE(same);

@@ -60,6 +60,11 @@ struct INTERACT2AR_API AutoregressiveOptions {
   // at the seam and the model's jump is spread over the blend. 0: off, the windows as the model
   // makes them. Frames past the blend, and so the window's own motion, are kept.
   int64_t seam_blend_frames = 0;
+  // Seam anchoring, inside the sampler: at every DDIM step each person's predicted window is
+  // shifted (root translation, all frames alike) so that its first frame continues the history's
+  // last velocity. The model's own pose and motion inside the window are kept, and the later steps
+  // denoise around the anchored start; off: the start where the model puts it.
+  bool seam_anchor = false;
   // Frames to continue from, [samples, H0, P, 315] world units (undefined: start from nothing).
   // They are memory, not output: windows start at H0, H0 + n, ...; event frames count from 0
   // at the prefix's first frame.

@@ -101,11 +101,31 @@ at::Tensor blend_seam(const at::Tensor& history, const at::Tensor& window, int64
 
 namespace {
 
+// Where each person's root translation [K, P, 3] goes next if it keeps the velocity of the last two
+// frames of `history` [K, H >= 1, P, D] (the last frame itself when H = 1).
+at::Tensor history_continuation(const at::Tensor& history) {
+  const int64_t H = history.size(1);
+  const at::Tensor last = history.select(1, H - 1).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
+  if (H < 2) return last;
+  return 2 * last - history.select(1, H - 2).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
+}
+
+// Shifts the translation of every frame of the window prediction `x0` [K, n, P, D] (normalised by
+// `mean`, `std`) by one offset per person, so that its first frame lands on `continuation`: the
+// window keeps its own motion and starts where the history was going.
+void anchor_window_start(at::Tensor& x0, const at::Tensor& continuation, const at::Tensor& mean, const at::Tensor& std) {
+  const at::Tensor t_mean = mean.narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
+  const at::Tensor t_std = std.narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
+  at::Tensor translation = x0.narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);  // [K, n, P, 3] view, normalised
+  const at::Tensor first = translation.select(1, 0) * t_std + t_mean;                              // [K, P, 3], world units
+  translation.add_(((continuation - first) / t_std).unsqueeze(1));
+}
+
 // One window of `frames` frames by guided DDIM after `history` [K, H, P, D] (world units), the
 // condition [1, C] of its prompt; the memory the strategy picked for it goes to `selected`.
 at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrategy& memory, const at::Tensor& history, const at::Tensor& condition,
                             int64_t window_start, int64_t frames, const diffusion::CosineSchedule& schedule, const diffusion::DdimOptions& ddim,
-                            at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
+                            bool anchor_start, at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
   const int64_t K = history.size(0), P = model.persons, D = model.denoiser->features();
   const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
   // A model trained on windows in the ground frame of the frame before them sees its memory,
@@ -139,7 +159,12 @@ at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrate
     }
     return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
   };
-  const at::Tensor window = diffusion::ddim_sample(schedule, call, {K, frames, P, D}, ddim, gen) * std + mean;
+  diffusion::DdimOptions sampler = ddim;
+  if (anchor_start && seen.size(1) > 0) {
+    const at::Tensor continuation = history_continuation(seen);  // [K, P, 3], in the window's frame
+    sampler.constrain = [continuation, mean, std](at::Tensor& x0, int64_t) { anchor_window_start(x0, continuation, mean, std); };
+  }
+  const at::Tensor window = diffusion::ddim_sample(schedule, call, {K, frames, P, D}, sampler, gen) * std + mean;
   return frame.yaw.defined() ? motion::from_ground_frame(window, frame) : window;
 }
 
@@ -208,7 +233,8 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
         condition = model.encode(segment.text).to(at::kFloat);  // [1, C]
         cached_text = segment.text;
       }
-      window = diffusion_window(model, memory, history, condition, offset + start, frames, diffusion_schedule, ddim, gen, bf16, selected);
+      window = diffusion_window(model, memory, history, condition, offset + start, frames, diffusion_schedule, ddim, options.seam_anchor, gen, bf16,
+                                selected);
     }
     window = blend_seam(history, window, options.seam_blend_frames);
     output = at::cat({output, window}, 1);

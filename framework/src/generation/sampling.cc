@@ -31,6 +31,8 @@ SamplerSettings SamplerSettings::read(OptionReader& r, Keys keys, const SamplerS
   s.seam_blend_frames = r.get<int64_t>("seam_blend_frames", s.seam_blend_frames,
                                        "autoregressive: frames over which each window's jump from the history fades (0: raw windows, as the model makes them)",
                                        Bounds::at_least(0));
+  s.seam_anchor = r.get<bool>("seam_anchor", s.seam_anchor,
+                              "autoregressive: shift each window's predicted root translation, at every DDIM step, so that it starts where the history was going");
   return s;
 }
 
@@ -53,6 +55,7 @@ AutoregressiveOptions SamplerSettings::window_options(const TrainedWindows& trai
   o.guidance = guidance;
   o.eta = eta;
   o.seam_blend_frames = seam_blend_frames;
+  o.seam_anchor = seam_anchor;
   o.samples = samples;
   o.seed = seed;
   return o;

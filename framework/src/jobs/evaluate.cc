@@ -339,6 +339,7 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
                  {"guidance", s->sampling.guidance}, {"eta", s->sampling.eta},
                  {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
                  {"seam_blend_frames", s->autoregressive ? s->sampling.seam_blend_frames : 0},
+                 {"seam_anchor", s->autoregressive && s->sampling.seam_anchor},
                  {"checkpoint_step", s->model.step}, {"recipe", training_recipe(s->model.config)}};
   if (s->model.baseline) {  // it decodes with its own method and settings, not DDIM's
     const nlohmann::json& b = s->model.baseline->config();
