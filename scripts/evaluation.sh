@@ -49,8 +49,9 @@ mkdir -p docs/results
 for t in guidance_validation table1_evaluators table2_comparison table3_memory memory_conditioning_ablation \
          guidance_validation_all_actions table2_all_actions; do
   case $t in  # the name of the experiment's output_dir under runs/evaluation/
-    table2_all_actions) k=$t ;;
-    table[123]_*) k="${t%%_*}" ;;
+    table1_evaluators) k=table1 ;;
+    table2_comparison) k=table2 ;;
+    table3_memory) k=table3 ;;
     memory_conditioning_ablation) k=memory_conditioning ;;
     *) k=$t ;;
   esac

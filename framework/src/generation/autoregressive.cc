@@ -54,6 +54,14 @@ void check_schedule(const std::vector<PromptSegment>& schedule) {
   }
 }
 
+// The frame [K, P, D] after `history` [K, H >= 1, P, D] if it kept the velocity of its last two
+// frames (its last frame when H = 1): where seam blending and seam anchoring start a window.
+at::Tensor constant_velocity_continuation(const at::Tensor& history) {
+  const int64_t H = history.size(1);
+  const at::Tensor last = history.select(1, H - 1);
+  return H < 2 ? last : 2 * last - history.select(1, H - 2);
+}
+
 }  // namespace
 
 void apply_disturbance(at::Tensor& history, const DisturbanceEvent& event) {
@@ -82,7 +90,7 @@ at::Tensor blend_seam(const at::Tensor& history, const at::Tensor& window, int64
   const at::Tensor last = history.select(1, H - 1), velocity = last - history.select(1, H - 2);  // [K, P, D]
   // The offset of the window's first frame from the history's continuation, and of its first
   // velocity from the history's last (0 for a one-frame window).
-  const at::Tensor d_position = (last + velocity - window.select(1, 0)).unsqueeze(1);  // [K, 1, P, D]
+  const at::Tensor d_position = (constant_velocity_continuation(history) - window.select(1, 0)).unsqueeze(1);  // [K, 1, P, D]
   const at::Tensor d_velocity = (n >= 2 ? velocity - (window.select(1, 1) - window.select(1, 0)) : at::zeros_like(velocity)).unsqueeze(1);
   // Cubic Hermite fade over k frames: offset and velocity offset at frame 0, both 0 at frame k,
   // so position and velocity are continuous at the seam and where the blend ends.
@@ -100,15 +108,6 @@ at::Tensor blend_seam(const at::Tensor& history, const at::Tensor& window, int64
 }
 
 namespace {
-
-// Where each person's root translation [K, P, 3] goes next if it keeps the velocity of the last two
-// frames of `history` [K, H >= 1, P, D] (the last frame itself when H = 1).
-at::Tensor history_continuation(const at::Tensor& history) {
-  const int64_t H = history.size(1);
-  const at::Tensor last = history.select(1, H - 1).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
-  if (H < 2) return last;
-  return 2 * last - history.select(1, H - 2).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
-}
 
 // Shifts the translation of every frame of the window prediction `x0` [K, n, P, D] (normalised by
 // `mean`, `std`) by one offset per person, so that its first frame lands on `continuation`: the
@@ -161,7 +160,8 @@ at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrate
   };
   diffusion::DdimOptions sampler = ddim;
   if (anchor_start && seen.size(1) > 0) {
-    const at::Tensor continuation = history_continuation(seen);  // [K, P, 3], in the window's frame
+    const at::Tensor continuation =  // [K, P, 3], in the window's frame
+        constant_velocity_continuation(seen).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
     sampler.constrain = [continuation, mean, std](at::Tensor& x0, int64_t) { anchor_window_start(x0, continuation, mean, std); };
   }
   const at::Tensor window = diffusion::ddim_sample(schedule, call, {K, frames, P, D}, sampler, gen) * std + mean;
