@@ -25,7 +25,15 @@ function(interact2ar_add_library name)
     target_link_options(interact2ar_${name} PRIVATE -Wl,--no-undefined)
   endif()
   # Only what nearly every file includes: a PCH of ATen costs more to load than most files save.
-  target_precompile_headers(interact2ar_${name} PRIVATE <nlohmann/json.hpp> <string> <vector> <map> <filesystem>)
+  # Two copies in all (~80 MB of disk and a compile each): core's, whose definitions (Boost
+  # Filesystem's, the data folder) no other library has, and data's, which the others reuse. A
+  # library's <target>_EXPORTS macro would void a shared PCH, and nothing reads it.
+  set_target_properties(interact2ar_${name} PROPERTIES DEFINE_SYMBOL "")
+  if(name STREQUAL "core" OR name STREQUAL "data")
+    target_precompile_headers(interact2ar_${name} PRIVATE <nlohmann/json.hpp> <string> <vector> <map> <filesystem>)
+  else()
+    target_precompile_headers(interact2ar_${name} REUSE_FROM interact2ar_data)
+  endif()
   interact2ar_project_warnings(interact2ar_${name})
 endfunction()
 

@@ -1,7 +1,7 @@
-# The cooperative network code is compiled once, into a static library with its own precompiled
-# <torch/torch.h> (the header is expensive to compile in every file); each plugin library is only
-# its registration file linked against it. The GloVe text encoder (plugins/text_encoders/) uses its
-# sinusoidal encodings too.
+# The cooperative network code is compiled once, into a static library with a precompiled
+# <torch/torch.h> (the header is expensive to compile in every file), which the other torch static
+# libraries reuse; each plugin library is only its registration file linked against it. The GloVe
+# text encoder (plugins/text_encoders/) uses its sinusoidal encodings too.
 add_library(interact2ar_cooperative_denoisers STATIC
   cooperative/cooperative.cc
   intergen/intergen_denoiser.cc
