@@ -199,3 +199,8 @@ add_dependencies(t2m_tests interact2ar_plugins)
 # Crash drills (scripts/crash_drill.sh): 3 kills at random moments here, 20 in the documented run.
 add_test(NAME crash_drill COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_drill.sh 3 ${CMAKE_BINARY_DIR})
 set_tests_properties(crash_drill PROPERTIES ${INTERACT2AR_TEST_PROPERTIES})
+
+# The reproduction check's fingerprint and comparison (scripts/reproduction_check.py).
+add_test(NAME reproduction_check_script
+         COMMAND ${INTERACT2AR_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/reproduction_check_test.py
+                 ${PROJECT_SOURCE_DIR}/scripts/reproduction_check.py)

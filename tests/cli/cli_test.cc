@@ -245,7 +245,8 @@ std::string job_of(const std::filesystem::path& file) {
 // The experiments the README tells users to run are validated in full (every plugin option and
 // nested block, strictly) by --dry-run, so a misspelt key in a shipped file fails here rather
 // than ten minutes into someone's training: the top-level ones and every training of
-// experiments/evaluation (models and evaluators; not the bases without an output_dir). The
+// experiments/evaluation and experiments/reproduction (models and evaluators; not the bases
+// without an output_dir). The
 // evaluation tables and scenario schedules are left out: the tables need trained checkpoints to
 // validate, the schedules are not experiments.
 TEST(Cli, EveryShippedExperimentValidates) {
@@ -256,13 +257,16 @@ TEST(Cli, EveryShippedExperimentValidates) {
     if (e.path().extension() == ".json") files.push_back(fs::relative(e.path(), root));
   }
   int64_t trainings = 0;
-  for (const auto& e : fs::directory_iterator(root / "experiments/evaluation")) {
-    if (job_of(e.path()) == "evaluate" || !read_json_file(e.path()).contains("output_dir")) continue;
-    files.push_back(fs::relative(e.path(), root));
-    ++trainings;
+  for (const char* folder : {"experiments/evaluation", "experiments/reproduction"}) {
+    for (const auto& e : fs::directory_iterator(root / folder)) {
+      if (job_of(e.path()) == "evaluate" || !read_json_file(e.path()).contains("output_dir")) continue;
+      files.push_back(fs::relative(e.path(), root));
+      ++trainings;
+    }
   }
-  // 6 evaluators, 4 Table 2 models, the memory-conditioning and Table 3 sweeps at the time of writing.
-  ASSERT_GE(trainings, 12);
+  // 6 evaluators, 4 Table 2 models, the memory-conditioning and Table 3 sweeps, the reproduction
+  // check's evaluator and model at the time of writing.
+  ASSERT_GE(trainings, 14);
   TempDir out;
   for (const fs::path& file : files) {
     const CliResult r = run_cli({"run", file.string(), "--dry-run", "--output-dir", (out.path() / "x").string()});
