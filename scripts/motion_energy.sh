@@ -7,7 +7,7 @@
 #   2. experiments/motion_energy/sampling.json (guidance and eta on the trained models) and
 #      training.json (the variants), written to runs/motion_energy/{sampling,training}/;
 #   3. both tables and their findings copied to docs/results/motion_energy_{sampling,training}*.md;
-#   4. the autoregressive models' raw seams, printed.
+#   4. the autoregressive models' raw seams, printed, and with seam inpainting.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -15,7 +15,8 @@ source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the documented numbers 
 exe="${BUILD_DIR:-$here/build}/bin/interact2ar"
 cd "$here"
 timed() { local t0=$SECONDS; "$@"; echo "[motion_energy.sh] $((SECONDS - t0)) s: $*"; }
-for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evaluator.pt runs/table2/autoregressive/checkpoint.pt; do
+for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evaluator.pt runs/table2/autoregressive/checkpoint.pt \
+              runs/memory_conditioning/run-000/checkpoint.pt; do
   [[ -f $needed ]] || { echo "motion_energy.sh: $needed is missing (scripts/quickstart.sh, then scripts/evaluation.sh make it)" >&2; exit 1; }
 done
 for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise; do
@@ -42,6 +43,25 @@ data = g["data_reference"][0]["statistics"]["mean_jerk_m_per_s3"]
 print(f"{sys.argv[1]:45s} {sys.argv[2]:30s} seam/inside jerk {statistics.mean(s['jerk_ratio'] for s in seams):5.2f}  "
       f"inside {inside:6.0f} m/s^3 = {inside / data:4.1f}x the data's")
 PY
+  done
+done
+# Seam inpainting on raw windows (docs/motion_energy.md): 0, 4 and 8 frames fixed, seed 1.
+for m in runs/memory_conditioning/run-000 runs/motion_energy/autoregressive_velocity_loss; do
+  for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
+    for k in 0 4 8; do
+      "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
+        --seed 1 --seam-blend 0 --seam-inpaint "$k" --no-render --out runs/motion_energy/seams >/dev/null
+      python3 - "$m" "$prompt" "$k" runs/motion_energy/seams/generate.json <<'PY'
+import json, sys
+g = json.load(open(sys.argv[4]))
+seams = [s["seams"] for s in g["samples"]]
+span = lambda key: f"{min(s[key] for s in seams):.0f}-{max(s[key] for s in seams):.0f}"
+ratio = [s["jerk_ratio"] for s in seams]
+speed = sum(s["statistics"]["mean_speed_m_per_s"] for s in g["samples"]) / len(g["samples"])
+print(f"{sys.argv[1]:40s} {sys.argv[2]:28s} K={sys.argv[3]} seam {span('jerk_seam_m_per_s3')} inside {span('jerk_inside_m_per_s3')} "
+      f"ratio {min(ratio):.2f}-{max(ratio):.2f} speed {speed:.3f} m/s")
+PY
+    done
   done
 done
 echo "[motion_energy.sh] total $SECONDS s"

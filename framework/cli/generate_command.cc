@@ -75,7 +75,7 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
       ("no-data-reference", po::bool_switch(&a.no_data_reference), "skip the training data's motion statistics beside the samples'")
       ("postprocess", po::value<std::string>(&a.postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --disturbances E --postprocess P]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --seam-inpaint K --disturbances E --postprocess P]",
                      args, options, {}, vm)) {
     return false;
   }
@@ -130,6 +130,7 @@ at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest&
   const at::Tensor x = r.scene ? sample_four_person_scene(autoregressive_model(model), *memory, *r.scene, o, hooks)
                                : sample_autoregressive(autoregressive_model(model), *memory, r.schedule, r.events, o, hooks);
   summary["autoregressive"] = {{"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames}, {"seam_anchor", o.seam_anchor},
+                               {"seam_inpaint_frames", o.seam_inpaint_frames},
                                {"windows", windows}};
   nlohmann::json schedule_json = nlohmann::json::array(), events_json = nlohmann::json::array();
   for (const auto& segment : r.schedule) schedule_json.push_back({{"text", segment.text}, {"frames", segment.frames}});
@@ -219,7 +220,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   if (autoregressive && !r.scene) {
     // Seams between windows against the rest (1: as smooth), per sample, before any postprocess.
     const int64_t window = a.sampling.resolved_window(trained);
-    for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window, model.fps);
+    for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window, model.fps, a.sampling.seam_inpaint_frames);
   }
   if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
   write_json_atomic(fs::path(a.out) / "generate.json", summary);

@@ -11,7 +11,7 @@
 
 namespace interact2ar::cli {
 
-// --steps, --guidance, --eta, --memory, --window, --seam-blend and --seam-anchor into `s` (and --memory's raw
+// --steps, --guidance, --eta, --memory, --window, --seam-blend, --seam-anchor and --seam-inpaint into `s` (and --memory's raw
 // text into `memory_arg`: a plugin id, JSON text or a JSON file, see memory_argument()).
 inline void add_sampler_options(boost::program_options::options_description& options, SamplerSettings& s, std::string& memory_arg) {
   namespace po = boost::program_options;
@@ -27,7 +27,9 @@ inline void add_sampler_options(boost::program_options::options_description& opt
       ("seam-blend", po::value<int64_t>(&s.seam_blend_frames)->default_value(s.seam_blend_frames),
        "autoregressive: frames over which each window's jump from the history fades out (0: raw windows)")
       ("seam-anchor", po::bool_switch(&s.seam_anchor),
-       "autoregressive: at every DDIM step, shift each window's root translation so that it starts where the history was going");
+       "autoregressive: at every DDIM step, shift each window's root translation so that it starts where the history was going")
+      ("seam-inpaint", po::value<int64_t>(&s.seam_inpaint_frames)->default_value(s.seam_inpaint_frames),
+       "autoregressive: frames each window starts early, fixed on every DDIM step to the last frames made (0: off)");
 }
 
 // The bounds SamplerSettings::read checks in JSON, as usage errors of `command`.
@@ -39,6 +41,7 @@ inline void check_sampler_options(const std::string& command, const boost::progr
   if (s.eta < 0 || s.eta > 1) throw UsageError(command + ": --eta must be in 0..1, got " + std::to_string(s.eta));
   if (vm.count("window") && s.window < 1) throw UsageError(command + ": --window must be >= 1, got " + std::to_string(s.window));
   if (s.seam_blend_frames < 0) throw UsageError(command + ": --seam-blend must be >= 0, got " + std::to_string(s.seam_blend_frames));
+  if (s.seam_inpaint_frames < 0) throw UsageError(command + ": --seam-inpaint must be >= 0, got " + std::to_string(s.seam_inpaint_frames));
 }
 
 // Whether --steps, --guidance or --eta was given.

@@ -129,7 +129,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
       ("postprocess", po::value<std::string>(&postprocess), "postprocess steps for the final motion.npz (needs --out-dir): a JSON file or inline JSON array");
   add_sampler_options(options, sampling, memory_arg);
   po::variables_map vm;
-  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --guidance G --eta E --seed S --seam-blend B --seam-anchor --emit joints|motion|none --out-dir DIR]",
+  if (!parse_command("stream", "stream --checkpoint C --prompt \"...\" [--frames N --window n --memory M --steps D --guidance G --eta E --seed S --seam-blend B --seam-anchor --seam-inpaint K --emit joints|motion|none --out-dir DIR]",
                      args, options, {}, vm)) {
     return 0;
   }
@@ -214,7 +214,7 @@ int stream_command(const GlobalOptions& global, const Args& args) {
   const nlohmann::json done = {{"done", true}, {"windows", latencies.size()}, {"frames", x.size(1)}, {"seconds", seconds}, {"latency_mean_s", mean},
         {"first_window_s", clock.first_window_seconds()}, {"real_time_factor", frames_per_second / model.fps}, {"smallest_lead_s", clock.smallest_lead()},
         {"kept_up", clock.kept_up()}, {"omp_wait_policy", omp_wait_policy()},
-        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames}, {"seam_anchor", o.seam_anchor},
+        {"latency_max_s", worst}, {"frames_per_second", frames_per_second}, {"memory", memory->config()}, {"window_frames", o.window_frames}, {"seam_blend_frames", o.seam_blend_frames}, {"seam_anchor", o.seam_anchor}, {"seam_inpaint_frames", o.seam_inpaint_frames},
         {"postprocess", chain.config()}, {"postprocess_report", postprocess_report}};
   if (!out_dir.empty() && x.size(1) > 0) {
     nlohmann::json summary = done;

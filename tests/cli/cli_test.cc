@@ -723,6 +723,7 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
     const json summary = read_json_file(t.out(out) + "/generate.json");
     EXPECT_EQ(summary.at("autoregressive").at("seam_blend_frames"), blend.empty() ? 8 : 0);
     EXPECT_EQ(summary.at("autoregressive").at("seam_anchor"), std::find(blend.begin(), blend.end(), "--seam-anchor") != blend.end());
+    EXPECT_EQ(summary.at("autoregressive").at("seam_inpaint_frames"), std::find(blend.begin(), blend.end(), "--seam-inpaint") != blend.end() ? 3 : 0);
     return summary.at("samples");
   };
   const json blended = seams("blended", {}), raw = seams("raw", {"--seam-blend", "0"});
@@ -742,6 +743,12 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
     EXPECT_LT(b.at("after_mean_m").get<double>(), raw_jump) << b.dump() << raw[k].dump();
   }
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--seam-blend", "-1", "--out", t.out("bad")}), 2, "--seam-blend");
+  // Seam inpainting: 40 frames in windows of 10 with 3 fixed make seams at 10, 17, 24, 31 and 38,
+  // which generate.json measures; as many fixed frames as the window is refused.
+  const json inpainted = seams("inpainted", {"--seam-blend", "0", "--seam-inpaint", "3"});
+  EXPECT_EQ(inpainted[0].at("seams").at("boundaries"), 5);
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--seam-inpaint", "10", "--out", t.out("bad")}), 3,
+                        "seam_inpaint_frames must be in [0, window_frames - 1 = 9], got 10");
 }
 
 // Autoregressive training (windows with memory from the ground truth before them) and

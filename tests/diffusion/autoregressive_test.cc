@@ -382,6 +382,63 @@ TEST(Autoregressive, SeamAnchoringStartsEveryWindowWhereTheHistoryWasGoing) {
   EXPECT_TRUE(at::allclose(anchored.narrow(-1, motion::kTranslationSize, rest), plain.narrow(-1, motion::kTranslationSize, rest)));
 }
 
+TEST(Autoregressive, SeamInpaintingStartsEachWindowOnTheLastFramesMadeAndKeepsTheRest) {
+  // Windows of 4 with 2 fixed frames make 2 new frames each, and the denoiser sees all 4; the memory is what a window starting at the fixed frames would see in training (the regular
+  // 3 frames before them), and the fixed frames themselves are not output again.
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 2;
+  o.prefix = placed_prefix(7);
+  o.seam_inpaint_frames = 2;
+  std::vector<WindowRecord> records;
+  AutoregressiveHooks hooks;
+  hooks.on_window = [&](const WindowRecord& r) { records.push_back(r); };
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"a", 7}}, {}, o, hooks);
+  ASSERT_EQ(out.size(1), 7);
+  ASSERT_EQ(records.size(), 4u);  // 2 + 2 + 2 + 1 frames
+  const at::Tensor history = at::cat({o.prefix, out}, 1);
+  for (size_t w = 0; w < records.size(); ++w) {
+    const int64_t start = 2 * static_cast<int64_t>(w), fixed_at = 7 + start - 2;
+    EXPECT_EQ(records[w].start, start);
+    EXPECT_EQ(records[w].frames, w + 1 < records.size() ? 2 : 1);
+    EXPECT_EQ(records[w].memory_indices, (std::vector<int64_t>{fixed_at - 3, fixed_at - 2, fixed_at - 1})) << w;
+    EXPECT_TRUE(at::allclose(records[w].memory[0], f.normalised(history.narrow(1, fixed_at - 3, 3))[0], 1e-5, 1e-5)) << w;
+  }
+  // Each call: the 2 fixed frames and the new ones (1 in the last window), 2 DDIM steps a window.
+  ASSERT_EQ(f.denoiser.calls.size(), 8u);
+  for (size_t c = 0; c < 8; ++c) EXPECT_EQ(f.denoiser.calls[c].frames, c < 6 ? 4 : 3) << c;
+  // Off, the same schedule takes two windows of 4 frames.
+  f.denoiser.calls.clear();
+  o.seam_inpaint_frames = 0;
+  records.clear();
+  sample_autoregressive(f.model, *memory, {{"a", 7}}, {}, o, hooks);
+  EXPECT_EQ(records.size(), 2u);
+  // As many fixed frames as the window, or with seam anchoring, is refused.
+  o.seam_inpaint_frames = 4;
+  EXPECT_THROW(sample_autoregressive(f.model, *memory, {{"a", 7}}, {}, o), ConfigError);
+  o.seam_inpaint_frames = 1;
+  o.seam_anchor = true;
+  EXPECT_THROW(sample_autoregressive(f.model, *memory, {{"a", 7}}, {}, o), ConfigError);
+}
+
+TEST(Autoregressive, SeamMeasuresFollowTheWindowsOfSeamInpainting) {
+  // Windows of 6 with 2 fixed frames start at 0, 6, 10, 14 and 18: a 5 cm step at each of those
+  // seams, and a walk at constant speed elsewhere, puts every step on a seam.
+  at::Tensor x = at::zeros({20, 2, kD});
+  x.narrow(-1, 3, motion::kFeatures - 3).view({20, 2, -1, 6}).copy_(at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f}));
+  for (int64_t t = 0; t < 20; ++t) {
+    const int64_t seams_passed = t < 6 ? 0 : 1 + (t - 6) / 4;
+    x[t].select(-1, 0).fill_(0.02 * static_cast<double>(t) + 0.05 * static_cast<double>(seams_passed));
+  }
+  const nlohmann::json inpainted = measure_seams(x, 6, 30.0, 2), uniform = measure_seams(x, 6, 30.0);
+  EXPECT_EQ(inpainted.at("boundaries"), 4);
+  EXPECT_NEAR(inpainted.at("boundary_mean_m").get<double>(), 0.05, 1e-5);
+  EXPECT_EQ(uniform.at("boundaries"), 3);  // seams at 6 and 12 read as windows of 6: one step missed, one seam misplaced
+  EXPECT_LT(uniform.at("boundary_mean_m").get<double>(), 0.04);
+}
+
 // Offers a memory cache: which calls the sampler makes one for, and which forwards receive it.
 class CachingDenoiser : public RecordingDenoiser {
  public:

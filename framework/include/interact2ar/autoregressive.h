@@ -65,6 +65,12 @@ struct INTERACT2AR_API AutoregressiveOptions {
   // last velocity. The model's own pose and motion inside the window are kept, and the later steps
   // denoise around the anchored start; off: the start where the model puts it.
   bool seam_anchor = false;
+  // Seam inpainting: every window after the first starts this many frames early, with those frames
+  // fixed, on every x0 prediction, to the last frames made, and only its n - k frames after them
+  // are kept. Its memory and ground frame are those of a window starting where the fixed frames
+  // start, as in training. 0: off. Must be below window_frames and excludes seam_anchor; learned
+  // baselines continue from the history their own way and ignore it.
+  int64_t seam_inpaint_frames = 0;
   // Frames to continue from, [samples, H0, P, 315] world units (undefined: start from nothing).
   // They are memory, not output: windows start at H0, H0 + n, ...; event frames count from 0
   // at the prefix's first frame.
@@ -150,8 +156,9 @@ INTERACT2AR_API at::Tensor sample_four_person_scene(const AutoregressiveModel& m
 // moved the jump would show in after_ratio. The same for jerk, |p(t) - 3 p(t-1) + 3 p(t-2) -
 // p(t-3)| x fps^3 (m/s^3, mean over joints and people, as MotionStatistics::mean_jerk): on the
 // three frames whose difference spans a seam against those inside one window
-// ("jerk_seam_m_per_s3", "jerk_inside_m_per_s3", "jerk_ratio"). motion: [T, P, 315].
-INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps);
+// ("jerk_seam_m_per_s3", "jerk_inside_m_per_s3", "jerk_ratio"). motion: [T, P, 315]. With seam
+// inpainting (fixed_frames), windows after the first add window_frames - fixed_frames frames each.
+INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps, int64_t fixed_frames = 0);
 
 // JSON forms (strict: unknown keys are errors naming `pointer`):
 //   schedule: [{"text": "...", "frames": N}, ...]

@@ -40,6 +40,7 @@ struct INTERACT2AR_API SamplerSettings {
   int64_t window = 0;             // autoregressive: frames per window; 0: the checkpoint's, else kWindowFrames
   int64_t seam_blend_frames = kSeamBlendFrames;
   bool seam_anchor = false;       // autoregressive.h: AutoregressiveOptions::seam_anchor
+  int64_t seam_inpaint_frames = 0;  // autoregressive.h: AutoregressiveOptions::seam_inpaint_frames
 
   // Which keys a section accepts: whole-sequence sampling knows steps, guidance and eta only.
   enum class Keys { kWholeSequence, kAll };

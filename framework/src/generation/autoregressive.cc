@@ -121,19 +121,21 @@ void anchor_window_start(at::Tensor& x0, const at::Tensor& continuation, const a
 }
 
 // One window of `frames` frames by guided DDIM after `history` [K, H, P, D] (world units), the
-// condition [1, C] of its prompt; the memory the strategy picked for it goes to `selected`.
-at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrategy& memory, const at::Tensor& history, const at::Tensor& condition,
-                            int64_t window_start, int64_t frames, const diffusion::CosineSchedule& schedule, const diffusion::DdimOptions& ddim,
-                            bool anchor_start, at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
+// condition [1, C] of its prompt, its first frames fixed to `known` [K, k, P, D] (world units,
+// k may be 0); the memory the strategy picked for it goes to `selected`.
+at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrategy& memory, const at::Tensor& history, const at::Tensor& known,
+                            const at::Tensor& condition, int64_t window_start, int64_t frames, const diffusion::CosineSchedule& schedule,
+                            const diffusion::DdimOptions& ddim, bool anchor_start, at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
   const int64_t K = history.size(0), P = model.persons, D = model.denoiser->features();
   const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
   // A model trained on windows in the ground frame of the frame before them sees its memory,
   // and makes its window, in the frame of the last frame made so far (motion/ground_frame.h).
   motion::GroundFrame frame;
-  at::Tensor seen = history;
+  at::Tensor seen = history, seen_known = known;
   if (model.canonical_crops && history.size(1) > 0) {
     frame = motion::ground_frame_of(history.select(1, history.size(1) - 1));
     seen = motion::to_ground_frame(history, frame);
+    if (known.size(1) > 0) seen_known = motion::to_ground_frame(known, frame);
   }
   const at::Tensor normalised = (seen - mean) / std;
   selected = memory.select(normalised, at::full({K}, window_start, at::kLong));
@@ -159,7 +161,10 @@ at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrate
     return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
   };
   diffusion::DdimOptions sampler = ddim;
-  if (anchor_start && seen.size(1) > 0) {
+  if (known.size(1) > 0) {
+    const at::Tensor given = (seen_known - mean) / std;  // [K, k, P, D], normalised as x0 is
+    sampler.constrain = [given](at::Tensor& x0, int64_t) { x0.narrow(1, 0, given.size(1)).copy_(given); };
+  } else if (anchor_start && seen.size(1) > 0) {
     const at::Tensor continuation =  // [K, P, 3], in the window's frame
         constant_velocity_continuation(seen).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
     sampler.constrain = [continuation, mean, std](at::Tensor& x0, int64_t) { anchor_window_start(x0, continuation, mean, std); };
@@ -175,6 +180,14 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
                                  const AutoregressiveHooks& hooks) {
   check_schedule(schedule);
   if (options.window_frames < 1) config_error("window_frames must be >= 1", "/window_frames");
+  if (options.seam_inpaint_frames < 0 || options.seam_inpaint_frames >= options.window_frames) {
+    config_error("seam_inpaint_frames must be in [0, window_frames - 1 = " + std::to_string(options.window_frames - 1) + "], got " +
+                     std::to_string(options.seam_inpaint_frames),
+                 "/seam_inpaint_frames");
+  }
+  if (options.seam_inpaint_frames > 0 && options.seam_anchor) {
+    config_error("seam_inpaint_frames and seam_anchor exclude each other (the fixed frames already start the window)", "/seam_inpaint_frames");
+  }
   if ((model.denoiser == nullptr && model.baseline == nullptr) || !model.encode) {
     throw std::invalid_argument("sample_autoregressive: no denoiser, learned baseline or text encoder");
   }
@@ -201,7 +214,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
   std::vector<bool> applied;
   std::string cached_text;
   at::Tensor condition;
-  for (int64_t k = 0, start = 0; start < total_frames(schedule); ++k, start += n) {
+  for (int64_t k = 0, start = 0, frames = 0; start < total_frames(schedule); ++k, start += frames) {
     const auto t0 = std::chrono::steady_clock::now();
     if (hooks.before_window) {
       hooks.before_window(k, start, schedule, events);
@@ -219,7 +232,10 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
       applied[e] = true;
     }
     const int64_t total = total_frames(schedule);
-    const int64_t frames = std::min(n, total - start);
+    // Seam inpainting: the window starts `fixed` frames early (at most all but one made so far,
+    // so that a ground frame and memory remain) and makes n - fixed new ones.
+    const int64_t fixed = model.baseline ? 0 : std::min(options.seam_inpaint_frames, std::max<int64_t>(history.size(1) - 1, 0));
+    frames = std::min(n - fixed, total - start);
     const PromptSegment& segment = schedule[segment_at(schedule, start)];
     MemorySelection selected;  // a learned baseline takes its own context from the history
     at::Tensor window;
@@ -233,8 +249,10 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
         condition = model.encode(segment.text).to(at::kFloat);  // [1, C]
         cached_text = segment.text;
       }
-      window = diffusion_window(model, memory, history, condition, offset + start, frames, diffusion_schedule, ddim, options.seam_anchor, gen, bf16,
-                                selected);
+      const int64_t H = history.size(1);
+      window = diffusion_window(model, memory, history.narrow(1, 0, H - fixed), history.narrow(1, H - fixed, fixed), condition,
+                                offset + start - fixed, fixed + frames, diffusion_schedule, ddim, options.seam_anchor, gen, bf16, selected)
+                   .narrow(1, fixed, frames);
     }
     window = blend_seam(history, window, options.seam_blend_frames);
     output = at::cat({output, window}, 1);
@@ -245,7 +263,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
     record.start = start;
     record.frames = frames;
     record.text = segment.text;
-    if (!model.baseline) record.memory_indices = memory.frame_indices(offset + start);
+    if (!model.baseline) record.memory_indices = memory.frame_indices(offset + start - fixed);
     if (selected.frames.defined() && selected.frames.size(1) > 0) {
       record.memory = selected.frames;
       record.memory_valid = selected.valid;
@@ -302,9 +320,15 @@ FourPersonScene read_four_person_scene(const nlohmann::json& j, const std::strin
 
 namespace {
 
+// The window frame t belongs to: the first has window_frames frames, each later one
+// window_frames - fixed_frames new ones (seam inpainting makes the rest again).
+int64_t window_of(int64_t t, int64_t window_frames, int64_t fixed_frames) {
+  return t < window_frames ? 0 : 1 + (t - window_frames) / (window_frames - fixed_frames);
+}
+
 // Mean |third difference| x fps^3 over the frames whose stencil (t-3 .. t) spans a window seam,
 // and over those inside one window: {seam, inside}.
-std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, double fps) {
+std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, int64_t fixed_frames, double fps) {
   const int64_t T = p.size(0);
   if (T < 4) return {0.0, 0.0};
   const at::Tensor d3 = (p.narrow(0, 3, T - 3) - 3 * p.narrow(0, 2, T - 3) + 3 * p.narrow(0, 1, T - 3) - p.narrow(0, 0, T - 3)).norm(2, -1).mean({1, 2});
@@ -312,7 +336,7 @@ std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, 
   double sum[2] = {0, 0};
   int64_t count[2] = {0, 0};
   for (int64_t t = 3; t < T; ++t) {
-    const bool spans = (t - 3) / window_frames != t / window_frames;  // frames t-3 and t in different windows
+    const bool spans = window_of(t - 3, window_frames, fixed_frames) != window_of(t, window_frames, fixed_frames);
     sum[spans ? 0 : 1] += J[t - 3];
     ++count[spans ? 0 : 1];
   }
@@ -322,10 +346,10 @@ std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, 
 
 }  // namespace
 
-nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps) {
+nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps, int64_t fixed_frames) {
   constexpr int64_t kAfter = 3;  // frames after a seam reported on their own
   const int64_t T = motion.size(0);
-  if (T < 3 || window_frames < 1) {
+  if (T < 3 || window_frames < 1 || fixed_frames < 0 || fixed_frames >= window_frames) {
     return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"after_mean_m", 0.0}, {"after_ratio", 0.0}, {"boundaries", 0},
             {"jerk_seam_m_per_s3", 0.0}, {"jerk_inside_m_per_s3", 0.0}, {"jerk_ratio", 0.0}};
   }
@@ -334,7 +358,7 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, do
   enum Kind { kInside, kSeam, kAfterSeam };
   std::vector<Kind> kind(static_cast<size_t>(T - 2), kInside);
   int64_t boundaries = 0;
-  for (int64_t b = window_frames; b < T; b += window_frames) {
+  for (int64_t b = window_frames; b < T; b += window_frames - fixed_frames) {
     if (b < 2) continue;
     kind[static_cast<size_t>(b - 2)] = kSeam;
     ++boundaries;
@@ -352,7 +376,7 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, do
   auto mean = [&](Kind k) { return count[k] > 0 ? sum[k] / static_cast<double>(count[k]) : 0.0; };
   const double inside = mean(kInside);
   auto ratio = [&](Kind k) { return inside > 0 ? mean(k) / inside : 0.0; };
-  const auto [jerk_seam, jerk_inside] = seam_jerk(p, window_frames, fps);
+  const auto [jerk_seam, jerk_inside] = seam_jerk(p, window_frames, fixed_frames, fps);
   return {{"boundary_mean_m", mean(kSeam)}, {"inside_mean_m", inside}, {"ratio", ratio(kSeam)},
           {"after_mean_m", mean(kAfterSeam)}, {"after_ratio", ratio(kAfterSeam)}, {"boundaries", boundaries},
           {"jerk_seam_m_per_s3", jerk_seam}, {"jerk_inside_m_per_s3", jerk_inside}, {"jerk_ratio", jerk_inside > 0 ? jerk_seam / jerk_inside : 0.0}};

@@ -33,6 +33,9 @@ SamplerSettings SamplerSettings::read(OptionReader& r, Keys keys, const SamplerS
                                        Bounds::at_least(0));
   s.seam_anchor = r.get<bool>("seam_anchor", s.seam_anchor,
                               "autoregressive: shift each window's predicted root translation, at every DDIM step, so that it starts where the history was going");
+  s.seam_inpaint_frames = r.get<int64_t>("seam_inpaint_frames", s.seam_inpaint_frames,
+                                         "autoregressive: frames each window starts early, fixed to the last frames made (0: off; below the window)",
+                                         Bounds::at_least(0));
   return s;
 }
 
@@ -56,6 +59,7 @@ AutoregressiveOptions SamplerSettings::window_options(const TrainedWindows& trai
   o.eta = eta;
   o.seam_blend_frames = seam_blend_frames;
   o.seam_anchor = seam_anchor;
+  o.seam_inpaint_frames = seam_inpaint_frames;
   o.samples = samples;
   o.seed = seed;
   return o;

@@ -340,6 +340,7 @@ std::unique_ptr<MotionSource> make_sampler(const MethodSpec& m, const PluginRegi
                  {"memory", s->autoregressive ? s->memory->config() : nlohmann::json(nullptr)},
                  {"seam_blend_frames", s->autoregressive ? s->sampling.seam_blend_frames : 0},
                  {"seam_anchor", s->autoregressive && s->sampling.seam_anchor},
+                 {"seam_inpaint_frames", s->autoregressive ? s->sampling.seam_inpaint_frames : 0},
                  {"checkpoint_step", s->model.step}, {"recipe", training_recipe(s->model.config)}};
   if (s->model.baseline) {  // it decodes with its own method and settings, not DDIM's
     const nlohmann::json& b = s->model.baseline->config();
