@@ -383,8 +383,9 @@ TEST(Autoregressive, SeamAnchoringStartsEveryWindowWhereTheHistoryWasGoing) {
 }
 
 TEST(Autoregressive, SeamInpaintingStartsEachWindowOnTheLastFramesMadeAndKeepsTheRest) {
-  // Windows of 4 with 2 fixed frames make 2 new frames each, and the denoiser sees all 4; the memory is what a window starting at the fixed frames would see in training (the regular
-  // 3 frames before them), and the fixed frames themselves are not output again.
+  // Windows of 4 with 2 fixed frames make 2 new frames each, and the denoiser sees all 4; the
+  // memory is what a window starting at the fixed frames would see in training (the regular 3
+  // frames before them), and the fixed frames themselves are not output again.
   Fixture f;
   const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
   AutoregressiveOptions o;
