@@ -2,7 +2,7 @@
 # Does a small version of the evaluation pipeline give the same numbers on this machine as on the
 # one that recorded experiments/reproduction/reference.json? Under the pinned kernels of
 # cpu_kernels.sh, with 2 threads everywhere: a 600-sequence synthetic set, an evaluator and a
-# small model trained 200 steps each, an evaluation with 2 replications (about 3 minutes on 2
+# small model trained 200 steps each, an evaluation with 2 replications (about 2.5 minutes on 2
 # cores), then the numbers of each stage compared with the reference, exactly (docs/results.md,
 # "Reproduction on another machine"). A difference is a finding, not a failure: the script
 # exits 0 when the pipeline ran, whatever the comparison says.
