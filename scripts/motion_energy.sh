@@ -19,7 +19,8 @@ for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evalu
               runs/memory_conditioning/run-000/checkpoint.pt; do
   [[ -f $needed ]] || { echo "motion_energy.sh: $needed is missing (scripts/quickstart.sh, then scripts/evaluation.sh make it)" >&2; exit 1; }
 done
-for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise; do
+for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise \
+         autoregressive_seam_given; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -45,8 +46,9 @@ print(f"{sys.argv[1]:45s} {sys.argv[2]:30s} seam/inside jerk {statistics.mean(s[
 PY
   done
 done
-# Seam inpainting on raw windows (docs/motion_energy.md): 0, 4 and 8 frames fixed, seed 1.
-for m in runs/memory_conditioning/run-000 runs/motion_energy/autoregressive_velocity_loss; do
+# Seam inpainting on raw windows (docs/motion_energy.md): 0, 4 and 8 frames fixed, seed 1; the last
+# model was trained with 8 given frames.
+for m in runs/memory_conditioning/run-000 runs/motion_energy/autoregressive_velocity_loss runs/motion_energy/autoregressive_seam_given; do
   for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
     for k in 0 4 8; do
       "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \

@@ -25,7 +25,9 @@ t0=$SECONDS
 "$exe" --threads 2 train experiments/reproduction/model.json >> "$runs/log.txt" 2>&1
 "$exe" --threads 2 evaluate experiments/reproduction/evaluation.json >> "$runs/log.txt" 2>&1
 python3 scripts/reproduction_check.py fingerprint "$runs" "$runs/fingerprint.json"
-cpu="$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
+# The processor by name and by family / model / stepping (one name covers several generations).
+cpu_field() { grep -m1 "^$1" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'; }
+cpu="$(cpu_field 'model name') (family $(cpu_field 'cpu family'), model $(cpu_field 'model[[:space:]]*:' | head -1), stepping $(cpu_field stepping))"
 echo "reproduction check: $((SECONDS - t0)) s on $cpu (OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-} ATEN_CPU_CAPABILITY=${ATEN_CPU_CAPABILITY:-} DNNL_MAX_CPU_ISA=${DNNL_MAX_CPU_ISA:-})"
 if [[ "${1:-}" == "--record" ]]; then
   python3 scripts/reproduction_check.py record "$runs/fingerprint.json" "$reference" "$cpu, 2 threads" "$(git rev-parse --short HEAD)"

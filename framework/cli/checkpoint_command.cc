@@ -28,6 +28,7 @@ int checkpoint_command(const GlobalOptions& global, const Args& args) {
                               {"persons", model.persons},
                               {"fps", model.fps},
                               {"canonical_crops", model.canonical_crops},
+                              {"seam_given_frames", model.seam_given_frames},
                               {"text_encoder", model.config["model"]["text_encoder"]},
                               {network, model.config["model"][network]}};
   std::cout << out.dump(2) << "\n";

@@ -25,14 +25,14 @@ constexpr int64_t kD = 315;
 class RecordingDenoiser : public Denoiser {
  public:
   struct Call {
-    at::Tensor memory, offsets, valid;
+    at::Tensor memory, offsets, valid, x_t;
     int64_t batch = 0, frames = 0;
   };
   std::vector<Call> calls;
 
   at::Tensor forward(const DenoiserInput& in) override {
     calls.push_back({in.memory.defined() ? in.memory.clone() : at::Tensor(), in.memory_offsets.defined() ? in.memory_offsets.clone() : at::Tensor(),
-                     in.memory_valid.defined() ? in.memory_valid.clone() : at::Tensor(), in.x_t.size(0), in.x_t.size(1)});
+                     in.memory_valid.defined() ? in.memory_valid.clone() : at::Tensor(), in.x_t.clone(), in.x_t.size(0), in.x_t.size(1)});
     const at::Tensor ramp = at::arange(in.x_t.size(1), at::kFloat).view({1, -1, 1, 1}) * 0.1;
     return in.x_t * 0.5 + ramp;
   }
@@ -422,6 +422,34 @@ TEST(Autoregressive, SeamInpaintingStartsEachWindowOnTheLastFramesMadeAndKeepsTh
   o.seam_inpaint_frames = 1;
   o.seam_anchor = true;
   EXPECT_THROW(sample_autoregressive(f.model, *memory, {{"a", 7}}, {}, o), ConfigError);
+}
+
+TEST(Autoregressive, AModelTrainedWithGivenFramesSeesTheFixedFramesCleanInEveryCall) {
+  // Trained with given frames, the denoiser's input holds the fixed frames as they were made (both
+  // guidance halves, every step); a model trained without sees them noised, as DDIM leaves them.
+  Fixture f;
+  const auto memory = f.registry.create_as<MemoryStrategy>(nlohmann::json{{"type", "memory.regular"}, {"short_frames", 3}}, "test");
+  AutoregressiveOptions o;
+  o.window_frames = 4;
+  o.steps = 3;
+  o.guidance = 2.0;
+  o.prefix = placed_prefix(7);
+  o.seam_inpaint_frames = 2;
+  f.model.seam_given_frames = 2;
+  const at::Tensor out = sample_autoregressive(f.model, *memory, {{"a", 6}}, {}, o);
+  const at::Tensor history = at::cat({o.prefix, out}, 1);
+  ASSERT_EQ(f.denoiser.calls.size(), 9u);  // 3 windows of 2 new frames, 3 steps each
+  for (size_t c = 0; c < f.denoiser.calls.size(); ++c) {
+    const int64_t fixed_at = 7 + 2 * static_cast<int64_t>(c / 3) - 2;
+    const at::Tensor seen = f.denoiser.calls[c].x_t.narrow(1, 0, 2);  // [2 halves, 2, P, D]
+    const at::Tensor made = f.normalised(history.narrow(1, fixed_at, 2));
+    EXPECT_TRUE(at::allclose(seen, made.expand_as(seen), 1e-5, 1e-5)) << "call " << c;
+  }
+  f.denoiser.calls.clear();
+  f.model.seam_given_frames = 0;
+  const at::Tensor plain = sample_autoregressive(f.model, *memory, {{"a", 6}}, {}, o);
+  const at::Tensor made = f.normalised(at::cat({o.prefix, plain}, 1).narrow(1, 5, 2));
+  EXPECT_FALSE(at::allclose(f.denoiser.calls[0].x_t.narrow(1, 0, 2), made.expand({2, -1, -1, -1}), 1e-2, 1e-2));
 }
 
 TEST(Autoregressive, SeamMeasuresFollowTheWindowsOfSeamInpainting) {

@@ -8,11 +8,13 @@
 #include <set>
 
 #include "interact2ar/data/interx.h"
+#include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/memory_strategy.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/training/diffusion_batch.h"
+#include "interact2ar/training/diffusion_step.h"
 #include "interact2ar/training/interrupt_guard.h"
 #include "interact2ar/training/moving_average.h"
 #include "interact2ar/training/shards.h"
@@ -194,6 +196,102 @@ TEST(DiffusionBatchSampler, MemoryNoiseBlursTheHistoryNotTheWindow) {
   EXPECT_NEAR(difference.std().item<double>(), 0.5, 0.05);
   EXPECT_NEAR(difference.mean().item<double>(), 0.0, 0.05);
   EXPECT_TRUE(b.seam_frame[0].equal(b.memory[0][2]));  // the seam term sees the same blurred frame
+}
+
+// seam_given_frames: a window with history has its first frames clean in x_t (the rest noised);
+// a window at the sequence's start has none, as the first window at sampling has none.
+TEST(DiffusionBatchSampler, GivenFramesAreCleanInTheInputOfWindowsWithHistoryOnly) {
+  const auto train = labelled_sequences({12});
+  DiffusionBatchOptions o;
+  o.window_frames = 5;
+  o.canonical_crops = false;
+  o.seam_given_frames = 3;
+  o.seam_given_probability = 1.0;
+  const diffusion::CosineSchedule schedule;
+  const at::Tensor mean = torch::zeros({motion::kFeatures}), std = torch::ones({motion::kFeatures});
+  const DiffusionBatchSampler sampler(train, o, mean, std, schedule, nullptr);
+  at::Generator gen = at::detail::createCPUGenerator(2);
+  const DiffusionBatch batch = sampler.draw(torch::zeros({64}, torch::kLong), gen);
+  int64_t with_history = 0, at_start = 0;
+  for (int64_t b = 0; b < 64; ++b) {
+    const bool starts_sequence = batch.x0[b][0][0][0].item<float>() == 0.0f;  // labels count frames
+    const at::Tensor given = batch.given[b];
+    if (starts_sequence) {
+      ++at_start;
+      EXPECT_FALSE(given.any().item<bool>()) << b;
+      continue;
+    }
+    ++with_history;
+    EXPECT_TRUE(given.narrow(0, 0, 3).all().item<bool>()) << b;
+    EXPECT_FALSE(given.narrow(0, 3, 2).any().item<bool>()) << b;
+    EXPECT_TRUE(batch.x_t[b].narrow(0, 0, 3).equal(batch.x0[b].narrow(0, 0, 3))) << b;
+    EXPECT_FALSE(batch.x_t[b].narrow(0, 3, 2).equal(batch.x0[b].narrow(0, 3, 2))) << b;
+  }
+  EXPECT_GT(with_history, 40);
+  EXPECT_GT(at_start, 0) << "seed 2 should draw some windows at frame 0 (1 in 8)";
+  // Probability 0: nothing given, every frame noised.
+  o.seam_given_probability = 0.0;
+  const DiffusionBatchSampler never(train, o, mean, std, schedule, nullptr);
+  const DiffusionBatch none = never.draw(torch::zeros({16}, torch::kLong), gen);
+  EXPECT_FALSE(none.given.any().item<bool>());
+  // As many given frames as the window is refused.
+  o.seam_given_frames = 5;
+  EXPECT_THROW(DiffusionBatchSampler(train, o, mean, std, schedule, nullptr), ConfigError);
+}
+
+// x0 = a * x_t, plus `bump` on the first three frames of every row: what the model predicts for
+// frames it was handed.
+class ScaledDenoiser : public Denoiser {
+ public:
+  explicit ScaledDenoiser(double bump) : bump_(bump) { a_ = module_.register_parameter("a", torch::full({1}, 0.5)); }
+  at::Tensor forward(const DenoiserInput& in) override {
+    at::Tensor out = in.x_t * a_;
+    if (bump_ != 0) out = out + torch::zeros({1, in.x_t.size(1), 1, 1}).index_fill_(1, torch::arange(3), bump_);
+    return out;
+  }
+  torch::nn::Module& module() override { return module_; }
+  int64_t features() const override { return motion::kFeatures; }
+  int64_t condition_dims() const override { return 1; }
+  at::Tensor gradient() const { return a_.grad(); }
+
+ private:
+  torch::nn::Module module_;
+  at::Tensor a_;
+  double bump_;
+};
+
+// Frames given clean count as predicted exactly: what the model says for them changes nothing,
+// and without given frames the same prediction does.
+TEST(DiffusionForwardBackward, GivenFramesCountAsPredictedExactly) {
+  torch::manual_seed(4);
+  DiffusionBatch batch;
+  const int64_t B = 2, T = 6, P = 2, D = motion::kFeatures;
+  batch.x0 = torch::randn({B, T, P, D}) * 0.3;
+  batch.x_t = torch::randn({B, T, P, D});
+  batch.noise = torch::randn({B, T, P, D});
+  batch.valid = torch::ones({B, T}, torch::kBool);
+  batch.timesteps = torch::tensor({10, 500}, torch::kLong);
+  batch.keep_condition = torch::ones({B}, torch::kBool);
+  batch.texts = {"a", "b"};
+  batch.given = torch::zeros({B, T}, torch::kBool);
+  batch.given.narrow(1, 0, 3).fill_(true);
+  const std::unordered_map<std::string, at::Tensor> condition = {{"a", torch::zeros({1})}, {"b", torch::ones({1})}};
+  DiffusionStepOptions options;
+  options.mean = torch::zeros({D});
+  options.std = torch::ones({D});
+  const auto loss_of = [&](double bump, const DiffusionBatch& b) {
+    ScaledDenoiser denoiser(bump);
+    DiffusionStepModel model;
+    model.denoiser = &denoiser;
+    model.frozen_condition = &condition;
+    const double total = diffusion_forward_backward(b, model, options).total.item<double>();
+    EXPECT_TRUE(denoiser.gradient().defined() && denoiser.gradient().abs().item<double>() > 0);  // the new frames still train it
+    return total;
+  };
+  EXPECT_DOUBLE_EQ(loss_of(0.0, batch), loss_of(5.0, batch));
+  DiffusionBatch plain = batch;
+  plain.given = at::Tensor();
+  EXPECT_GT(loss_of(5.0, plain), loss_of(0.0, plain) + 1.0);
 }
 
 TEST(DiffusionBatchSampler, RefusesSequencesWithDifferentPeople) {

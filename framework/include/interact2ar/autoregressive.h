@@ -103,6 +103,9 @@ struct INTERACT2AR_API AutoregressiveModel {
   // Trained on windows in the ground frame of the frame before them (TrainedModel's flag): the
   // memory is then given in the frame of the last frame made, and each window turned back.
   bool canonical_crops = false;
+  // Trained with leading window frames given clean (TrainedModel's): seam inpainting's fixed frames
+  // then also enter the denoiser's input clean at every step, not only its x0 predictions.
+  int64_t seam_given_frames = 0;
 };
 
 // Before window `record.index` is generated the hook may change `events` (a stream adds events

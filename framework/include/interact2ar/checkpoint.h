@@ -54,6 +54,9 @@ struct INTERACT2AR_API TrainedModel {
   // Trained on crops in the ground frame of their first frame, windows in that of the frame
   // before them (motion/ground_frame.h): sampling must feed memory and known frames the same way.
   bool canonical_crops = false;
+  // Trained with this many leading window frames given clean (training.seam_given_frames): seam
+  // inpainting then hands the fixed frames to the denoiser clean, as in training. 0: not trained so.
+  int64_t seam_given_frames = 0;
   int64_t persons = 2;     // people per motion it was trained on (older checkpoints: Inter-X's two)
   int64_t step = 0;
   nlohmann::json config;   // the resolved experiment configuration

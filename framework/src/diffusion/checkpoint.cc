@@ -157,6 +157,9 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   const nlohmann::json training = out.config.value("training", nlohmann::json::object());
   out.canonical_crops = training.is_object() && training.contains("canonical_crops") && training["canonical_crops"].is_boolean() &&
                         training["canonical_crops"].get<bool>();
+  out.seam_given_frames = training.is_object() && training.contains("seam_given_frames") && training["seam_given_frames"].is_number_integer()
+                              ? training["seam_given_frames"].get<int64_t>()
+                              : 0;
   try {
     out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
     if (learned_baseline) out.baseline = registry.create_as<LearnedBaseline>(model.at(kBaselineKey), "/model/baseline");

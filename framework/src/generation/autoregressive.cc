@@ -120,12 +120,21 @@ void anchor_window_start(at::Tensor& x0, const at::Tensor& continuation, const a
   translation.add_(((continuation - first) / t_std).unsqueeze(1));
 }
 
-// One window of `frames` frames by guided DDIM after `history` [K, H, P, D] (world units), the
-// condition [1, C] of its prompt, its first frames fixed to `known` [K, k, P, D] (world units,
-// k may be 0); the memory the strategy picked for it goes to `selected`.
-at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrategy& memory, const at::Tensor& history, const at::Tensor& known,
-                            const at::Tensor& condition, int64_t window_start, int64_t frames, const diffusion::CosineSchedule& schedule,
-                            const diffusion::DdimOptions& ddim, bool anchor_start, at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
+// What one window is made from; world units.
+struct WindowInputs {
+  at::Tensor history;    // [K, H, P, D]: the frames before the window, for memory and ground frame
+  at::Tensor known;      // [K, k, P, D]: the window's first k frames, fixed (k may be 0)
+  at::Tensor condition;  // [1, C]: the prompt's
+  int64_t start = 0;     // the window's first frame, counted as the memory strategy counts
+  int64_t frames = 0;    // frames of the window, the known ones included
+};
+
+// One window by guided DDIM; the memory the strategy picked for it goes to `selected`.
+at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrategy& memory, const WindowInputs& window_inputs,
+                            const diffusion::CosineSchedule& schedule, const diffusion::DdimOptions& ddim, bool anchor_start,
+                            at::Generator& gen, Bf16Calls& bf16, MemorySelection& selected) {
+  const at::Tensor& history = window_inputs.history;
+  const at::Tensor& known = window_inputs.known;
   const int64_t K = history.size(0), P = model.persons, D = model.denoiser->features();
   const at::Tensor mean = model.mean.to(at::kFloat), std = model.std.to(at::kFloat);
   // A model trained on windows in the ground frame of the frame before them sees its memory,
@@ -138,19 +147,26 @@ at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrate
     if (known.size(1) > 0) seen_known = motion::to_ground_frame(known, frame);
   }
   const at::Tensor normalised = (seen - mean) / std;
-  selected = memory.select(normalised, at::full({K}, window_start, at::kLong));
+  selected = memory.select(normalised, at::full({K}, window_inputs.start, at::kLong));
   const int64_t M = selected.frames.defined() ? selected.frames.size(1) : 0;
+  const at::Tensor given = known.size(1) > 0 ? (seen_known - mean) / std : at::Tensor();  // [K, k, P, D], normalised as x0 is
+  // A model trained with given frames (seam_given_frames) sees them clean in its input too.
+  const bool given_in_input = given.defined() && model.seam_given_frames > 0;
   // The memory is the same in every call of the window: built once for the sampler's batch (both
   // guidance halves), with whatever the denoiser caches of it (cache_memory).
   DenoiserInput remembered;
   const diffusion::Denoiser call = [&](const at::Tensor& x, const at::Tensor& t, const at::Tensor& keep) {
     DenoiserInput in = remembered;
+    const int64_t repeat = x.size(0) / K;  // 2 with guidance: conditional and unconditional halves
     in.x_t = x;
+    if (given_in_input) {
+      in.x_t = x.clone();
+      in.x_t.narrow(1, 0, given.size(1)).copy_(given.repeat({repeat, 1, 1, 1}));
+    }
     in.timesteps = t;
-    in.condition = condition.expand({x.size(0), condition.size(1)});
+    in.condition = window_inputs.condition.expand({x.size(0), window_inputs.condition.size(1)});
     in.keep_condition = keep;
     if (M > 0 && (!remembered.memory.defined() || remembered.memory.size(0) != x.size(0))) {
-      const int64_t repeat = x.size(0) / K;  // 2 with guidance: conditional and unconditional halves
       in.memory = selected.frames.to(at::kFloat).repeat({repeat, 1, 1, 1});
       in.memory_offsets = selected.offsets.repeat({repeat, 1});
       in.memory_valid = selected.valid.repeat({repeat, 1});
@@ -161,15 +177,14 @@ at::Tensor diffusion_window(const AutoregressiveModel& model, const MemoryStrate
     return bf16.run([&] { return model.denoiser->forward(in); }).to(at::kFloat);
   };
   diffusion::DdimOptions sampler = ddim;
-  if (known.size(1) > 0) {
-    const at::Tensor given = (seen_known - mean) / std;  // [K, k, P, D], normalised as x0 is
+  if (given.defined()) {
     sampler.constrain = [given](at::Tensor& x0, int64_t) { x0.narrow(1, 0, given.size(1)).copy_(given); };
   } else if (anchor_start && seen.size(1) > 0) {
     const at::Tensor continuation =  // [K, P, 3], in the window's frame
         constant_velocity_continuation(seen).narrow(-1, motion::kTranslationOffset, motion::kTranslationSize);
     sampler.constrain = [continuation, mean, std](at::Tensor& x0, int64_t) { anchor_window_start(x0, continuation, mean, std); };
   }
-  const at::Tensor window = diffusion::ddim_sample(schedule, call, {K, frames, P, D}, sampler, gen) * std + mean;
+  const at::Tensor window = diffusion::ddim_sample(schedule, call, {K, window_inputs.frames, P, D}, sampler, gen) * std + mean;
   return frame.yaw.defined() ? motion::from_ground_frame(window, frame) : window;
 }
 
@@ -250,9 +265,9 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
         cached_text = segment.text;
       }
       const int64_t H = history.size(1);
-      window = diffusion_window(model, memory, history.narrow(1, 0, H - fixed), history.narrow(1, H - fixed, fixed), condition,
-                                offset + start - fixed, fixed + frames, diffusion_schedule, ddim, options.seam_anchor, gen, bf16, selected)
-                   .narrow(1, fixed, frames);
+      const WindowInputs inputs{history.narrow(1, 0, H - fixed), history.narrow(1, H - fixed, fixed), condition, offset + start - fixed,
+                                fixed + frames};
+      window = diffusion_window(model, memory, inputs, diffusion_schedule, ddim, options.seam_anchor, gen, bf16, selected).narrow(1, fixed, frames);
     }
     window = blend_seam(history, window, options.seam_blend_frames);
     output = at::cat({output, window}, 1);
@@ -358,8 +373,8 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, do
   enum Kind { kInside, kSeam, kAfterSeam };
   std::vector<Kind> kind(static_cast<size_t>(T - 2), kInside);
   int64_t boundaries = 0;
-  for (int64_t b = window_frames; b < T; b += window_frames - fixed_frames) {
-    if (b < 2) continue;
+  for (int64_t b = 2; b < T; ++b) {
+    if (window_of(b, window_frames, fixed_frames) == window_of(b - 1, window_frames, fixed_frames)) continue;
     kind[static_cast<size_t>(b - 2)] = kSeam;
     ++boundaries;
     for (int64_t a = b + 1; a <= b + kAfter && a < T; ++a) {
@@ -391,6 +406,7 @@ AutoregressiveModel autoregressive_model(TrainedModel& model) {
   m.mean = model.mean;
   m.std = model.std;
   m.canonical_crops = model.canonical_crops;
+  m.seam_given_frames = model.seam_given_frames;
   m.persons = model.persons;
   return m;
 }

@@ -112,6 +112,16 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.memory_noise = r.get<double>("memory_noise", s.memory_noise,
                                  "std of Gaussian noise (normalised units) on the history before each window, as memory and seam term see it: memory as imperfect as generated memory (0: none)",
                                  Bounds::at_least(0));
+  s.seam_given_frames = r.get<int64_t>("seam_given_frames", s.seam_given_frames,
+                                       "autoregressive training: a window with history starts with this many of its frames given clean (in the input and the loss), as seam inpainting hands them at sampling (0: off)",
+                                       Bounds::at_least(0));
+  s.seam_given_probability = r.get<double>("seam_given_probability", s.seam_given_probability,
+                                           "probability that a window with history has its seam_given_frames given (else it is noised whole)",
+                                           Bounds::in_range(0, 1));
+  if (s.seam_given_frames > 0 && s.seam_given_frames >= s.window_frames) {
+    r.fail("seam_given_frames", "needs window_frames > 0 and must be below it (" + std::to_string(s.window_frames) + "), got " +
+                                    std::to_string(s.seam_given_frames));
+  }
   if (s.window_frames > 0 && s.closest_approach_crops > 0) {
     r.fail("closest_approach_crops", "applies to whole crops only (window_frames 0): windows start uniformly so memory sees every history");
   }
@@ -219,6 +229,8 @@ training::DiffusionBatchOptions training_batch_options(const TrainSettings& s) {
   o.closest_approach_margin = s.closest_approach_margin;
   o.memory_dropout = s.memory_dropout;
   o.memory_noise = s.memory_noise;
+  o.seam_given_frames = s.seam_given_frames;
+  o.seam_given_probability = s.seam_given_probability;
   o.condition_dropout = s.condition_dropout;
   return o;
 }

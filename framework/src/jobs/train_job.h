@@ -76,6 +76,10 @@ struct TrainSettings {
   nlohmann::json memory;  // memory plugin (resolved); used when window_frames > 0
   double memory_dropout = 0.1;
   double memory_noise = 0.0;  // noise on the history the memory sees (training/diffusion_batch.h)
+  // Windows with history start with this many frames given clean, with probability
+  // seam_given_probability (training/diffusion_batch.h); sample such a model with --seam-inpaint.
+  int64_t seam_given_frames = 0;
+  double seam_given_probability = 0.5;
   // Contrastive pretraining of the text encoder on the training descriptions before the
   // diffusion training (text/contrastive_pretraining.h; steps 0: none), then frozen unless
   // `freeze` is false. Skipped on --resume: the checkpoint holds the pretrained encoder.

@@ -51,6 +51,7 @@ DiffusionBatch batch_rows(const DiffusionBatch& batch, int64_t begin, int64_t co
   out.noise = rows(batch.noise);
   out.x_t = rows(batch.x_t);
   out.keep_condition = rows(batch.keep_condition);
+  out.given = rows(batch.given);
   return out;
 }
 
@@ -65,6 +66,10 @@ DiffusionBatchSampler::DiffusionBatchSampler(const std::vector<data::MotionSeque
       throw DataError("diffusion batches: sequence " + seq.id + " has " + std::to_string(seq.motion.size(1)) + " people, the first has " +
                       std::to_string(persons_));
     }
+  }
+  if (options_.seam_given_frames < 0 || (options_.seam_given_frames > 0 && options_.seam_given_frames >= options_.window_frames)) {
+    throw ConfigError("diffusion batches: seam_given_frames must be in [0, window_frames - 1] with windows, got " +
+                      std::to_string(options_.seam_given_frames));
   }
   if (options_.window_frames == 0 && options_.closest_approach_crops > 0) closest_ = closest_approach_frames(train_);
 }
@@ -84,6 +89,7 @@ DiffusionBatch DiffusionBatchSampler::draw(const at::Tensor& pick, at::Generator
   if (options_.window_frames > 0) {
     batch.seam_frame = torch::zeros({B, P, D});
     batch.seam_valid = torch::zeros({B}, torch::kBool);
+    if (options_.seam_given_frames > 0) batch.given = torch::zeros({B, T}, torch::kBool);
   }
   for (int64_t b = 0; b < B; ++b) {
     const int64_t index = pick[b].item<int64_t>();
@@ -95,6 +101,10 @@ DiffusionBatch DiffusionBatchSampler::draw(const at::Tensor& pick, at::Generator
   batch.timesteps = torch::randint(0, schedule_.steps(), {B}, generator, torch::kLong);
   batch.noise = torch::randn({B, T, P, D}, generator);
   batch.x_t = schedule_.add_noise(batch.x0, batch.timesteps, batch.noise);
+  if (batch.given.defined()) {
+    const at::Tensor given = batch.given.view({B, T, 1, 1});
+    batch.x_t = torch::where(given, batch.x0, batch.x_t);
+  }
   batch.keep_condition = torch::rand({B}, generator) >= options_.condition_dropout;
   return batch;
 }
@@ -126,6 +136,7 @@ void DiffusionBatchSampler::draw_window(DiffusionBatch& batch, int64_t row, int6
   const int64_t n = std::min(T, L - start);
   batch.x0[row].narrow(0, 0, n).copy_(full.narrow(0, start, n));
   batch.valid[row].narrow(0, 0, n).fill_(true);
+  if (batch.given.defined()) draw_given(batch, row, start, n, generator);
   const bool dropped = torch::rand({1}, generator).item<double>() < options_.memory_dropout;
   if (!batch.memory.defined()) return;
   if (dropped) {
@@ -142,6 +153,14 @@ void DiffusionBatchSampler::draw_window(DiffusionBatch& batch, int64_t row, int6
     batch.seam_frame[row].copy_(history[start - 1]);
     batch.seam_valid[row] = true;
   }
+}
+
+void DiffusionBatchSampler::draw_given(DiffusionBatch& batch, int64_t row, int64_t start, int64_t frames, at::Generator& generator) const {
+  const int64_t k = options_.seam_given_frames;
+  // Only a window with history (as at sampling, where the first window has no frames to be
+  // handed) and with frames left after the given ones.
+  if (torch::rand({1}, generator).item<double>() >= options_.seam_given_probability || start < 1 || frames <= k) return;
+  batch.given[row].narrow(0, 0, k).fill_(true);
 }
 
 SequencePicker::SequencePicker(int64_t sequences, int64_t batch_size, int64_t steps_per_epoch, uint64_t seed, std::string seed_label)

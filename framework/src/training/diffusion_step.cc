@@ -76,6 +76,9 @@ diffusion::LossTerms diffusion_forward_backward(const DiffusionBatch& batch, con
       ScopedBf16Autocast bf16(options.bf16);
       predicted = model.denoiser->forward(in).to(torch::kFloat);
     }
+    // Frames handed to the model clean (seam_given_frames) count as predicted exactly: they add no
+    // error of their own, and the velocity terms see the step from the last of them to the first new one.
+    if (part.given.defined()) predicted = torch::where(part.given.view({part.given.size(0), part.given.size(1), 1, 1}), part.x0, predicted);
     diffusion::LossTerms l = diffusion::diffusion_losses(predicted, part.x0, options.mean, options.std, part.valid, options.losses, part.timesteps);
     if (part.seam_frame.defined()) {
       diffusion::add_seam_velocity_loss(l, predicted, part.x0, part.seam_frame, part.seam_valid, part.valid.select(1, 0), options.mean,

@@ -36,6 +36,11 @@ struct INTERACT2AR_API DiffusionBatchOptions {
   // windows: Gaussian noise (std, in normalised units) on the frames before the window that the
   // memory and the seam term see, so that training memory is imperfect like generated memory
   double memory_noise = 0.0;
+  // windows: a window with history starts, with probability seam_given_probability, with its first
+  // seam_given_frames frames given: clean in x_t, and counted as exact in the loss, so the model
+  // learns to continue frames it is handed (seam inpainting at sampling, autoregressive.h). 0: off.
+  int64_t seam_given_frames = 0;
+  double seam_given_probability = 0.5;
   double condition_dropout = 0.1;  // probability that the text is dropped (classifier-free guidance)
 };
 
@@ -52,6 +57,7 @@ struct INTERACT2AR_API DiffusionBatch {
   at::Tensor timesteps;         // [B] int64
   at::Tensor noise, x_t;        // [B, T, P, D]
   at::Tensor keep_condition;    // [B] bool
+  at::Tensor given;             // [B, T] bool: frames given clean in x_t (seam_given_frames); undefined when off
 };
 
 // Rows [begin, begin + count) of `batch` (views of its tensors): a slice a thread or a rank computes.
@@ -73,6 +79,8 @@ class INTERACT2AR_API DiffusionBatchSampler {
  private:
   void draw_crop(DiffusionBatch& batch, int64_t row, int64_t sequence, at::Generator& generator) const;
   void draw_window(DiffusionBatch& batch, int64_t row, int64_t sequence, at::Generator& generator) const;
+  // Marks row's first seam_given_frames frames given (one draw, made whatever the outcome).
+  void draw_given(DiffusionBatch& batch, int64_t row, int64_t start, int64_t frames, at::Generator& generator) const;
 
   const std::vector<data::MotionSequence>& train_;
   DiffusionBatchOptions options_;
