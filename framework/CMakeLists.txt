@@ -174,6 +174,7 @@ add_library(interact2ar_cli STATIC
   cli/metrics_command.cc
   cli/new_plugin_command.cc
   cli/plugins_command.cc
+  cli/probe_command.cc
   cli/refine_command.cc
   cli/render_command.cc
   cli/run_command.cc

@@ -7,7 +7,8 @@
 #   2. experiments/motion_energy/sampling.json (guidance and eta on the trained models) and
 #      training.json (the variants), written to runs/motion_energy/{sampling,training}/;
 #   3. both tables and their findings copied to docs/results/motion_energy_{sampling,training}*.md;
-#   4. the autoregressive models' raw seams, printed, and with seam inpainting.
+#   4. the autoregressive models' raw seams, printed, and with seam inpainting;
+#   5. the seam after 60 ground-truth frames (generate --continue), and `probe` of each model.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -20,7 +21,7 @@ for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evalu
   [[ -f $needed ]] || { echo "motion_energy.sh: $needed is missing (scripts/quickstart.sh, then scripts/evaluation.sh make it)" >&2; exit 1; }
 done
 for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise \
-         autoregressive_seam_given; do
+         autoregressive_seam_given autoregressive_seam_given_min_snr; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -47,8 +48,9 @@ PY
   done
 done
 # Seam inpainting on raw windows (docs/motion_energy.md): 0, 4 and 8 frames fixed, seed 1; the last
-# model was trained with 8 given frames.
-for m in runs/memory_conditioning/run-000 runs/motion_energy/autoregressive_velocity_loss runs/motion_energy/autoregressive_seam_given; do
+# two models were trained with 8 given frames.
+given_models="runs/motion_energy/autoregressive_velocity_loss runs/motion_energy/autoregressive_seam_given runs/motion_energy/autoregressive_seam_given_min_snr"
+for m in runs/memory_conditioning/run-000 $given_models; do
   for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
     for k in 0 4 8; do
       "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
@@ -65,5 +67,25 @@ print(f"{sys.argv[1]:40s} {sys.argv[2]:28s} K={sys.argv[3]} seam {span('jerk_sea
 PY
     done
   done
+done
+# One window after the first 60 frames of two test sequences per action: the only seam is where
+# the model's frames meet true ones. Then what each denoiser reads of its input.
+for m in $given_models; do
+  for sequence in G032T000A001R000:"two people shake hands" G002T000A001R000:"two people shake hands" \
+                  G023T000A007R000:"one person pushes the other" G033T000A007R000:"one person pushes the other" \
+                  G023T000A021R000:"two people dance together" G021T000A021R000:"two people dance together"; do
+    for k in 0 8; do
+      "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "${sequence#*:}" --frames $((30 - k)) --num-samples 4 \
+        --guidance 1.5 --seed 1 --seam-blend 0 --seam-inpaint "$k" --continue "runs/quickstart/synthetic_interx/motions/${sequence%%:*}" \
+        --continue-frames 60 --no-render --no-data-reference --out runs/motion_energy/continued >/dev/null
+      python3 - "$m" "${sequence%%:*}" "$k" runs/motion_energy/continued/generate.json <<'PY'
+import json, sys
+seams = [s["seams"] for s in json.load(open(sys.argv[4]))["samples"]]
+step = [100 * s["boundary_mean_m"] for s in seams]
+print(f"{sys.argv[1]:40s} {sys.argv[2]} K={sys.argv[3]} step after the true frames {min(step):.1f}-{max(step):.1f} cm")
+PY
+    done
+  done
+  "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
 done
 echo "[motion_energy.sh] total $SECONDS s"

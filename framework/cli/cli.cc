@@ -39,6 +39,7 @@ const CommandInfo kCommands[] = {
     {"stream", "generate window by window, one JSON line per window; prompt changes and disturbances from stdin (stream --checkpoint C --prompt \"...\")", cli::stream_command},
     {"refine", "clean up foot skating and floor penetration (refine <motion> --out OUT.npz [--postprocess P])", cli::refine_command},
     {"checkpoint", "load a trained model's checkpoint and show what it holds (checkpoint <checkpoint.pt>)", cli::checkpoint_command},
+    {"probe", "how much of its noisy input a denoiser uses: x0 error per diffusion step on its own data (probe --checkpoint C)", cli::probe_command},
     {"render", "draw a motion to mp4 / gif / png contact sheet (render <motion> --out F)", cli::render_command},
     {"view", "a self-contained HTML page that plays motions in 3-D, side by side (view <motion | sample folder>... --out F.html)", cli::view_command},
     {"new-plugin", "start a plugin of your own (new-plugin memory <name>)", cli::new_plugin_command},

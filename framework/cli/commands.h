@@ -45,6 +45,7 @@ int stream_command(const GlobalOptions& global, const Args& args);
 int render_command(const GlobalOptions& global, const Args& args);
 int view_command(const GlobalOptions& global, const Args& args);
 int checkpoint_command(const GlobalOptions& global, const Args& args);
+int probe_command(const GlobalOptions& global, const Args& args);
 int new_plugin_command(const GlobalOptions& global, const Args& args);
 
 }  // namespace interact2ar::cli

@@ -7,7 +7,10 @@
 // (training.window_frames > 0: its memory plugin and window length are the defaults) or when
 // --memory is given: windows of --window frames, --steps (default 10) DDIM steps each, memory
 // from the frames generated so far. --schedule replaces --prompt/--frames by a prompt schedule
-// (temporal composition), --disturbances displaces people between windows.
+// (temporal composition), --disturbances displaces people between windows, --continue starts
+// from the first --continue-frames frames of a motion (a motion .npz or an Inter-X sequence
+// folder), which every sample continues: memory, not output; the seams then include where the
+// generated frames meet them.
 // --postprocess runs the given steps (postprocess.h) on every sample before it is written.
 // Per sample, in DIR/sample-<k>/: the exports of the motion module (P1.npz, P2.npz in Inter-X
 // and AMASS form, P1.bvh, P2.bvh, joints.npy, export.json), motion.npz (the toolkit's own
@@ -30,6 +33,7 @@
 #include "interact2ar/data_reference.h"
 #include "interact2ar/files.h"
 #include "interact2ar/memory_strategy.h"
+#include "interact2ar/motion/motion_file.h"
 #include "interact2ar/generation.h"
 #include "interact2ar/learned_baseline.h"
 #include "interact2ar/logging.h"
@@ -47,8 +51,8 @@ namespace {
 
 // The command line's values.
 struct GenerateArgs {
-  std::string checkpoint, prompt, out, memory, schedule, disturbances, scene, postprocess;
-  int64_t frames = 120, samples = 1, seed = 0;
+  std::string checkpoint, prompt, out, memory, schedule, disturbances, scene, postprocess, continue_from;
+  int64_t frames = 120, samples = 1, seed = 0, continue_frames = 0;
   SamplerSettings sampling;
   bool no_render = false;
   bool no_data_reference = false;
@@ -69,13 +73,15 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
   options.add_options()
       ("schedule", po::value<std::string>(&a.schedule), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
       ("disturbances", po::value<std::string>(&a.disturbances), "displacements, JSON file or text: [{\"person\", \"frame\", \"dx\", \"dz\", \"yaw_deg\"}, ...] (autoregressive)")
+      ("continue", po::value<std::string>(&a.continue_from), "continue a motion: a motion .npz or an Inter-X folder <root>/motions/<id> (autoregressive)")
+      ("continue-frames", po::value<int64_t>(&a.continue_frames)->default_value(a.continue_frames), "--continue: its first frames to continue, at the model's rate (0: all)")
       ("scene", po::value<std::string>(&a.scene), "four-person scene, JSON file or text: {\"couples\": [A-B, C-D], \"frames\", \"then\": {\"text\", \"frames\"}, \"spacing_m\"} (autoregressive)")
       ("out", po::value<std::string>(&a.out)->required(), "output folder")
       ("no-render", po::bool_switch(&a.no_render), "skip the mp4 and png renders")
       ("no-data-reference", po::bool_switch(&a.no_data_reference), "skip the training data's motion statistics beside the samples'")
       ("postprocess", po::value<std::string>(&a.postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --seam-inpaint K --disturbances E --postprocess P]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --seam-inpaint K --disturbances E --continue M --continue-frames N --postprocess P]",
                      args, options, {}, vm)) {
     return false;
   }
@@ -86,6 +92,9 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
   if (static_cast<int>(!a.prompt.empty()) + static_cast<int>(!a.schedule.empty()) + static_cast<int>(!a.scene.empty()) != 1) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
   }
+  if (a.continue_frames < 0) throw UsageError("generate: --continue-frames must be >= 0, got " + std::to_string(a.continue_frames));
+  if (a.continue_frames > 0 && a.continue_from.empty()) throw UsageError("generate: --continue-frames needs --continue");
+  if (!a.continue_from.empty() && !a.scene.empty()) throw UsageError("generate: --continue does not apply to a --scene");
   a.window_given = vm.count("window") > 0;
   a.ddim_given = ddim_options_given(vm);
   return true;
@@ -96,6 +105,7 @@ struct GenerateRequest {
   std::vector<PromptSegment> schedule;
   std::vector<DisturbanceEvent> events;
   std::optional<FourPersonScene> scene;
+  at::Tensor prefix;  // [T0, P, D] world units: what the samples continue (undefined: nothing)
   int64_t total_frames() const {
     int64_t total = 0;
     for (const auto& segment : schedule) total += segment.frames;
@@ -112,6 +122,21 @@ GenerateRequest read_request(const GenerateArgs& a) {
   return r;
 }
 
+// The first `frames` frames (0: all) of the motion at `path`, at `fps` and with `persons` people.
+at::Tensor continued_frames(const std::string& path, int64_t frames, double fps, int64_t persons) {
+  const motion::MotionClip clip = motion::read_motion(path);
+  if (clip.motion.size(1) != persons) {
+    throw DataError("generate: --continue " + path + " has " + std::to_string(clip.motion.size(1)) + " people, the model makes " +
+                    std::to_string(persons));
+  }
+  const at::Tensor motion = motion::resample(clip.motion, clip.fps, fps);
+  if (frames > motion.size(0)) {
+    throw UsageError("generate: --continue-frames " + std::to_string(frames) + " is more than the " + std::to_string(motion.size(0)) +
+                     " frames of " + path + " at " + std::to_string(static_cast<int>(fps)) + " fps");
+  }
+  return motion.narrow(0, 0, frames > 0 ? frames : motion.size(0)).contiguous();
+}
+
 // Window by window: the schedule (or scene) with its disturbances; records every window and the
 // autoregressive settings in `summary`.
 at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest& r, TrainedModel& model, const PluginRegistry& registry,
@@ -120,7 +145,8 @@ at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest&
   if (trained.window_frames == 0 && memory->size() > 0) {
     log_warn("generate: this checkpoint was trained on whole crops, never with memory; --memory ", memory->config().dump(), " may not help");
   }
-  const AutoregressiveOptions o = a.sampling.window_options(trained, a.samples, static_cast<uint64_t>(a.seed));
+  AutoregressiveOptions o = a.sampling.window_options(trained, a.samples, static_cast<uint64_t>(a.seed));
+  if (r.prefix.defined()) o.prefix = r.prefix.unsqueeze(0).expand({a.samples, -1, -1, -1});
   nlohmann::json windows = nlohmann::json::array();
   AutoregressiveHooks hooks;
   hooks.on_window = [&](const WindowRecord& w) {
@@ -141,6 +167,7 @@ at::Tensor generate_autoregressive(const GenerateArgs& a, const GenerateRequest&
   for (const auto& e : r.events) events_json.push_back({{"person", e.person}, {"frame", e.frame}, {"dx", e.dx}, {"dz", e.dz}, {"yaw_deg", e.yaw_deg}});
   summary["schedule"] = schedule_json;
   summary["disturbances"] = events_json;
+  if (r.prefix.defined()) summary["continue"] = {{"motion", a.continue_from}, {"frames", r.prefix.size(0)}};
   return x;
 }
 
@@ -188,6 +215,14 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   }
   const bool autoregressive = !memory_config.is_null();
   if (!autoregressive && !r.events.empty()) throw UsageError("generate: --disturbances needs autoregressive generation");
+  if (!a.continue_from.empty()) {
+    if (!autoregressive) throw UsageError("generate: --continue needs autoregressive generation (a checkpoint trained in windows, or --memory)");
+    r.prefix = continued_frames(a.continue_from, a.continue_frames, model.fps, model.persons);
+    if (r.prefix.size(0) <= a.sampling.seam_inpaint_frames) {
+      throw UsageError("generate: --continue needs more frames (" + std::to_string(r.prefix.size(0)) + ") than --seam-inpaint fixes (" +
+                       std::to_string(a.sampling.seam_inpaint_frames) + ")");
+    }
+  }
   if (r.scene) {
     r.schedule = {{"A, B: " + r.scene->first_text, r.scene->frames}, {"C, D: " + r.scene->second_text, 0},
                   {"then B, C: " + r.scene->then_text, r.scene->then_frames}};
@@ -218,9 +253,14 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   for (const auto& segment : r.schedule) caption += (caption.empty() ? "" : " | ") + segment.text;  // a scene: all three prompts
   summary["samples"] = write_samples(x, model.fps, caption, a.out, write);
   if (autoregressive && !r.scene) {
-    // Seams between windows against the rest (1: as smooth), per sample, before any postprocess.
+    // Seams between windows against the rest (1: as smooth), per sample, before any postprocess;
+    // continuing a motion, its frames are the first window.
     const int64_t window = a.sampling.resolved_window(trained);
-    for (int64_t k = 0; k < a.samples; ++k) summary["samples"][static_cast<size_t>(k)]["seams"] = measure_seams(x[k], window, model.fps, a.sampling.seam_inpaint_frames);
+    for (int64_t k = 0; k < a.samples; ++k) {
+      const at::Tensor seen = r.prefix.defined() ? at::cat({r.prefix, x[k]}, 0) : x[k];
+      summary["samples"][static_cast<size_t>(k)]["seams"] =
+          measure_seams(seen, window, model.fps, a.sampling.seam_inpaint_frames, r.prefix.defined() ? r.prefix.size(0) : window);
+    }
   }
   if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
   write_json_atomic(fs::path(a.out) / "generate.json", summary);

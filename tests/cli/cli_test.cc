@@ -749,6 +749,45 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
   EXPECT_EQ(inpainted[0].at("seams").at("boundaries"), 5);
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--seam-inpaint", "10", "--out", t.out("bad")}), 3,
                         "seam_inpaint_frames must be in [0, window_frames - 1 = 9], got 10");
+  // Continuing a dataset sequence: its first 12 frames are the first window of what generate.json
+  // measures (seams at 12, 19 and 26 of 12 + 20 frames, windows of 10 with 3 fixed), not output.
+  const std::string sequence = (std::filesystem::directory_iterator(t.dir.path() / "data" / "motions"))->path().string();
+  const CliResult continued = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people", "--frames", "20", "--steps", "2",
+                                       "--seam-blend", "0", "--seam-inpaint", "3", "--continue", sequence, "--continue-frames", "12",
+                                       "--out", t.out("continued"), "--no-render"});
+  ASSERT_EQ(continued.code, 0) << continued.err;
+  const json c = read_json_file(t.out("continued") + "/generate.json");
+  EXPECT_EQ(c.at("continue").at("frames"), 12);
+  EXPECT_EQ(c.at("frames"), 20);
+  EXPECT_EQ(c.at("samples")[0].at("seams").at("boundaries"), 3);
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--continue", sequence, "--continue-frames", "100000",
+                                 "--out", t.out("bad")}),
+                        2, "--continue-frames 100000 is more than the");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--continue-frames", "5", "--out", t.out("bad")}), 2,
+                        "--continue-frames needs --continue");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--continue", t.out("nowhere"), "--out", t.out("bad")}), 6,
+                        "nowhere");
+
+  // probe: the noisy input read as x0 is the truth at t = 0 (to the noise of the first step)
+  // and moves away from it as t grows; the model's x0 error is reported beside it, per step.
+  const CliResult probed = run_cli({"probe", "--checkpoint", ckpt, "--split", "train", "--windows", "8", "--given", "3", "--out", t.out("probe.json")});
+  ASSERT_EQ(probed.code, 0) << probed.err;
+  const json p = read_json_file(t.out("probe.json"));
+  EXPECT_EQ(p.at("given_frames"), 3);
+  EXPECT_EQ(p.at("frames"), 10);
+  const json& steps = p.at("rows");
+  ASSERT_EQ(steps.size(), 7u);
+  EXPECT_EQ(steps[0].at("t"), 0);
+  EXPECT_LT(steps[0].at("input_cm").get<double>(), 1.0);
+  for (size_t i = 1; i < steps.size(); ++i) {
+    EXPECT_GT(steps[i].at("input_cm").get<double>(), steps[i - 1].at("input_cm").get<double>()) << steps.dump();
+    EXPECT_GT(steps[i].at("x0_mean_cm").get<double>(), 0.0);
+  }
+  expect_one_line_error(run_cli({"probe", "--checkpoint", ckpt, "--split", "tets"}), 2, "did you mean 'test'");
+  const CliResult crops = run_cli({"train", t.experiment, "--output-dir", t.out("crops")});
+  ASSERT_EQ(crops.code, 0) << crops.err;
+  expect_one_line_error(run_cli({"probe", "--checkpoint", t.out("crops") + "/checkpoint.pt", "--given", "2"}), 2,
+                        "--given needs a checkpoint trained in windows");
 }
 
 // Autoregressive training (windows with memory from the ground truth before them) and

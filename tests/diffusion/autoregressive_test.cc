@@ -466,6 +466,12 @@ TEST(Autoregressive, SeamMeasuresFollowTheWindowsOfSeamInpainting) {
   EXPECT_NEAR(inpainted.at("boundary_mean_m").get<double>(), 0.05, 1e-5);
   EXPECT_EQ(uniform.at("boundaries"), 3);  // seams at 6 and 12 read as windows of 6: one step missed, one seam misplaced
   EXPECT_LT(uniform.at("boundary_mean_m").get<double>(), 0.04);
+  // A continued motion's prefix is the first window, of its own length: 6 reads as above; 8 puts
+  // the seams at 8, 12 and 16, between the steps.
+  EXPECT_EQ(measure_seams(x, 6, 30.0, 2, 6), inpainted);
+  const nlohmann::json longer_first = measure_seams(x, 6, 30.0, 2, 8);
+  EXPECT_EQ(longer_first.at("boundaries"), 3);
+  EXPECT_LT(longer_first.at("boundary_mean_m").get<double>(), 1e-5);
 }
 
 // Offers a memory cache: which calls the sampler makes one for, and which forwards receive it.

@@ -161,7 +161,9 @@ INTERACT2AR_API at::Tensor sample_four_person_scene(const AutoregressiveModel& m
 // three frames whose difference spans a seam against those inside one window
 // ("jerk_seam_m_per_s3", "jerk_inside_m_per_s3", "jerk_ratio"). motion: [T, P, 315]. With seam
 // inpainting (fixed_frames), windows after the first add window_frames - fixed_frames frames each.
-INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps, int64_t fixed_frames = 0);
+// The first window has first_window_frames frames (0: window_frames; a continued motion's prefix).
+INTERACT2AR_API nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps, int64_t fixed_frames = 0,
+                                             int64_t first_window_frames = 0);
 
 // JSON forms (strict: unknown keys are errors naming `pointer`):
 //   schedule: [{"text": "...", "frames": N}, ...]

@@ -37,8 +37,12 @@ INTERACT2AR_API int64_t nearest_action(const data::DatasetSplit& split, const st
 INTERACT2AR_API std::optional<DataReference> data_reference(const data::DatasetSplit& split, const std::string& prompt, int64_t frames,
                                                             double fps, uint64_t seed);
 
-// The training split of the data a checkpoint was trained on (its resolved configuration's
-// "data"), or none when that folder is not readable here (a checkpoint from another machine).
-INTERACT2AR_API std::optional<data::DatasetSplit> training_split_of(const nlohmann::json& checkpoint_config);
+// The split `split` ("train", "val", "test") of the data a checkpoint was trained on (its
+// resolved configuration's "data": the same actions and preprocessing), or none when that folder
+// is not readable here (a checkpoint from another machine).
+INTERACT2AR_API std::optional<data::DatasetSplit> dataset_split_of(const nlohmann::json& checkpoint_config, const std::string& split);
+inline std::optional<data::DatasetSplit> training_split_of(const nlohmann::json& checkpoint_config) {
+  return dataset_split_of(checkpoint_config, "train");
+}
 
 }  // namespace interact2ar

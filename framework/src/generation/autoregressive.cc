@@ -335,15 +335,13 @@ FourPersonScene read_four_person_scene(const nlohmann::json& j, const std::strin
 
 namespace {
 
-// The window frame t belongs to: the first has window_frames frames, each later one
-// window_frames - fixed_frames new ones (seam inpainting makes the rest again).
-int64_t window_of(int64_t t, int64_t window_frames, int64_t fixed_frames) {
-  return t < window_frames ? 0 : 1 + (t - window_frames) / (window_frames - fixed_frames);
-}
+// The window frame t belongs to: the first has `first` frames, each later one `later` new ones
+// (with seam inpainting, window_frames - fixed_frames: it makes the rest again).
+int64_t window_of(int64_t t, int64_t first, int64_t later) { return t < first ? 0 : 1 + (t - first) / later; }
 
 // Mean |third difference| x fps^3 over the frames whose stencil (t-3 .. t) spans a window seam,
 // and over those inside one window: {seam, inside}.
-std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, int64_t fixed_frames, double fps) {
+std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t first, int64_t later, double fps) {
   const int64_t T = p.size(0);
   if (T < 4) return {0.0, 0.0};
   const at::Tensor d3 = (p.narrow(0, 3, T - 3) - 3 * p.narrow(0, 2, T - 3) + 3 * p.narrow(0, 1, T - 3) - p.narrow(0, 0, T - 3)).norm(2, -1).mean({1, 2});
@@ -351,7 +349,7 @@ std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, 
   double sum[2] = {0, 0};
   int64_t count[2] = {0, 0};
   for (int64_t t = 3; t < T; ++t) {
-    const bool spans = window_of(t - 3, window_frames, fixed_frames) != window_of(t, window_frames, fixed_frames);
+    const bool spans = window_of(t - 3, first, later) != window_of(t, first, later);
     sum[spans ? 0 : 1] += J[t - 3];
     ++count[spans ? 0 : 1];
   }
@@ -361,10 +359,11 @@ std::pair<double, double> seam_jerk(const at::Tensor& p, int64_t window_frames, 
 
 }  // namespace
 
-nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps, int64_t fixed_frames) {
+nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, double fps, int64_t fixed_frames, int64_t first_window_frames) {
   constexpr int64_t kAfter = 3;  // frames after a seam reported on their own
   const int64_t T = motion.size(0);
-  if (T < 3 || window_frames < 1 || fixed_frames < 0 || fixed_frames >= window_frames) {
+  const int64_t first = first_window_frames > 0 ? first_window_frames : window_frames, later = window_frames - fixed_frames;
+  if (T < 3 || window_frames < 1 || fixed_frames < 0 || fixed_frames >= window_frames || first_window_frames < 0) {
     return {{"boundary_mean_m", 0.0}, {"inside_mean_m", 0.0}, {"ratio", 0.0}, {"after_mean_m", 0.0}, {"after_ratio", 0.0}, {"boundaries", 0},
             {"jerk_seam_m_per_s3", 0.0}, {"jerk_inside_m_per_s3", 0.0}, {"jerk_ratio", 0.0}};
   }
@@ -374,7 +373,7 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, do
   std::vector<Kind> kind(static_cast<size_t>(T - 2), kInside);
   int64_t boundaries = 0;
   for (int64_t b = 2; b < T; ++b) {
-    if (window_of(b, window_frames, fixed_frames) == window_of(b - 1, window_frames, fixed_frames)) continue;
+    if (window_of(b, first, later) == window_of(b - 1, first, later)) continue;
     kind[static_cast<size_t>(b - 2)] = kSeam;
     ++boundaries;
     for (int64_t a = b + 1; a <= b + kAfter && a < T; ++a) {
@@ -391,7 +390,7 @@ nlohmann::json measure_seams(const at::Tensor& motion, int64_t window_frames, do
   auto mean = [&](Kind k) { return count[k] > 0 ? sum[k] / static_cast<double>(count[k]) : 0.0; };
   const double inside = mean(kInside);
   auto ratio = [&](Kind k) { return inside > 0 ? mean(k) / inside : 0.0; };
-  const auto [jerk_seam, jerk_inside] = seam_jerk(p, window_frames, fixed_frames, fps);
+  const auto [jerk_seam, jerk_inside] = seam_jerk(p, first, later, fps);
   return {{"boundary_mean_m", mean(kSeam)}, {"inside_mean_m", inside}, {"ratio", ratio(kSeam)},
           {"after_mean_m", mean(kAfterSeam)}, {"after_ratio", ratio(kAfterSeam)}, {"boundaries", boundaries},
           {"jerk_seam_m_per_s3", jerk_seam}, {"jerk_inside_m_per_s3", jerk_inside}, {"jerk_ratio", jerk_inside > 0 ? jerk_seam / jerk_inside : 0.0}};

@@ -80,7 +80,7 @@ std::optional<DataReference> data_reference(const data::DatasetSplit& split, con
   return r;
 }
 
-std::optional<data::DatasetSplit> training_split_of(const nlohmann::json& checkpoint_config) {
+std::optional<data::DatasetSplit> dataset_split_of(const nlohmann::json& checkpoint_config, const std::string& split) {
   if (!checkpoint_config.contains("data") || !checkpoint_config["data"].is_object()) return std::nullopt;
   nlohmann::json section = checkpoint_config["data"];
   const std::string root = section.value("root", std::string());
@@ -89,11 +89,11 @@ std::optional<data::DatasetSplit> training_split_of(const nlohmann::json& checkp
     log_info("no data reference: the checkpoint's data folder \"", root, "\" is not here");
     return std::nullopt;
   }
-  section["splits"] = {"train"};
+  section["splits"] = {split};
   OptionReader reader(section, "/data", "data");
   const data::InterXOptions options = data::InterXOptions::read(reader);
   data::InterXDataset ds = data::load_interx(options);
-  auto it = ds.splits.find("train");
+  auto it = ds.splits.find(split);
   if (it == ds.splits.end()) return std::nullopt;
   return std::move(it->second);
 }
