@@ -49,6 +49,8 @@ training::DiffusionBatchOptions probe_batch_options(const TrainedModel& model, i
   o.batch_size = windows;
   o.crop_frames = training.value("crop_frames", o.crop_frames);
   o.window_frames = training.value("window_frames", o.window_frames);
+  o.closest_approach_crops = training.value("closest_approach_crops", o.closest_approach_crops);
+  o.closest_approach_margin = training.value("closest_approach_margin", o.closest_approach_margin);
   o.canonical_crops = model.canonical_crops;
   o.memory_dropout = 0;
   o.condition_dropout = 0;
