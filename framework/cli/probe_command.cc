@@ -133,8 +133,7 @@ int probe_command(const GlobalOptions& global, const Args& args) {
   nlohmann::json rows = nlohmann::json::array();
   for (const int64_t t : kProbeSteps) {
     const at::Tensor steps = at::full({B}, t, at::kLong);
-    at::Tensor x_t = schedule.add_noise(batch.x0, steps, batch.noise);
-    if (batch.given.defined()) x_t = at::where(batch.given.view({B, T, 1, 1}), batch.x0, x_t);
+    const at::Tensor x_t = training::noised_input(batch, schedule, steps);
     DenoiserInput in;
     in.x_t = x_t;
     in.timesteps = steps;

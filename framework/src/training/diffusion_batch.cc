@@ -36,6 +36,12 @@ int64_t uniform_index(int64_t n, at::Generator& generator) {
 
 }  // namespace
 
+at::Tensor noised_input(const DiffusionBatch& batch, const diffusion::CosineSchedule& schedule, const at::Tensor& timesteps) {
+  const at::Tensor x_t = schedule.add_noise(batch.x0, timesteps, batch.noise);
+  if (!batch.given.defined()) return x_t;
+  return torch::where(batch.given.view({batch.given.size(0), batch.given.size(1), 1, 1}), batch.x0, x_t);
+}
+
 DiffusionBatch batch_rows(const DiffusionBatch& batch, int64_t begin, int64_t count) {
   const auto rows = [&](const at::Tensor& t) { return t.defined() ? t.narrow(0, begin, count) : t; };
   DiffusionBatch out;
@@ -100,11 +106,7 @@ DiffusionBatch DiffusionBatchSampler::draw(const at::Tensor& pick, at::Generator
   }
   batch.timesteps = torch::randint(0, schedule_.steps(), {B}, generator, torch::kLong);
   batch.noise = torch::randn({B, T, P, D}, generator);
-  batch.x_t = schedule_.add_noise(batch.x0, batch.timesteps, batch.noise);
-  if (batch.given.defined()) {
-    const at::Tensor given = batch.given.view({B, T, 1, 1});
-    batch.x_t = torch::where(given, batch.x0, batch.x_t);
-  }
+  batch.x_t = noised_input(batch, schedule_, batch.timesteps);
   batch.keep_condition = torch::rand({B}, generator) >= options_.condition_dropout;
   return batch;
 }

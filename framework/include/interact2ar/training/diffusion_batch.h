@@ -60,6 +60,10 @@ struct INTERACT2AR_API DiffusionBatch {
   at::Tensor given;             // [B, T] bool: frames given clean in x_t (seam_given_frames); undefined when off
 };
 
+// `batch`'s clean motion noised to `timesteps` [B] by `schedule` with its own noise, the given
+// frames (seam_given_frames) left clean: the x_t it trains on, at any step.
+INTERACT2AR_API at::Tensor noised_input(const DiffusionBatch& batch, const diffusion::CosineSchedule& schedule, const at::Tensor& timesteps);
+
 // Rows [begin, begin + count) of `batch` (views of its tensors): a slice a thread or a rank computes.
 INTERACT2AR_API DiffusionBatch batch_rows(const DiffusionBatch& batch, int64_t begin, int64_t count);
 
