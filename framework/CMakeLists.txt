@@ -104,7 +104,7 @@ interact2ar_add_library(synth
   PRIVATE interact2ar::data TBB::tbb)
 
 interact2ar_add_library(diffusion
-  SOURCES src/diffusion/checkpoint.cc src/diffusion/diffusion.cc src/diffusion/losses.cc
+  SOURCES src/diffusion/checkpoint.cc src/diffusion/diffusion.cc src/diffusion/losses.cc src/diffusion/prediction.cc
   PUBLIC interact2ar::core)
 
 interact2ar_add_library(evaluation

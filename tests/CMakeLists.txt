@@ -126,7 +126,7 @@ interact2ar_add_test(synth_tests
 
 interact2ar_add_test(text_tests SOURCES text/text_test.cc text/contrastive_pretraining_test.cc)
 
-interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc diffusion/losses_test.cc generation/data_reference_test.cc)
+interact2ar_add_test(diffusion_tests SOURCES diffusion/diffusion_test.cc diffusion/losses_test.cc diffusion/prediction_test.cc generation/data_reference_test.cc)
 
 interact2ar_add_test(autoregressive_tests
   SOURCES diffusion/autoregressive_test.cc

@@ -29,6 +29,7 @@ int checkpoint_command(const GlobalOptions& global, const Args& args) {
                               {"fps", model.fps},
                               {"canonical_crops", model.canonical_crops},
                               {"seam_given_frames", model.seam_given_frames},
+                              {"prediction", model.denoiser ? nlohmann::json(diffusion::to_string(model.prediction)) : nlohmann::json()},
                               {"text_encoder", model.config["model"]["text_encoder"]},
                               {network, model.config["model"][network]}};
   std::cout << out.dump(2) << "\n";

@@ -462,6 +462,10 @@ TEST(Cli, TrainThenGenerateFromTheCheckpoint) {
   expect_one_line_error(run_cli({"--log-level", "warn", "train", t.experiment, "--output-dir", t.out("none"), "--resume"}), 6, "no checkpoint");
 
   const std::string ckpt = t.out("full") + "/checkpoint.pt";
+  const CliResult shown = run_cli({"checkpoint", ckpt});
+  ASSERT_EQ(shown.code, 0) << shown.err;
+  EXPECT_EQ(json::parse(shown.out).at("step"), 6);
+  EXPECT_EQ(json::parse(shown.out).at("prediction"), "x0");
   const CliResult g = run_cli({"generate", "--checkpoint", ckpt, "--prompt", "two people shake hands", "--frames", "16", "--num-samples",
                                "2", "--steps", "3", "--seed", "5", "--out", t.out("gen")});
   ASSERT_EQ(g.code, 0) << g.err;

@@ -237,5 +237,31 @@ TEST(TrainJob, WindowsTrainWithMemoryAndTheSeamTerm) {
   EXPECT_EQ(read_json_file(t.out("ar") / "config.resolved.json").at("training").at("memory").at("type"), "memory.mixed");
 }
 
+
+// model.prediction = v: the checkpoint records it, and the loaded denoiser is an x0 predictor
+// that, at the lowest noise, gives back its input whatever its barely trained network says.
+TEST(TrainJob, VelocityPredictionLoadsAsAnX0PredictorThatReadsItsInput) {
+  TinyTraining t;
+  t.train("x0", {"training.steps=2"});
+  t.train("v", {"training.steps=2", "model.prediction=v"});
+  EXPECT_EQ(read_json_file(t.out("x0") / "config.resolved.json").at("model").at("prediction"), "x0");
+  EXPECT_EQ(read_json_file(t.out("v") / "config.resolved.json").at("model").at("prediction"), "v");
+  const TrainedModel x0 = load_trained_model(t.out("x0") / "checkpoint.pt", t.registry());
+  const TrainedModel v = load_trained_model(t.out("v") / "checkpoint.pt", t.registry());
+  // The same initial weights and batch: the first step's loss differs only if training turned v into x0.
+  EXPECT_NE(first_line(t, "x0").at("total").get<double>(), first_line(t, "v").at("total").get<double>());
+  EXPECT_EQ(x0.prediction, diffusion::Prediction::kX0);
+  EXPECT_EQ(v.prediction, diffusion::Prediction::kV);
+  torch::manual_seed(5);
+  DenoiserInput in;
+  in.x_t = torch::randn({2, 12, 2, v.denoiser->features()});
+  in.timesteps = torch::zeros({2}, torch::kLong);
+  in.condition = torch::randn({2, v.denoiser->condition_dims()});
+  torch::NoGradGuard no_grad;
+  EXPECT_LT((v.denoiser->forward(in) - in.x_t).abs().max().item<double>(), 0.05);
+  EXPECT_GT((x0.denoiser->forward(in) - in.x_t).abs().max().item<double>(), 0.5);
+  EXPECT_NE(error_of<ConfigError>([&] { t.train("eps", {"model.prediction=eps"}); }).find("/model/prediction"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace interact2ar

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "interact2ar/denoiser.h"
+#include "interact2ar/diffusion/prediction.h"
 #include "interact2ar/export.h"
 #include "interact2ar/text_encoder.h"
 
@@ -57,6 +58,8 @@ struct INTERACT2AR_API TrainedModel {
   // Trained with this many leading window frames given clean (training.seam_given_frames): seam
   // inpainting then hands the fixed frames to the denoiser clean, as in training. 0: not trained so.
   int64_t seam_given_frames = 0;
+  // What its denoiser network outputs (model.prediction); `denoiser` already turns it into x0.
+  diffusion::Prediction prediction = diffusion::Prediction::kX0;
   int64_t persons = 2;     // people per motion it was trained on (older checkpoints: Inter-X's two)
   int64_t step = 0;
   nlohmann::json config;   // the resolved experiment configuration

@@ -5,7 +5,9 @@
 // condition vector (the pooled text features) that is dropped where keep_condition is false
 // (classifier-free guidance), padding masks for variable lengths, and optionally a prefix of
 // clean memory frames with their time offsets before the window (autoregressive generation,
-// memory_strategy.h). It returns the predicted x0 of the window frames.
+// memory_strategy.h). It returns the predicted x0 of the window frames. (A network trained with
+// model.prediction "v" returns the velocity instead; trained and loaded models wrap it with
+// diffusion::as_x0_predictor, diffusion/prediction.h, so their callers always see x0.)
 //
 // Contract, for implementers:
 // - forward() is called from several threads at once on one denoiser: the training splits a batch

@@ -163,7 +163,12 @@ TrainedModel load_trained_model(const fs::path& file, const PluginRegistry& regi
   try {
     out.text = registry.create_as<TextEncoder>(model.at("text_encoder"), "/model/text_encoder");
     if (learned_baseline) out.baseline = registry.create_as<LearnedBaseline>(model.at(kBaselineKey), "/model/baseline");
-    else out.denoiser = registry.create_as<Denoiser>(model.at(kDenoiserKey), "/model/denoiser");
+    else {
+      // Trained before model.prediction existed (no key): x0.
+      const nlohmann::json prediction = model.value("prediction", nlohmann::json("x0"));
+      out.prediction = diffusion::parse_prediction(prediction.is_string() ? prediction.get<std::string>() : prediction.dump(), "/model/prediction");
+      out.denoiser = diffusion::as_x0_predictor(registry.create_as<Denoiser>(model.at(kDenoiserKey), "/model/denoiser"), out.prediction);
+    }
   } catch (Error& e) {
     e.set_file(file.string());
     throw;

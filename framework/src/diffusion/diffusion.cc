@@ -53,6 +53,10 @@ at::Tensor CosineSchedule::implied_noise(const at::Tensor& x_t, const at::Tensor
   return (x_t - per_sample(t, x_t, false) * x0) / per_sample(t, x_t, true);
 }
 
+at::Tensor CosineSchedule::x0_from_velocity(const at::Tensor& x_t, const at::Tensor& v, const at::Tensor& t) const {
+  return per_sample(t, x_t, false) * x_t - per_sample(t, x_t, true) * v;
+}
+
 std::vector<int64_t> ddim_timesteps(int64_t steps, int64_t count) {
   if (count < 1 || count > steps) {
     throw ConfigError("DDIM steps must be 1.." + std::to_string(steps) + ", got " + std::to_string(count));

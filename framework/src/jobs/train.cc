@@ -29,6 +29,7 @@
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/diffusion/losses.h"
+#include "interact2ar/diffusion/prediction.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/files.h"
 #include "interact2ar/job.h"
@@ -253,8 +254,9 @@ struct Modules {
 
 class TrainJob : public Job {
  public:
-  TrainJob(data::InterXOptions data, nlohmann::json text, nlohmann::json denoiser, diffusion::LossOptions losses, TrainSettings s)
-      : data_(std::move(data)), text_config_(std::move(text)), denoiser_config_(std::move(denoiser)), losses_(losses), s_(s) {}
+  TrainJob(data::InterXOptions data, nlohmann::json text, nlohmann::json denoiser, diffusion::Prediction prediction, diffusion::LossOptions losses,
+           TrainSettings s)
+      : data_(std::move(data)), text_config_(std::move(text)), denoiser_config_(std::move(denoiser)), prediction_(prediction), losses_(losses), s_(s) {}
 
   nlohmann::json run(const RunContext& context) override {
     // The whole job on s_.threads (the shards on one each): not on the machine's count.
@@ -359,7 +361,7 @@ class TrainJob : public Job {
     torch::manual_seed(derive_seed(context.seed, "train/init"));
     Modules m;
     m.text = context.registry->create_as<TextEncoder>(text_config_, "/model/text_encoder");
-    m.denoiser = context.registry->create_as<Denoiser>(denoiser_config_, "/model/denoiser");
+    m.denoiser = diffusion::as_x0_predictor(context.registry->create_as<Denoiser>(denoiser_config_, "/model/denoiser"), prediction_);
     if (m.text->pooled_dims() != m.denoiser->condition_dims()) {
       ConfigError e("the text encoder's pooled_dims (" + std::to_string(m.text->pooled_dims()) + ") must equal the denoiser's condition_dims (" +
                     std::to_string(m.denoiser->condition_dims()) + ")");
@@ -485,6 +487,7 @@ class TrainJob : public Job {
 
   data::InterXOptions data_;
   nlohmann::json text_config_, denoiser_config_;
+  diffusion::Prediction prediction_;
   diffusion::LossOptions losses_;
   TrainSettings s_;
 };
@@ -533,11 +536,16 @@ TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& regist
   const bool learned_baseline = model.has("baseline");
   if (learned_baseline) {
     if (model.has("denoiser")) model.fail("denoiser", "give a denoiser (a diffusion model) or a baseline, not both");
+    if (model.has("prediction")) model.fail("prediction", "is a diffusion denoiser's option; a learned baseline has none");
     spec.baseline = model.raw("baseline", nullptr, "learned baseline plugin and its options (learned_baseline.h)");
     model.set_resolved("baseline", registry.resolve(spec.baseline, "/model/baseline", PluginKind::kBaseline));
   } else {
     spec.denoiser = model.raw("denoiser", {{"type", "denoiser.multihead"}}, "denoiser plugin and its options");
     model.set_resolved("denoiser", registry.resolve(spec.denoiser, "/model/denoiser", PluginKind::kDenoiser));
+    spec.prediction = diffusion::parse_prediction(
+        model.choice("prediction", diffusion::to_string(spec.prediction), diffusion::prediction_names(),
+                     "what the denoiser's output stands for: x0 itself, or the velocity v, from which x0 = sqrt(ab) x_t - sqrt(1 - ab) v (diffusion/prediction.h)"),
+        model.pointer_of("prediction"));
   }
   model.finish();
   experiment.set_resolved("model", model.resolved());
@@ -562,7 +570,7 @@ TrainSpec read_train_spec(OptionReader& experiment, const PluginRegistry& regist
 
 std::unique_ptr<Job> make_train_job(const TrainSpec& spec) {
   if (!spec.baseline.is_null()) return make_baseline_train_job(spec);
-  return std::make_unique<TrainJob>(spec.data, spec.text_encoder, spec.denoiser, spec.losses, spec.settings);
+  return std::make_unique<TrainJob>(spec.data, spec.text_encoder, spec.denoiser, spec.prediction, spec.losses, spec.settings);
 }
 
 JobSpec train_job_spec() {

@@ -15,6 +15,7 @@
 
 #include "interact2ar/data/interx.h"
 #include "interact2ar/diffusion/losses.h"
+#include "interact2ar/diffusion/prediction.h"
 #include "interact2ar/job.h"
 #include "interact2ar/options.h"
 #include "interact2ar/text/contrastive_pretraining.h"
@@ -99,6 +100,7 @@ struct TrainSettings {
 struct TrainSpec {
   data::InterXOptions data;
   nlohmann::json text_encoder, denoiser, baseline;  // one of denoiser and baseline is null
+  diffusion::Prediction prediction = diffusion::Prediction::kX0;  // model.prediction, for a denoiser
   diffusion::LossOptions losses;
   TrainSettings settings;
   std::map<std::string, int64_t> stage_steps;  // a learned baseline's training.stages

@@ -44,6 +44,9 @@ class INTERACT2AR_API CosineSchedule {
   at::Tensor add_noise(const at::Tensor& x0, const at::Tensor& t, const at::Tensor& noise) const;
   // The noise implied by an x0 prediction: (x_t - sqrt(ab) x0) / sqrt(1 - ab).
   at::Tensor implied_noise(const at::Tensor& x_t, const at::Tensor& x0, const at::Tensor& t) const;
+  // The x0 implied by a velocity prediction v = sqrt(ab) noise - sqrt(1 - ab) x0:
+  // sqrt(ab) x_t - sqrt(1 - ab) v (diffusion/prediction.h).
+  at::Tensor x0_from_velocity(const at::Tensor& x_t, const at::Tensor& v, const at::Tensor& t) const;
 
  private:
   at::Tensor per_sample(const at::Tensor& t, const at::Tensor& like, bool sqrt_one_minus) const;
