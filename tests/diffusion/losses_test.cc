@@ -4,6 +4,9 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
+
+#include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/diffusion/losses.h"
 #include "interact2ar/errors.h"
 #include "interact2ar/motion/representation.h"
@@ -149,6 +152,27 @@ TEST(Losses, MinSnrWeightsTheRepresentationTermByTheStepsSignalToNoise) {
   o.timestep_weighting = "uniform";
   EXPECT_NEAR(diffusion_losses(p, target, kMean, kStd, {}, o, high).terms.at("repr").item<double>(),
               diffusion_losses(p, target, kMean, kStd, {}, o, low).terms.at("repr").item<double>(), 1e-9);
+}
+
+// snr_plus_one on a v model's x0 (x0 = sqrt(ab) x_t - sqrt(1 - ab) v_hat) is the plain MSE on v,
+// at any step: the x0 error is sqrt(1 - ab) times the v error, and SNR + 1 = 1 / (1 - ab).
+TEST(Losses, SnrPlusOneMakesTheRepresentationTermTheMseOnVelocity) {
+  LossOptions o;
+  o.timestep_weighting = "snr_plus_one";
+  const CosineSchedule schedule;
+  const at::Tensor x0 = standing(3.0, 6).repeat({3, 1, 1, 1});
+  at::manual_seed(2);
+  const at::Tensor eps = at::randn_like(x0), v_hat = at::randn_like(x0);
+  const std::vector<int64_t> steps = {0, 400, 990};
+  for (size_t k = 0; k < steps.size(); ++k) {
+    const at::Tensor t = at::full({3}, steps[k], at::kLong);
+    const double a = std::sqrt(schedule.alpha_bar(steps[k])), s = std::sqrt(1 - schedule.alpha_bar(steps[k]));
+    const at::Tensor x_t = a * x0 + s * eps, v = a * eps - s * x0;
+    const at::Tensor predicted = a * x_t - s * v_hat;
+    const double repr = diffusion_losses(predicted, x0, kMean, kStd, {}, o, t).terms.at("repr").item<double>();
+    const double v_mse = (v_hat - v).square().mean().item<double>();
+    EXPECT_NEAR(repr, v_mse, 1e-3 * v_mse) << "t = " << steps[k];
+  }
 }
 
 TEST(Losses, PaddingFramesAreIgnoredAndWeightsScaleTerms) {

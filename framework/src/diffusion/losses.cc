@@ -55,8 +55,11 @@ at::Tensor timestep_weights(const at::Tensor& timesteps, const LossOptions& o) {
     const at::Tensor ab = at::tensor(schedule.alpha_bars(), at::kDouble);
     return ab / (1 - ab);
   }();
+  const at::Tensor t = timesteps.to(at::kLong);
+  // Unnormalised on purpose: for a v model this makes the term exactly the MSE on v.
+  if (o.timestep_weighting == "snr_plus_one") return (snr + 1).index_select(0, t).to(at::kFloat);
   const at::Tensor capped = snr.clamp_max(o.min_snr_gamma);
-  return (capped.index_select(0, timesteps.to(at::kLong)) / capped.mean()).to(at::kFloat);
+  return (capped.index_select(0, t) / capped.mean()).to(at::kFloat);
 }
 
 LossOptions LossOptions::read(OptionReader& r) {
@@ -81,8 +84,9 @@ LossOptions LossOptions::read(OptionReader& r) {
   o.fps = r.get<double>("fps", o.fps, "frame rate of the motion", Bounds::greater_than(0));
   o.seam_velocity = r.get<double>("seam_velocity", o.seam_velocity,
                                   "weight of the velocity continuity across the memory/window seam (autoregressive training)", weight);
-  o.timestep_weighting = r.choice("timestep_weighting", o.timestep_weighting, {"uniform", "min_snr"},
-                                  "how the representation term weighs a sample's diffusion step: alike, or by min(SNR, min_snr_gamma) normalised to mean 1");
+  o.timestep_weighting = r.choice("timestep_weighting", o.timestep_weighting, {"uniform", "min_snr", "snr_plus_one"},
+                                  "how the representation term weighs a sample's diffusion step: alike, by min(SNR, min_snr_gamma) normalised to mean 1, "
+                                  "or by SNR + 1 (for a v model, the plain MSE on v)");
   o.min_snr_gamma = r.get<double>("min_snr_gamma", o.min_snr_gamma, "the cap of the min_snr weighting", Bounds::greater_than(0));
   return o;
 }
@@ -100,7 +104,7 @@ LossTerms diffusion_losses(const at::Tensor& pred, const at::Tensor& target, con
   const at::Tensor v4 = valid.view({B, T, 1, 1});
   LossTerms out;
   at::Tensor squared = (pred - target).square();
-  if (o.timestep_weighting == "min_snr" && timesteps.defined()) squared = squared * timestep_weights(timesteps, o).to(pred.scalar_type()).view({B, 1, 1, 1});
+  if (o.timestep_weighting != "uniform" && timesteps.defined()) squared = squared * timestep_weights(timesteps, o).to(pred.scalar_type()).view({B, 1, 1, 1});
   set_masked_mean(out, "repr", squared, v4);
 
   const at::Tensor pred_raw = pred * std + mean, target_raw = target * std + mean;

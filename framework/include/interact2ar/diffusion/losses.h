@@ -49,7 +49,10 @@ struct INTERACT2AR_API LossOptions {
   // noise is high and the best x0 is a blur of many motions). "min_snr": by min(SNR(t), gamma)
   // with SNR = alpha_bar / (1 - alpha_bar) (Hang et al. 2023's Min-SNR-gamma for x0 prediction,
   // which an epsilon loss would weigh by SNR uncapped), divided by its mean over the schedule so
-  // the term keeps its scale. Needs the timesteps; without them every sample weighs 1.
+  // the term keeps its scale. "snr_plus_one": by SNR(t) + 1 = 1 / (1 - alpha_bar), unnormalised:
+  // for a v model (diffusion/prediction.h) the term is then exactly the MSE on v, which weighs
+  // the low-noise steps, where the last DDIM steps remove the last noise, as much as any other.
+  // Needs the timesteps; without them every sample weighs 1.
   std::string timestep_weighting = "uniform";
   double min_snr_gamma = 5.0;
 
@@ -64,8 +67,9 @@ struct INTERACT2AR_API LossTerms {
   std::map<std::string, at::Tensor> counts;
 };
 
-// The min_snr weights of samples at diffusion steps `timesteps` [B]: min(SNR(t), gamma) over
-// its mean across the schedule's steps (so a uniform draw of t weighs 1 on average). [B] float.
+// The weights of samples at diffusion steps `timesteps` [B] for options.timestep_weighting
+// min_snr (min(SNR(t), gamma) over its mean across the schedule's steps, so a uniform draw of t
+// weighs 1 on average) or snr_plus_one (SNR(t) + 1). [B] float.
 INTERACT2AR_API at::Tensor timestep_weights(const at::Tensor& timesteps, const LossOptions& options);
 
 // predicted, target: [B, T, P, 315] normalised; mean, std: [315]; frame_valid: [B, T] bool or
