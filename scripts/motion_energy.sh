@@ -8,7 +8,8 @@
 #      training.json (the variants), written to runs/motion_energy/{sampling,training}/;
 #   3. both tables and their findings copied to docs/results/motion_energy_{sampling,training}*.md;
 #   4. the autoregressive models' raw seams, printed, and with seam inpainting;
-#   5. the seam after 60 ground-truth frames (generate --continue), and `probe` of each model.
+#   5. the seam after 60 ground-truth frames (generate --continue), and `probe` of each model;
+#   6. the v-predicting models: probe, raw seams and speed.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,12 +17,26 @@ source "$here/scripts/cpu_kernels.sh"  # the CPU kernels the documented numbers 
 exe="${BUILD_DIR:-$here/build}/bin/interact2ar"
 cd "$here"
 timed() { local t0=$SECONDS; "$@"; echo "[motion_energy.sh] $((SECONDS - t0)) s: $*"; }
+# One row of raw seams: model, prompt, K, from runs/motion_energy/seams/generate.json (four samples).
+seam_row() {
+  python3 - "$1" "$2" "$3" runs/motion_energy/seams/generate.json <<'PY'
+import json, sys
+g = json.load(open(sys.argv[4]))
+seams = [s["seams"] for s in g["samples"]]
+span = lambda key: f"{min(s[key] for s in seams):.0f}-{max(s[key] for s in seams):.0f}"
+ratio = [s["jerk_ratio"] for s in seams]
+speed = sum(s["statistics"]["mean_speed_m_per_s"] for s in g["samples"]) / len(g["samples"])
+print(f"{sys.argv[1]:40s} {sys.argv[2]:28s} K={sys.argv[3]} seam {span('jerk_seam_m_per_s3')} inside {span('jerk_inside_m_per_s3')} "
+      f"ratio {min(ratio):.2f}-{max(ratio):.2f} speed {speed:.3f} m/s")
+PY
+}
 for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evaluator.pt runs/table2/autoregressive/checkpoint.pt \
               runs/memory_conditioning/run-000/checkpoint.pt; do
   [[ -f $needed ]] || { echo "motion_energy.sh: $needed is missing (scripts/quickstart.sh, then scripts/evaluation.sh make it)" >&2; exit 1; }
 done
 for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise \
-         autoregressive_seam_given autoregressive_seam_given_min_snr; do
+         autoregressive_seam_given autoregressive_seam_given_min_snr autoregressive_v_prediction autoregressive_velocity_loss_v_prediction \
+         autoregressive_v_prediction_min_snr autoregressive_v_prediction_v_loss v_prediction_v_loss; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -55,16 +70,7 @@ for m in runs/memory_conditioning/run-000 $given_models; do
     for k in 0 4 8; do
       "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
         --seed 1 --seam-blend 0 --seam-inpaint "$k" --no-render --out runs/motion_energy/seams >/dev/null
-      python3 - "$m" "$prompt" "$k" runs/motion_energy/seams/generate.json <<'PY'
-import json, sys
-g = json.load(open(sys.argv[4]))
-seams = [s["seams"] for s in g["samples"]]
-span = lambda key: f"{min(s[key] for s in seams):.0f}-{max(s[key] for s in seams):.0f}"
-ratio = [s["jerk_ratio"] for s in seams]
-speed = sum(s["statistics"]["mean_speed_m_per_s"] for s in g["samples"]) / len(g["samples"])
-print(f"{sys.argv[1]:40s} {sys.argv[2]:28s} K={sys.argv[3]} seam {span('jerk_seam_m_per_s3')} inside {span('jerk_inside_m_per_s3')} "
-      f"ratio {min(ratio):.2f}-{max(ratio):.2f} speed {speed:.3f} m/s")
-PY
+      seam_row "$m" "$prompt" "$k"
     done
   done
 done
@@ -87,5 +93,19 @@ PY
     done
   done
   "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
+done
+# The v-predicting models (model.prediction): what they read of their input, and their raw seams
+# and speed as above (K = 0).
+v_models="runs/motion_energy/autoregressive_v_prediction runs/motion_energy/autoregressive_velocity_loss_v_prediction \
+          runs/motion_energy/autoregressive_v_prediction_min_snr runs/motion_energy/autoregressive_v_prediction_v_loss"
+for m in $v_models runs/motion_energy/v_prediction_v_loss; do
+  "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
+done
+for m in $v_models; do
+  for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
+    "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
+      --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
+    seam_row "$m" "$prompt" 0
+  done
 done
 echo "[motion_energy.sh] total $SECONDS s"
