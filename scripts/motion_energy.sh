@@ -9,7 +9,7 @@
 #   3. both tables and their findings copied to docs/results/motion_energy_{sampling,training}*.md;
 #   4. the autoregressive models' raw seams, printed, and with seam inpainting;
 #   5. the seam after 60 ground-truth frames (generate --continue), and `probe` of each model;
-#   6. the v-predicting models: probe, raw seams and speed.
+#   6. the v-predicting models, and width and training length: probe, raw seams and speed.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -36,7 +36,8 @@ for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evalu
 done
 for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise \
          autoregressive_seam_given autoregressive_seam_given_min_snr autoregressive_v_prediction autoregressive_velocity_loss_v_prediction \
-         autoregressive_v_prediction_min_snr autoregressive_v_prediction_v_loss v_prediction_v_loss; do
+         autoregressive_v_prediction_min_snr autoregressive_v_prediction_v_loss autoregressive_short autoregressive_short_v \
+         autoregressive_short_wide autoregressive_short_wide_v autoregressive_velocity_loss_short autoregressive_velocity_loss_long; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -94,14 +95,17 @@ PY
   done
   "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
 done
-# The v-predicting models (model.prediction): what they read of their input, and their raw seams
-# and speed as above (K = 0).
-v_models="runs/motion_energy/autoregressive_v_prediction runs/motion_energy/autoregressive_velocity_loss_v_prediction \
-          runs/motion_energy/autoregressive_v_prediction_min_snr runs/motion_energy/autoregressive_v_prediction_v_loss"
-for m in $v_models runs/motion_energy/v_prediction_v_loss; do
+# The v-predicting models (model.prediction), and width and length at 700 / 2,100 / 6,300 steps:
+# what each reads of its input, and its raw seams and speed as above (K = 0).
+compared="runs/motion_energy/autoregressive_v_prediction runs/motion_energy/autoregressive_velocity_loss_v_prediction
+          runs/motion_energy/autoregressive_v_prediction_min_snr runs/motion_energy/autoregressive_v_prediction_v_loss
+          runs/motion_energy/autoregressive_short runs/motion_energy/autoregressive_short_v runs/motion_energy/autoregressive_short_wide
+          runs/motion_energy/autoregressive_short_wide_v runs/motion_energy/autoregressive_velocity_loss_short
+          runs/motion_energy/autoregressive_velocity_loss_long"
+for m in $compared; do
   "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
 done
-for m in $v_models; do
+for m in $compared; do
   for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
     "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
       --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
