@@ -259,7 +259,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
     for (int64_t k = 0; k < a.samples; ++k) {
       const at::Tensor seen = r.prefix.defined() ? at::cat({r.prefix, x[k]}, 0) : x[k];
       summary["samples"][static_cast<size_t>(k)]["seams"] =
-          measure_seams(seen, window, model.fps, a.sampling.seam_inpaint_frames, r.prefix.defined() ? r.prefix.size(0) : window);
+          measure_seams(seen, window, model.fps, a.sampling.seam_inpaint_frames, r.prefix.defined() ? r.prefix.size(0) : 0);
     }
   }
   if (!a.no_data_reference) summary["data_reference"] = data_references(r, model, static_cast<uint64_t>(a.seed));
