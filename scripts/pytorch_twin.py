@@ -189,19 +189,28 @@ class Tokenizer(nn.Module):
         return self.memory_embedding.unsqueeze(0).expand(batch, self.latent)
 
 
+INPUT_SKIP_SCALE = 10.0  # the gain of "input_skip" is this times its linear layer
+
+
 class OutputHead(nn.Module):
-    def __init__(self, latent, embedding, out):
+    def __init__(self, latent, embedding, out, input_skip=False):
         super().__init__()
         self.norm, self.proj = AdaLayerNorm(latent, embedding), nn.Linear(latent, out)
+        self.skip = nn.Linear(embedding, out) if input_skip else None
 
-    def forward(self, h, embedding, window):
+    def forward(self, h, embedding, window, x_part):
         B, P, L, d = h.shape
         last = h[:, :, L - window:].reshape(B * P, window, d)
-        return self.proj(self.norm(last, embedding.repeat_interleave(P, 0))).view(B, P, window, -1).permute(0, 2, 1, 3)
+        emb = embedding.repeat_interleave(P, 0)
+        y = self.proj(self.norm(last, emb))
+        if self.skip is not None:
+            gain = INPUT_SKIP_SCALE * self.skip(torch.nn.functional.silu(emb)).unsqueeze(1)
+            y = y + gain * x_part.permute(0, 2, 1, 3).reshape(B * P, window, -1).to(y.dtype)
+        return y.view(B, P, window, -1).permute(0, 2, 1, 3)
 
 
 FEATURES = 315
-PARTS = (("trajectory", 9), ("body", 126), ("hands", 180))  # motion/representation.h's order
+PARTS = (("trajectory", 9), ("body", 126), ("hands", 180))  # motion/representation.h's order, contiguous
 
 
 def stack_of(config, prefix):
@@ -223,7 +232,7 @@ class MultiHeadDenoiser(nn.Module):
             b, h, d, f = stack_of(config, name + "_")
             setattr(self, name + "_in", nn.Linear(e, d))
             setattr(self, name + "_stack", CooperativeStack(b, h, d, f, e))
-            setattr(self, name + "_out", OutputHead(d, e, out))
+            setattr(self, name + "_out", OutputHead(d, e, out, config.get("input_skip", False)))
 
     def memory_of(self, x):
         """Step-free memory: (memory valid, the encoder's keys then each head's), from the memory alone."""
@@ -246,10 +255,11 @@ class MultiHeadDenoiser(nn.Module):
             run = lambda stack, i, h: stack(h, embedding, valid)
         latent = run(self.encoder, 0, h)
         window = x["x_t"].shape[1]
-        parts = []
-        for i, (name, _) in enumerate(PARTS):
+        parts, offset = [], 0
+        for i, (name, size) in enumerate(PARTS):
             head = run(getattr(self, name + "_stack"), i + 1, getattr(self, name + "_in")(latent))
-            parts.append(getattr(self, name + "_out")(head, embedding, window))
+            parts.append(getattr(self, name + "_out")(head, embedding, window, x["x_t"][..., offset:offset + size]))
+            offset += size
         return torch.cat(parts, -1)
 
 
@@ -260,7 +270,7 @@ class InterGenDenoiser(nn.Module):
         self.step_free = step_free(config)
         self.tokenizer = Tokenizer(FEATURES, latent, config["condition_dims"], self.step_free)
         self.stack = CooperativeStack(blocks, heads, latent, ff, latent)
-        self.output = OutputHead(latent, latent, FEATURES)
+        self.output = OutputHead(latent, latent, FEATURES, config.get("input_skip", False))
 
     def memory_of(self, x):
         h, valid = self.tokenizer.memory_tokens(x)
@@ -275,7 +285,7 @@ class InterGenDenoiser(nn.Module):
         else:
             h, valid, _ = self.tokenizer(x)
             h = self.stack(h, embedding, valid)
-        return self.output(h, embedding, x["x_t"].shape[1])
+        return self.output(h, embedding, x["x_t"].shape[1], x["x_t"])
 
 
 TWINS = {"denoiser.multihead": MultiHeadDenoiser, "denoiser.intergen": InterGenDenoiser}

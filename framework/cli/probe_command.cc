@@ -7,7 +7,9 @@
 // window with history given its first K frames when K > 0), noised to fixed diffusion steps t;
 // per t, the mean joint error (cm) of the denoiser's x0 prediction against the truth at the
 // first frame not given, the middle and the last frame, beside that of the noisy input read as x0 (what a denoiser that
-// copied its input would score), and the predicted root's speed against the truth's. At t = 0
+// copied its input would score); the mean split into the root's error (in the JSON also per axis)
+// and the pose's about the root;
+// and the predicted root's speed against the truth's. At t = 0
 // the input is the truth to a few millimetres: a prediction far from it there does not read its
 // input, and sampling, whose last steps are near t = 0, cannot add back what it discards.
 #include <ATen/ATen.h>
@@ -15,6 +17,7 @@
 
 #include <iomanip>
 #include <iostream>
+#include <vector>
 
 #include "cli_util.h"
 #include "interact2ar/checkpoint.h"
@@ -80,6 +83,15 @@ double root_speed(const at::Tensor& x, const at::Tensor& mean, const at::Tensor&
   return 100.0 * (step * both).sum().item<double>() / std::max(1.0, both.sum().item<double>());
 }
 
+// The root's mean absolute error (cm) along each axis of the ground frame (x, y up, z: person 1's
+// facing at the window's start) over valid frames and people; joints [B, T, P, J, 3].
+std::vector<double> root_error_by_axis(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& valid) {
+  const at::Tensor d = (predicted.select(3, 0) - truth.select(3, 0)).abs().mean(2);  // [B, T, 3]
+  const at::Tensor v = valid.to(at::kFloat).unsqueeze(-1);
+  const at::Tensor m = 100.0 * (d * v).sum(at::IntArrayRef{0, 1}) / std::max(1.0, valid.sum().item<double>());
+  return {m[0].item<double>(), m[1].item<double>(), m[2].item<double>()};
+}
+
 }  // namespace
 
 int probe_command(const GlobalOptions& global, const Args& args) {
@@ -121,6 +133,11 @@ int probe_command(const GlobalOptions& global, const Args& args) {
   const at::Tensor condition = model.text->encode(batch.texts).pooled.to(at::kFloat);
   const auto joints = [&](const at::Tensor& x) { return motion::forward_kinematics(x * model.std + model.mean).positions; };  // [B, T, P, J, 3]
   const auto error = [](const at::Tensor& p, const at::Tensor& q) { return (p - q).norm(2, -1).mean({2, 3}); };  // [B, T]
+  // Where the joints' error comes from: the root's translation, or the pose about it.
+  const auto root_error = [](const at::Tensor& p, const at::Tensor& q) { return (p.select(3, 0) - q.select(3, 0)).norm(2, -1).mean(2); };
+  const auto pose_error = [&](const at::Tensor& p, const at::Tensor& q) {
+    return error(p - p.narrow(3, 0, 1), q - q.narrow(3, 0, 1));
+  };
   const at::Tensor truth = joints(batch.x0);
   const int64_t T = batch.x0.size(1), B = batch.x0.size(0);
   const double truth_speed = root_speed(batch.x0, model.mean, model.std, batch.valid);
@@ -129,7 +146,7 @@ int probe_command(const GlobalOptions& global, const Args& args) {
 
   std::cout << "probe " << a.checkpoint << ": " << B << (o.window_frames > 0 ? " windows" : " crops") << " of " << T << " frames from the "
             << a.split << " split" << (given > 0 ? ", " + std::to_string(given) + " leading frames given" : "") << "; joint error in cm\n"
-            << "     t   input   x0 first new   x0 middle   x0 last   x0 mean   root speed / truth's\n";
+            << "     t   input   x0 first new   x0 middle   x0 last   x0 mean   x0 root   x0 pose   root speed / truth's\n";
   nlohmann::json rows = nlohmann::json::array();
   for (const int64_t t : kProbeSteps) {
     const at::Tensor steps = at::full({B}, t, at::kLong);
@@ -144,18 +161,23 @@ int probe_command(const GlobalOptions& global, const Args& args) {
     in.memory_offsets = batch.memory_offsets;
     in.memory_valid = batch.memory_valid;
     const at::Tensor predicted = model.denoiser->forward(in).to(at::kFloat);
-    const at::Tensor e = error(joints(predicted), truth), e_in = error(joints(x_t), truth);
+    const at::Tensor predicted_joints = joints(predicted);
+    const at::Tensor e = error(predicted_joints, truth), e_in = error(joints(x_t), truth);
     const nlohmann::json row = {{"t", t},
                                 {"input_cm", mean_cm(e_in, batch.valid, -1)},
                                 {"x0_first_new_cm", mean_cm(e, batch.valid, first_new)},
                                 {"x0_middle_cm", mean_cm(e, batch.valid, T / 2)},
                                 {"x0_last_cm", mean_cm(e, batch.valid, T - 1)},
                                 {"x0_mean_cm", mean_cm(e, batch.valid, -1)},
+                                {"x0_root_cm", mean_cm(root_error(predicted_joints, truth), batch.valid, -1)},
+                                {"x0_pose_cm", mean_cm(pose_error(predicted_joints, truth), batch.valid, -1)},
+                                {"x0_root_cm_by_axis", root_error_by_axis(predicted_joints, truth, batch.valid)},
                                 {"root_speed_ratio", truth_speed > 0 ? root_speed(predicted, model.mean, model.std, batch.valid) / truth_speed : 0.0}};
     rows.push_back(row);
     std::cout << std::fixed << std::setprecision(1) << std::setw(6) << t << std::setw(8) << row["input_cm"].get<double>() << std::setw(15)
               << row["x0_first_new_cm"].get<double>() << std::setw(12) << row["x0_middle_cm"].get<double>() << std::setw(10)
-              << row["x0_last_cm"].get<double>() << std::setw(10) << row["x0_mean_cm"].get<double>() << std::setprecision(2) << std::setw(14)
+              << row["x0_last_cm"].get<double>() << std::setw(10) << row["x0_mean_cm"].get<double>() << std::setw(10)
+              << row["x0_root_cm"].get<double>() << std::setw(10) << row["x0_pose_cm"].get<double>() << std::setprecision(2) << std::setw(14)
               << row["root_speed_ratio"].get<double>() << "\n";
   }
   if (!a.out.empty()) {

@@ -787,6 +787,18 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
     EXPECT_GT(steps[i].at("input_cm").get<double>(), steps[i - 1].at("input_cm").get<double>()) << steps.dump();
     EXPECT_GT(steps[i].at("x0_mean_cm").get<double>(), 0.0);
   }
+  // The joints' error splits into the root's and the pose's about it: by the triangle inequality
+  // no joint is further off than the two together.
+  for (const json& row : steps) {
+    EXPECT_GT(row.at("x0_root_cm").get<double>(), 0.0);
+    EXPECT_GT(row.at("x0_pose_cm").get<double>(), 0.0);
+    EXPECT_LE(row.at("x0_mean_cm").get<double>(), row.at("x0_root_cm").get<double>() + row.at("x0_pose_cm").get<double>() + 1e-9) << row.dump();
+    // The root's error is no more than the sum of its errors along the axes, nor less than the largest.
+    const std::vector<double> axes = row.at("x0_root_cm_by_axis").get<std::vector<double>>();
+    ASSERT_EQ(axes.size(), 3u);
+    EXPECT_LE(row.at("x0_root_cm").get<double>(), axes[0] + axes[1] + axes[2] + 1e-9) << row.dump();
+    EXPECT_GE(row.at("x0_root_cm").get<double>() + 1e-9, *std::max_element(axes.begin(), axes.end())) << row.dump();
+  }
   expect_one_line_error(run_cli({"probe", "--checkpoint", ckpt, "--split", "tets"}), 2, "did you mean 'test'");
   const CliResult crops = run_cli({"train", t.experiment, "--output-dir", t.out("crops")});
   ASSERT_EQ(crops.code, 0) << crops.err;

@@ -169,6 +169,24 @@ class LastThreeFrames : public MemoryStrategy {
   std::vector<int64_t> offsets() const override { return {-3, -2, -1}; }
 };
 
+// max_timestep: every step is drawn below it; without it the draws cover the schedule.
+TEST(DiffusionBatchSampler, MaxTimestepBoundsTheDrawnSteps) {
+  const auto train = labelled_sequences({40});
+  DiffusionBatchOptions o;
+  o.crop_frames = 8;
+  const diffusion::CosineSchedule schedule;
+  const at::Tensor mean = torch::zeros({motion::kFeatures}), std = torch::ones({motion::kFeatures});
+  const at::Tensor rows = torch::zeros({256}, torch::kLong);
+  at::Generator g1 = at::detail::createCPUGenerator(2), g2 = at::detail::createCPUGenerator(2);
+  const DiffusionBatch all = DiffusionBatchSampler(train, o, mean, std, schedule, nullptr).draw(rows, g1);
+  EXPECT_GT(all.timesteps.max().item<int64_t>(), 900);
+  o.max_timestep = 10;
+  const DiffusionBatch low = DiffusionBatchSampler(train, o, mean, std, schedule, nullptr).draw(rows, g2);
+  EXPECT_LT(low.timesteps.max().item<int64_t>(), 10);
+  EXPECT_GT(low.timesteps.max().item<int64_t>(), 0);
+  EXPECT_TRUE(low.x_t.equal(schedule.add_noise(low.x0, low.timesteps, low.noise)));
+}
+
 // memory_noise: the history that memory and seam term see gets Gaussian noise of that std; the
 // window (the target) stays clean, and without it the memory is the ground truth exactly.
 TEST(DiffusionBatchSampler, MemoryNoiseBlursTheHistoryNotTheWindow) {

@@ -119,6 +119,10 @@ TrainSettings TrainSettings::read(OptionReader& r) {
   s.seam_given_probability = r.get<double>("seam_given_probability", s.seam_given_probability,
                                            "probability that a window with history has its seam_given_frames given (else it is noised whole)",
                                            Bounds::in_range(0, 1));
+  s.max_timestep = r.get<int64_t>("max_timestep", s.max_timestep,
+                                  "diagnostic: draw diffusion steps below this only, e.g. 100 to see whether the denoiser can learn to "
+                                  "reproduce a nearly clean input (0: all steps)",
+                                  Bounds::in_range(0, diffusion::kTrainingSteps));
   if (s.seam_given_frames > 0 && s.seam_given_frames >= s.window_frames) {
     r.fail("seam_given_frames", "needs window_frames > 0 and must be below it (" + std::to_string(s.window_frames) + "), got " +
                                     std::to_string(s.seam_given_frames));
@@ -233,6 +237,7 @@ training::DiffusionBatchOptions training_batch_options(const TrainSettings& s) {
   o.seam_given_frames = s.seam_given_frames;
   o.seam_given_probability = s.seam_given_probability;
   o.condition_dropout = s.condition_dropout;
+  o.max_timestep = s.max_timestep;
   return o;
 }
 

@@ -81,6 +81,7 @@ struct TrainSettings {
   // seam_given_probability (training/diffusion_batch.h); sample such a model with --seam-inpaint.
   int64_t seam_given_frames = 0;
   double seam_given_probability = 0.5;
+  int64_t max_timestep = 0;  // diffusion steps drawn below this only (0: all; training/diffusion_batch.h)
   // Contrastive pretraining of the text encoder on the training descriptions before the
   // diffusion training (text/contrastive_pretraining.h; steps 0: none), then frozen unless
   // `freeze` is false. Skipped on --resume: the checkpoint holds the pretrained encoder.

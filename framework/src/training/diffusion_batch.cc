@@ -104,7 +104,8 @@ DiffusionBatch DiffusionBatchSampler::draw(const at::Tensor& pick, at::Generator
     const auto& texts = train_[static_cast<size_t>(index)].texts;
     batch.texts.push_back(texts[static_cast<size_t>(uniform_index(static_cast<int64_t>(texts.size()), generator))]);
   }
-  batch.timesteps = torch::randint(0, schedule_.steps(), {B}, generator, torch::kLong);
+  const int64_t steps = options_.max_timestep > 0 ? std::min(options_.max_timestep, schedule_.steps()) : schedule_.steps();
+  batch.timesteps = torch::randint(0, steps, {B}, generator, torch::kLong);
   batch.noise = torch::randn({B, T, P, D}, generator);
   batch.x_t = noised_input(batch, schedule_, batch.timesteps);
   batch.keep_condition = torch::rand({B}, generator) >= options_.condition_dropout;

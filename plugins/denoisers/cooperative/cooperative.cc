@@ -27,6 +27,10 @@ MemoryConditioning read_memory_conditioning(OptionReader& r) {
   return c == "step_free" ? MemoryConditioning::kStepFree : MemoryConditioning::kPerStep;
 }
 
+bool read_input_skip(OptionReader& r) {
+  return r.get<bool>("input_skip", false, "each head adds its part of x_t times a gain it learns per feature from the step and text");
+}
+
 torch::Tensor sinusoid(const torch::Tensor& positions, int64_t dim) {
   const int64_t half = dim / 2;
   const torch::Tensor freq = torch::exp(-std::log(10000.0) * torch::arange(half, torch::kFloat) / static_cast<double>(half));
@@ -211,17 +215,34 @@ torch::Tensor TokenizerImpl::memory_embedding_for(int64_t batch) {
   return memory_embedding.unsqueeze(0).expand({batch, latent});
 }
 
-OutputHeadImpl::OutputHeadImpl(int64_t latent, int64_t embedding, int64_t out) {
+namespace {
+// The skip's gain is this times its linear layer: Adam moves a weight by about the learning rate
+// per step, so an unscaled gain would take a thousand steps to reach 1.
+constexpr double kInputSkipScale = 10.0;
+}  // namespace
+
+OutputHeadImpl::OutputHeadImpl(int64_t latent, int64_t embedding, int64_t out, bool input_skip) {
   norm = register_module("norm", AdaLayerNorm(latent, embedding));
   proj = register_module("proj", nn::Linear(latent, out));
   nn::init::zeros_(proj->weight);
   nn::init::zeros_(proj->bias);
+  if (input_skip) {
+    skip = register_module("skip", nn::Linear(embedding, out));
+    nn::init::zeros_(skip->weight);
+    nn::init::zeros_(skip->bias);
+  }
 }
 
-torch::Tensor OutputHeadImpl::forward(const torch::Tensor& h, const torch::Tensor& embedding, int64_t window) {
+torch::Tensor OutputHeadImpl::forward(const torch::Tensor& h, const torch::Tensor& embedding, int64_t window, const torch::Tensor& x_t_part) {
   const int64_t B = h.size(0), P = h.size(1), L = h.size(2), d = h.size(3);
   const torch::Tensor last = h.narrow(2, L - window, window).reshape({B * P, window, d});
-  const torch::Tensor y = proj(norm(last, embedding.repeat_interleave(P, 0)));  // [B*P, T, out]
+  const torch::Tensor emb = embedding.repeat_interleave(P, 0);
+  torch::Tensor y = proj(norm(last, emb));  // [B*P, T, out]
+  if (skip) {
+    if (!x_t_part.defined()) throw std::logic_error("OutputHead: the input skip needs x_t");
+    const torch::Tensor gain = kInputSkipScale * skip(torch::silu(emb)).unsqueeze(1);  // [B*P, 1, out]
+    y = y + gain * x_t_part.permute({0, 2, 1, 3}).reshape({B * P, window, -1}).to(y.scalar_type());
+  }
   return y.view({B, P, window, -1}).permute({0, 2, 1, 3});
 }
 

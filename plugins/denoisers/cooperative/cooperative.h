@@ -31,6 +31,12 @@ namespace interact2ar::plugins::cooperative {
 enum class MemoryConditioning { kPerStep, kStepFree };
 MemoryConditioning read_memory_conditioning(OptionReader& reader);
 
+// "input_skip": each output head adds its part of x_t times a gain per feature that it learns
+// from the step and text embedding (zero at the start), so that copying a clean input costs the
+// network nothing where the stacks would otherwise have to learn an identity. Off by default:
+// checkpoints made without it keep their layout.
+bool read_input_skip(OptionReader& reader);
+
 struct StackOptions {
   int64_t blocks = 2;
   int64_t heads = 4;
@@ -139,11 +145,13 @@ TORCH_MODULE(Tokenizer);
 // Final adaptive norm and a zero-initialised linear map of the window tokens to `out` values:
 // a new denoiser predicts zeros (the dataset mean in normalised units).
 struct OutputHeadImpl : torch::nn::Module {
-  OutputHeadImpl(int64_t latent, int64_t embedding, int64_t out);
-  // h [B, P, L, d] -> [B, T, P, out] of the last T tokens.
-  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& embedding, int64_t window);
+  OutputHeadImpl(int64_t latent, int64_t embedding, int64_t out, bool input_skip = false);
+  // h [B, P, L, d] -> [B, T, P, out] of the last T tokens; with the input skip, plus the gain
+  // times x_t_part [B, T, P, out] (this head's slice of x_t).
+  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& embedding, int64_t window, const torch::Tensor& x_t_part = {});
   AdaLayerNorm norm{nullptr};
   torch::nn::Linear proj{nullptr};
+  torch::nn::Linear skip{nullptr};  // defined with the input skip
 };
 TORCH_MODULE(OutputHead);
 

@@ -19,6 +19,7 @@ InterGenDenoiser::Options InterGenDenoiser::Options::read(OptionReader& r) {
   o.dropout = r.get<double>("dropout", o.dropout, "dropout in attention and feed-forward layers", Bounds::in_range(0.0, 0.9));
   o.condition_dims = r.get<int64_t>("condition_dims", o.condition_dims, "width of the text condition vector (the text encoder's output)", Bounds::in_range(1, 8192));
   o.step_free_memory = read_memory_conditioning(r) == MemoryConditioning::kStepFree;
+  o.input_skip = read_input_skip(r);
   return o;
 }
 
@@ -27,7 +28,7 @@ struct InterGenDenoiser::Network : torch::nn::Module {
     const StackOptions s{o.blocks, o.heads, o.latent, o.ff};
     tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, o.latent, o.condition_dims, memory_conditioning));
     stack = register_module("stack", CooperativeStack(s, o.latent, o.dropout));
-    output = register_module("output", OutputHead(o.latent, o.latent, motion::kFeatures));
+    output = register_module("output", OutputHead(o.latent, o.latent, motion::kFeatures, o.input_skip));
   }
   std::shared_ptr<const StepFreeMemory> memory_of(const DenoiserInput& in) {
     const StepFreeStart s = start_step_free_memory(*tokenizer, in, 1);
@@ -56,7 +57,7 @@ at::Tensor InterGenDenoiser::forward(const DenoiserInput& in) {
     const TokenizerImpl::Tokens tokens = n.tokenizer->forward(in);
     h = n.stack->forward(tokens.h, embedding, tokens.valid);
   }
-  return n.output->forward(h, embedding, in.x_t.size(1));
+  return n.output->forward(h, embedding, in.x_t.size(1), in.x_t);
 }
 
 std::shared_ptr<const MemoryCache> InterGenDenoiser::cache_memory(const DenoiserInput& in) {

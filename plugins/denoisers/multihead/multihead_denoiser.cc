@@ -28,11 +28,13 @@ MultiHeadDenoiser::Options MultiHeadDenoiser::Options::read(OptionReader& r) {
   o.dropout = r.get<double>("dropout", o.dropout, "dropout in attention and feed-forward layers", Bounds::in_range(0.0, 0.9));
   o.condition_dims = r.get<int64_t>("condition_dims", o.condition_dims, "width of the text condition vector (the text encoder's output)", Bounds::in_range(1, 8192));
   o.step_free_memory = read_memory_conditioning(r) == MemoryConditioning::kStepFree;
+  o.input_skip = read_input_skip(r);
   return o;
 }
 
 struct MultiHeadDenoiser::Network : torch::nn::Module {
   struct Head {
+    int64_t offset = 0, size = 0;  // the part of the representation it predicts
     torch::nn::Linear in{nullptr};
     CooperativeStack stack{nullptr};
     OutputHead out{nullptr};
@@ -41,13 +43,17 @@ struct MultiHeadDenoiser::Network : torch::nn::Module {
     const int64_t e = o.encoder.latent;
     tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, e, o.condition_dims, memory_conditioning));
     encoder = register_module("encoder", CooperativeStack(to_stack(o.encoder), e, o.dropout));
-    const std::pair<const char*, std::pair<Stack, int64_t>> parts[] = {
-        {"trajectory", {o.trajectory, motion::kTrajectorySize}}, {"body", {o.body, motion::kBodySize}}, {"hands", {o.hands, motion::kHandsSize}}};
+    const std::pair<const char*, std::pair<Stack, std::pair<int64_t, int64_t>>> parts[] = {
+        {"trajectory", {o.trajectory, {motion::kTrajectoryOffset, motion::kTrajectorySize}}},
+        {"body", {o.body, {motion::kBodyOffset, motion::kBodySize}}},
+        {"hands", {o.hands, {motion::kHandsOffset, motion::kHandsSize}}}};
     for (const auto& [name, spec] : parts) {
       Head h;
+      h.offset = spec.second.first;
+      h.size = spec.second.second;
       h.in = register_module(std::string(name) + "_in", torch::nn::Linear(e, spec.first.latent));
       h.stack = register_module(std::string(name) + "_stack", CooperativeStack(to_stack(spec.first), e, o.dropout));
-      h.out = register_module(std::string(name) + "_out", OutputHead(spec.first.latent, e, spec.second));
+      h.out = register_module(std::string(name) + "_out", OutputHead(spec.first.latent, e, h.size, o.input_skip));
       heads.push_back(h);
     }
   }
@@ -82,7 +88,7 @@ at::Tensor MultiHeadDenoiser::forward(const DenoiserInput& in) {
   std::vector<torch::Tensor> parts;
   for (size_t i = 0; i < n.heads.size(); ++i) {
     const torch::Tensor h = run(n.heads[i].stack, i + 1, n.heads[i].in(latent));
-    parts.push_back(n.heads[i].out->forward(h, embedding, in.x_t.size(1)));
+    parts.push_back(n.heads[i].out->forward(h, embedding, in.x_t.size(1), in.x_t.narrow(-1, n.heads[i].offset, n.heads[i].size)));
   }
   return torch::cat(parts, -1);  // trajectory | body | hands = the representation's order
 }

@@ -24,6 +24,7 @@ class MultiHeadDenoiser : public Denoiser {
     double dropout = 0.1;
     int64_t condition_dims = 256;
     bool step_free_memory = false;  // "memory_conditioning" (cooperative.h)
+    bool input_skip = false;        // "input_skip" (cooperative.h)
     static Options read(OptionReader& reader);
   };
   explicit MultiHeadDenoiser(const Options& options);

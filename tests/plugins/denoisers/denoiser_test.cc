@@ -31,8 +31,8 @@ std::unique_ptr<Denoiser> make(const nlohmann::json& config) {
 }
 
 // Small sizes; random output layers so that outputs are not identically zero.
-std::unique_ptr<Denoiser> make_live(const std::string& type, const std::string& memory_conditioning = "per_step") {
-  nlohmann::json c = {{"type", type}, {"condition_dims", 8}, {"memory_conditioning", memory_conditioning}};
+std::unique_ptr<Denoiser> make_live(const std::string& type, const std::string& memory_conditioning = "per_step", bool input_skip = false) {
+  nlohmann::json c = {{"type", type}, {"condition_dims", 8}, {"memory_conditioning", memory_conditioning}, {"input_skip", input_skip}};
   if (type == "denoiser.intergen") {
     c.update({{"blocks", 2}, {"heads", 2}, {"latent", 16}, {"ff", 32}});
   } else {
@@ -198,7 +198,7 @@ TEST(Denoisers, GradientsReachEveryParameterGroup) {
   for (const char* type : kTypes) {
     for (const char* conditioning : kMemoryConditionings) {
     SCOPED_TRACE(std::string(type) + ", memory " + conditioning);
-    auto d = make_live(type, conditioning);
+    auto d = make_live(type, conditioning, /*input_skip=*/true);
     d->module().train();
     DenoiserInput in = input(2, 6, 2);
     in.keep_condition = torch::tensor({true, false});
@@ -213,6 +213,37 @@ TEST(Denoisers, GradientsReachEveryParameterGroup) {
     }
     EXPECT_EQ(with_grad, total);
     }
+  }
+}
+
+// The input skip adds each head's own slice of x_t: with every projection zero and the skip's
+// gain 1 (bias 1 / its scale, found from a first forward), the denoiser returns its input, every
+// part in its place. Without the option the layout has no skip at all (older checkpoints load).
+TEST(Denoisers, InputSkipCopiesEachPartOfTheInputInPlace) {
+  for (const char* type : kTypes) {
+    SCOPED_TRACE(type);
+    auto plain = make({{"type", type}, {"condition_dims", 8}});
+    for (const auto& p : plain->module().named_parameters()) EXPECT_EQ(p.key().find("skip"), std::string::npos) << p.key();
+    auto d = make({{"type", type}, {"condition_dims", 8}, {"input_skip", true}});
+    EXPECT_EQ(d->config().at("input_skip"), true);
+    const DenoiserInput in = input(2, 7, 2);
+    torch::NoGradGuard no_grad;
+    EXPECT_EQ(d->forward(in).abs().max().item<float>(), 0.0f) << "the skip starts at zero gain";
+    int64_t skips = 0;
+    for (auto& p : d->module().named_parameters()) {
+      if (p.key().find("skip.bias") != std::string::npos) {
+        p.value().fill_(1.0);
+        ++skips;
+      }
+    }
+    EXPECT_EQ(skips, std::string(type) == "denoiser.multihead" ? 3 : 1);
+    const at::Tensor scaled = d->forward(in);  // the scale times x_t, wherever each head puts it
+    const double scale = ((scaled * in.x_t).sum() / in.x_t.square().sum()).item<double>();
+    EXPECT_GT(scale, 1.0);
+    for (auto& p : d->module().named_parameters()) {
+      if (p.key().find("skip.bias") != std::string::npos) p.value().fill_(1.0 / scale);
+    }
+    EXPECT_TRUE(torch::allclose(d->forward(in), in.x_t, 1e-5, 1e-5));
   }
 }
 
@@ -237,6 +268,7 @@ TEST(Denoisers, PresetsAndBadOptions) {
   EXPECT_THROW(make({{"type", "denoiser.intergen"}, {"preset", "huge"}}), ConfigError);
   EXPECT_THROW(make({{"type", "denoiser.intergen"}, {"latnet", 64}}), ConfigError);
   EXPECT_THROW(make({{"type", "denoiser.multihead"}, {"memory_conditioning", "cached"}}), ConfigError);
+  EXPECT_THROW(make({{"type", "denoiser.intergen"}, {"input_skip", "yes"}}), ConfigError);
   auto d = make({{"type", "denoiser.intergen"}, {"condition_dims", 8}});
   DenoiserInput bad = input(2, 5, 2);
   bad.condition = torch::randn({2, 7});

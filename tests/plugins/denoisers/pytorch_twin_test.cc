@@ -1,7 +1,7 @@
 // The PyTorch twin (scripts/pytorch_twin.py, Debian's python3-torch) against the plugins: a small
 // checkpoint of each cooperative denoiser, trained by the toolkit, run by both on the same inputs
 // (memory, padding and a dropped condition included), with memory conditioned per step and
-// step-free.
+// step-free, with and without the input skip.
 #include <gtest/gtest.h>
 
 #include <torch/torch.h>
@@ -49,20 +49,23 @@ DenoiserInput test_input() {
   return in;
 }
 
-// (denoiser type, memory conditioning)
-class PytorchTwin : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+// (denoiser type, memory conditioning, input skip)
+class PytorchTwin : public ::testing::TestWithParam<std::tuple<std::string, std::string, bool>> {};
 
 TEST_P(PytorchTwin, GivesTheToolkitsOutputOnTheSameInputs) {
   testing::TinyTraining t;
   t.experiment()["model"]["denoiser"] = tiny_denoiser(std::get<0>(GetParam()));
   t.experiment()["model"]["denoiser"]["memory_conditioning"] = std::get<1>(GetParam());
+  t.experiment()["model"]["denoiser"]["input_skip"] = std::get<2>(GetParam());
   // Windows after memory, so that the memory's own parameters move too.
   t.train("model", {"training.learning_rate=0.03", "training.warmup_steps=0", "training.steps=4", "training.window_frames=6",
                     R"(training.memory={"type": "memory.mixed", "short_frames": 3, "long_frames": 2, "stride": 2})"});
   const std::filesystem::path checkpoint = t.out("model") / "checkpoint.pt";
   const TrainedModel model = load_trained_model(checkpoint, t.registry(), /*ema=*/false);
   for (const auto& p : model.denoiser->module().named_parameters()) {
-    if (p.key().find("memory_") != std::string::npos) EXPECT_GT(p.value().abs().sum().item<double>(), 0) << p.key() << " never trained";
+    if (p.key().find("memory_") != std::string::npos || p.key().find("skip") != std::string::npos) {
+      EXPECT_GT(p.value().abs().sum().item<double>(), 0) << p.key() << " never trained";
+    }
   }
   const DenoiserInput in = test_input();
   torch::Tensor output;
@@ -91,8 +94,11 @@ TEST_P(PytorchTwin, GivesTheToolkitsOutputOnTheSameInputs) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Denoisers, PytorchTwin,
-                         ::testing::Combine(::testing::Values("denoiser.multihead", "denoiser.intergen"), ::testing::Values("per_step", "step_free")),
-                         [](const auto& info) { return std::get<0>(info.param).substr(9) + "_" + std::get<1>(info.param); });
+                         ::testing::Combine(::testing::Values("denoiser.multihead", "denoiser.intergen"), ::testing::Values("per_step", "step_free"),
+                                            ::testing::Bool()),
+                         [](const auto& info) {
+                           return std::get<0>(info.param).substr(9) + "_" + std::get<1>(info.param) + (std::get<2>(info.param) ? "_skip" : "");
+                         });
 
 }  // namespace
 }  // namespace interact2ar

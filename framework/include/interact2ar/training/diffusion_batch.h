@@ -42,6 +42,9 @@ struct INTERACT2AR_API DiffusionBatchOptions {
   int64_t seam_given_frames = 0;
   double seam_given_probability = 0.5;
   double condition_dropout = 0.1;  // probability that the text is dropped (classifier-free guidance)
+  // Steps are drawn uniformly below this (0: all of the schedule's). A diagnostic: a denoiser
+  // trained only on nearly clean inputs shows whether it can learn to reproduce its input at all.
+  int64_t max_timestep = 0;
 };
 
 // B rows of T frames of the sequences' P people, D features; M memory frames.
