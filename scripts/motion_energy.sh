@@ -9,7 +9,8 @@
 #   3. both tables and their findings copied to docs/results/motion_energy_{sampling,training}*.md;
 #   4. the autoregressive models' raw seams, printed, and with seam inpainting;
 #   5. the seam after 60 ground-truth frames (generate --continue), and `probe` of each model;
-#   6. the v-predicting models, and width and training length: probe, raw seams and speed.
+#   6. the v-predicting models, width, training length and the input skip: probe, raw seams and speed;
+#   7. the copy test: three models trained on diffusion steps below 100 only, probed.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -37,7 +38,8 @@ done
 for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr longer autoregressive_velocity_loss autoregressive_memory_noise \
          autoregressive_seam_given autoregressive_seam_given_min_snr autoregressive_v_prediction autoregressive_velocity_loss_v_prediction \
          autoregressive_v_prediction_min_snr autoregressive_v_prediction_v_loss autoregressive_short autoregressive_short_v \
-         autoregressive_short_wide autoregressive_short_wide_v autoregressive_velocity_loss_short autoregressive_velocity_loss_long; do
+         autoregressive_short_wide autoregressive_short_wide_v autoregressive_velocity_loss_short autoregressive_velocity_loss_long \
+         autoregressive_velocity_loss_input_skip copy_velocity_loss copy_repr_only copy_repr_only_input_skip; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -95,13 +97,14 @@ PY
   done
   "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
 done
-# The v-predicting models (model.prediction), and width and length at 700 / 2,100 / 6,300 steps:
-# what each reads of its input, and its raw seams and speed as above (K = 0).
+# The v-predicting models (model.prediction), width and length at 700 / 2,100 / 6,300 steps, and
+# the input skip (model.denoiser.input_skip): what each reads of its input, and its raw seams and
+# speed as above (K = 0).
 compared="runs/motion_energy/autoregressive_v_prediction runs/motion_energy/autoregressive_velocity_loss_v_prediction
           runs/motion_energy/autoregressive_v_prediction_min_snr runs/motion_energy/autoregressive_v_prediction_v_loss
           runs/motion_energy/autoregressive_short runs/motion_energy/autoregressive_short_v runs/motion_energy/autoregressive_short_wide
           runs/motion_energy/autoregressive_short_wide_v runs/motion_energy/autoregressive_velocity_loss_short
-          runs/motion_energy/autoregressive_velocity_loss_long"
+          runs/motion_energy/autoregressive_velocity_loss_long runs/motion_energy/autoregressive_velocity_loss_input_skip"
 for m in $compared; do
   "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
 done
@@ -111,5 +114,10 @@ for m in $compared; do
       --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
     seam_row "$m" "$prompt" 0
   done
+done
+# The copy test: trained only where the input is within 13 cm of the truth, can a denoiser learn to
+# reproduce it? probe's root and pose columns say which part it does not.
+for m in copy_velocity_loss copy_repr_only copy_repr_only_input_skip; do
+  "$exe" probe --checkpoint "runs/motion_energy/$m/checkpoint.pt" --out "runs/motion_energy/$m/probe.json"
 done
 echo "[motion_energy.sh] total $SECONDS s"
