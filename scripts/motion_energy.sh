@@ -10,7 +10,8 @@
 #   4. the autoregressive models' raw seams, printed, and with seam inpainting;
 #   5. the seam after 60 ground-truth frames (generate --continue), and `probe` of each model;
 #   6. the v-predicting models, width, training length and the input skip: probe, raw seams and speed;
-#   7. the copy test: three models trained on diffusion steps below 100 only, probed.
+#   7. the copy test: three models trained on diffusion steps below 100 only, probed;
+#   8. the moving average: the velocity-loss recipe's raw weights against its averages at 0.99 and 0.999.
 # Times are printed per step and in total.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -39,7 +40,8 @@ for v in uniform_crops no_distance_map fine_tuned_text velocity_loss min_snr lon
          autoregressive_seam_given autoregressive_seam_given_min_snr autoregressive_v_prediction autoregressive_velocity_loss_v_prediction \
          autoregressive_v_prediction_min_snr autoregressive_v_prediction_v_loss autoregressive_short autoregressive_short_v \
          autoregressive_short_wide autoregressive_short_wide_v autoregressive_velocity_loss_short autoregressive_velocity_loss_long \
-         autoregressive_velocity_loss_input_skip copy_velocity_loss copy_repr_only copy_repr_only_input_skip; do
+         autoregressive_velocity_loss_input_skip copy_velocity_loss copy_repr_only copy_repr_only_input_skip \
+         autoregressive_velocity_loss_ema_0999; do
   [[ -f runs/motion_energy/$v/checkpoint.pt ]] || timed "$exe" train "experiments/motion_energy/$v.json"
 done
 mkdir -p docs/results
@@ -120,4 +122,16 @@ done
 for m in copy_velocity_loss copy_repr_only copy_repr_only_input_skip; do
   "$exe" probe --checkpoint "runs/motion_energy/$m/checkpoint.pt" --out "runs/motion_energy/$m/probe.json"
 done
+# The moving average: raw weights and averages (0.99: the recipe; 0.999), probe and raw seams.
+ema_rows() {  # model, weights
+  "$exe" --log-level warn probe --checkpoint "$1/checkpoint.pt" --weights "$2" --out "$1/probe_$2.json"
+  for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
+    "$exe" --log-level warn generate --checkpoint "$1/checkpoint.pt" --weights "$2" --prompt "$prompt" --frames 150 --num-samples 4 \
+      --guidance 1.5 --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
+    seam_row "$1 ($2)" "$prompt" 0
+  done
+}
+ema_rows runs/motion_energy/autoregressive_velocity_loss raw
+ema_rows runs/motion_energy/autoregressive_velocity_loss ema
+ema_rows runs/motion_energy/autoregressive_velocity_loss_ema_0999 ema
 echo "[motion_energy.sh] total $SECONDS s"

@@ -62,4 +62,16 @@ inline bool parse_command(const std::string& command, const std::string& usage, 
   return parse_args(command, usage, args, all, positional, vm);
 }
 
+// --weights ema|raw of the commands that load a trained model: its moving averages (what training
+// recommends for sampling) or its raw weights, to see what the average changes.
+inline void add_weights_option(po::options_description& options, std::string& weights) {
+  options.add_options()("weights", po::value<std::string>(&weights)->default_value("ema"),
+                        "which of the checkpoint's weights: ema (the moving averages) or raw (the last step's)");
+}
+// True for "ema"; UsageError naming `command` for anything but "ema" or "raw".
+inline bool moving_average_weights(const std::string& command, const std::string& weights) {
+  if (weights != "ema" && weights != "raw") throw UsageError(command + ": --weights must be ema or raw, got '" + weights + "'");
+  return weights == "ema";
+}
+
 }  // namespace interact2ar::cli

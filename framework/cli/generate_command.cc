@@ -51,7 +51,7 @@ namespace {
 
 // The command line's values.
 struct GenerateArgs {
-  std::string checkpoint, prompt, out, memory, schedule, disturbances, scene, postprocess, continue_from;
+  std::string checkpoint, prompt, out, memory, schedule, disturbances, scene, postprocess, continue_from, weights;
   int64_t frames = 120, samples = 1, seed = 0, continue_frames = 0;
   SamplerSettings sampling;
   bool no_render = false;
@@ -69,6 +69,7 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
       ("frames", po::value<int64_t>(&a.frames)->default_value(a.frames), "length, at the model's frame rate")
       ("num-samples", po::value<int64_t>(&a.samples)->default_value(a.samples), "samples of the prompt")
       ("seed", po::value<int64_t>(&a.seed)->default_value(a.seed), "random seed");
+  add_weights_option(options, a.weights);
   add_sampler_options(options, a.sampling, a.memory);
   options.add_options()
       ("schedule", po::value<std::string>(&a.schedule), "prompt schedule, JSON file or text: [{\"text\": ..., \"frames\": N}, ...] (autoregressive)")
@@ -81,13 +82,14 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
       ("no-data-reference", po::bool_switch(&a.no_data_reference), "skip the training data's motion statistics beside the samples'")
       ("postprocess", po::value<std::string>(&a.postprocess), "postprocess steps: a JSON file or inline JSON array, e.g. '[{\"type\": \"postprocess.foot_contact_ceres\"}]'");
   po::variables_map vm;
-  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --seam-inpaint K --disturbances E --continue M --continue-frames N --postprocess P]",
+  if (!parse_command("generate", "generate --checkpoint C (--prompt \"...\" | --schedule S) --out DIR [--frames N --num-samples K --seed S --weights ema|raw --guidance G --steps D --eta E --memory M --window N --seam-blend B --seam-anchor --seam-inpaint K --disturbances E --continue M --continue-frames N --postprocess P]",
                      args, options, {}, vm)) {
     return false;
   }
   if (a.frames < 2 || a.frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(a.frames));
   if (a.samples < 1 || a.samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(a.samples));
   check_sampler_options("generate", vm, a.sampling);
+  moving_average_weights("generate", a.weights);
   if (a.seed < 0) throw UsageError("generate: --seed must be >= 0");
   if (static_cast<int>(!a.prompt.empty()) + static_cast<int>(!a.schedule.empty()) + static_cast<int>(!a.scene.empty()) != 1) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
@@ -203,7 +205,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   const PostprocessChain chain =
       PostprocessChain::build(registry, a.postprocess.empty() ? nlohmann::json() : read_postprocess_argument(a.postprocess), "--postprocess");
   GenerateRequest r = read_request(a);
-  TrainedModel model = load_trained_model(a.checkpoint, registry);
+  TrainedModel model = load_trained_model(a.checkpoint, registry, moving_average_weights("generate", a.weights));
   refuse_ddim_options_for_baseline("generate", a.checkpoint, model.baseline != nullptr, a.ddim_given);
 
   // Autoregressive when asked for, or when the model was trained in windows.
@@ -232,7 +234,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
 
   const auto start = std::chrono::steady_clock::now();
   nlohmann::json summary = {{"prompt", r.schedule.size() == 1 ? r.schedule[0].text : std::string()}, {"checkpoint", fs::absolute(a.checkpoint).string()},
-                            {"step", model.step}, {"frames", r.total_frames()}, {"fps", model.fps}, {"seed", a.seed},
+                            {"weights", a.weights}, {"step", model.step}, {"frames", r.total_frames()}, {"fps", model.fps}, {"seed", a.seed},
                             {"guidance", a.sampling.guidance}, {"steps", a.sampling.resolved_steps(autoregressive)}, {"eta", a.sampling.eta},
                             {"postprocess", chain.config()}};
   if (model.baseline) {

@@ -1,6 +1,6 @@
 // `interact2ar probe`: how much of its noisy input a trained denoiser uses.
 //
-//   probe --checkpoint C [--split val] [--windows 64] [--given K] [--seed S] [--out FILE.json]
+//   probe --checkpoint C [--split val] [--windows 64] [--given K] [--seed S] [--weights ema|raw] [--out FILE.json]
 //
 // Windows (or crops) of a split of the checkpoint's own data, drawn as its training drew them
 // (training/diffusion_batch.h: ground frame, memory from the truth before each window, every
@@ -40,7 +40,7 @@ namespace {
 constexpr int64_t kProbeSteps[] = {0, 100, 300, 500, 700, 900, 999};
 
 struct ProbeArgs {
-  std::string checkpoint, split = "val", out;
+  std::string checkpoint, split = "val", out, weights;
   int64_t windows = 64, given = -1, seed = 0;
 };
 
@@ -104,16 +104,18 @@ int probe_command(const GlobalOptions& global, const Args& args) {
       ("given", po::value<int64_t>(&a.given)->default_value(a.given), "leading frames given clean in windows with history (-1: the checkpoint's seam_given_frames)")
       ("seed", po::value<int64_t>(&a.seed)->default_value(a.seed), "seed of the draw and the noise")
       ("out", po::value<std::string>(&a.out), "also write the table as JSON here");
+  add_weights_option(options, a.weights);
   po::variables_map vm;
-  if (!parse_command("probe", "probe --checkpoint C [--split val --windows 64 --given K --seed S --out FILE.json]", args, options, {}, vm)) return 0;
+  if (!parse_command("probe", "probe --checkpoint C [--split val --windows 64 --given K --seed S --weights ema|raw --out FILE.json]", args, options, {}, vm)) return 0;
   if (a.split != "train" && a.split != "val" && a.split != "test") {
     throw UsageError("probe: --split must be train, val or test, got '" + a.split + "'" + did_you_mean(a.split, {"train", "val", "test"}));
   }
   if (a.windows < 1 || a.windows > 4096) throw UsageError("probe: --windows must be 1..4096, got " + std::to_string(a.windows));
   if (a.seed < 0) throw UsageError("probe: --seed must be >= 0");
+  moving_average_weights("probe", a.weights);
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
-  TrainedModel model = load_trained_model(a.checkpoint, registry);
+  TrainedModel model = load_trained_model(a.checkpoint, registry, moving_average_weights("probe", a.weights));
   if (!model.denoiser) throw UsageError("probe: " + a.checkpoint + " is a learned baseline; probe reads diffusion denoisers");
   const int64_t given = a.given >= 0 ? a.given : model.seam_given_frames;
   const training::DiffusionBatchOptions o = probe_batch_options(model, a.windows, given);
@@ -181,7 +183,7 @@ int probe_command(const GlobalOptions& global, const Args& args) {
               << row["root_speed_ratio"].get<double>() << "\n";
   }
   if (!a.out.empty()) {
-    write_json_atomic(a.out, {{"checkpoint", a.checkpoint}, {"step", model.step}, {"split", a.split}, {"windows", B}, {"frames", T},
+    write_json_atomic(a.out, {{"checkpoint", a.checkpoint}, {"weights", a.weights}, {"step", model.step}, {"split", a.split}, {"windows", B}, {"frames", T},
                               {"given_frames", given}, {"seed", a.seed}, {"truth_root_speed_cm_per_frame", truth_speed}, {"rows", rows}});
   }
   return 0;

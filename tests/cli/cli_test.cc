@@ -762,6 +762,7 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
   ASSERT_EQ(continued.code, 0) << continued.err;
   const json c = read_json_file(t.out("continued") + "/generate.json");
   EXPECT_EQ(c.at("continue").at("frames"), 12);
+  EXPECT_EQ(c.at("weights"), "ema");
   EXPECT_EQ(c.at("frames"), 20);
   EXPECT_EQ(c.at("samples")[0].at("seams").at("boundaries"), 3);
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--continue", sequence, "--continue-frames", "100000",
@@ -800,6 +801,18 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
     EXPECT_GE(row.at("x0_root_cm").get<double>() + 1e-9, *std::max_element(axes.begin(), axes.end())) << row.dump();
   }
   expect_one_line_error(run_cli({"probe", "--checkpoint", ckpt, "--split", "tets"}), 2, "did you mean 'test'");
+  // --weights raw loads the last step's weights instead of the moving averages: another prediction.
+  EXPECT_EQ(p.at("weights"), "ema");
+  const CliResult raw_probe = run_cli({"probe", "--checkpoint", ckpt, "--split", "train", "--windows", "8", "--given", "3", "--weights", "raw",
+                                       "--out", t.out("probe_raw.json")});
+  ASSERT_EQ(raw_probe.code, 0) << raw_probe.err;
+  const json pr = read_json_file(t.out("probe_raw.json"));
+  EXPECT_EQ(pr.at("weights"), "raw");
+  EXPECT_EQ(pr.at("rows")[0].at("input_cm"), steps[0].at("input_cm"));  // the same windows and noise
+  EXPECT_NE(pr.at("rows")[0].at("x0_mean_cm"), steps[0].at("x0_mean_cm"));
+  expect_one_line_error(run_cli({"probe", "--checkpoint", ckpt, "--weights", "last"}), 2, "--weights must be ema or raw, got 'last'");
+  expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--weights", "avg", "--out", t.out("bad")}), 2,
+                        "--weights must be ema or raw");
   const CliResult crops = run_cli({"train", t.experiment, "--output-dir", t.out("crops")});
   ASSERT_EQ(crops.code, 0) << crops.err;
   expect_one_line_error(run_cli({"probe", "--checkpoint", t.out("crops") + "/checkpoint.pt", "--given", "2"}), 2,
