@@ -1,6 +1,6 @@
 // `interact2ar probe`: how much of its noisy input a trained denoiser uses.
 //
-//   probe --checkpoint C [--split val] [--windows 64] [--given K] [--seed S] [--weights ema|raw] [--out FILE.json]
+//   probe --checkpoint C [--split val] [--windows 64] [--given K] [--seed S] [--weights ema|raw] [--data DIR] [--out FILE.json]
 //
 // Windows (or crops) of a split of the checkpoint's own data, drawn as its training drew them
 // (training/diffusion_batch.h: ground frame, memory from the truth before each window, every
@@ -15,6 +15,7 @@
 #include <ATen/ATen.h>
 #include <torch/torch.h>
 
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <vector>
@@ -40,7 +41,7 @@ namespace {
 constexpr int64_t kProbeSteps[] = {0, 100, 300, 500, 700, 900, 999};
 
 struct ProbeArgs {
-  std::string checkpoint, split = "val", out, weights;
+  std::string checkpoint, split = "val", out, weights, data;
   int64_t windows = 64, given = -1, seed = 0;
 };
 
@@ -103,10 +104,11 @@ int probe_command(const GlobalOptions& global, const Args& args) {
       ("windows", po::value<int64_t>(&a.windows)->default_value(a.windows), "windows (or crops) drawn")
       ("given", po::value<int64_t>(&a.given)->default_value(a.given), "leading frames given clean in windows with history (-1: the checkpoint's seam_given_frames)")
       ("seed", po::value<int64_t>(&a.seed)->default_value(a.seed), "seed of the draw and the noise")
-      ("out", po::value<std::string>(&a.out), "also write the table as JSON here");
+      ("out", po::value<std::string>(&a.out), "also write the table as JSON here")
+      ("data", po::value<std::string>(&a.data), "the dataset folder (default: the checkpoint's data.root)");
   add_weights_option(options, a.weights);
   po::variables_map vm;
-  if (!parse_command("probe", "probe --checkpoint C [--split val --windows 64 --given K --seed S --weights ema|raw --out FILE.json]", args, options, {}, vm)) return 0;
+  if (!parse_command("probe", "probe --checkpoint C [--split val --windows 64 --given K --seed S --weights ema|raw --data DIR --out FILE.json]", args, options, {}, vm)) return 0;
   if (a.split != "train" && a.split != "val" && a.split != "test") {
     throw UsageError("probe: --split must be train, val or test, got '" + a.split + "'" + did_you_mean(a.split, {"train", "val", "test"}));
   }
@@ -120,6 +122,11 @@ int probe_command(const GlobalOptions& global, const Args& args) {
   const int64_t given = a.given >= 0 ? a.given : model.seam_given_frames;
   const training::DiffusionBatchOptions o = probe_batch_options(model, a.windows, given);
   if (given > 0 && o.window_frames == 0) throw UsageError("probe: --given needs a checkpoint trained in windows");
+  if (!a.data.empty()) model.config["data"]["root"] = a.data;
+  const std::string root = model.config["data"].value("root", std::string());
+  if (!std::filesystem::is_directory(root)) {
+    throw DataError("probe: the checkpoint's data folder \"" + root + "\" is not here" + (a.data.empty() ? " (--data DIR names another)" : ""));
+  }
   const std::optional<data::DatasetSplit> split = dataset_split_of(model.config, a.split);
   if (!split || split->sequences.empty()) {
     throw DataError("probe: the " + a.split + " split of the checkpoint's data (" + model.config["data"].value("root", std::string()) + ") is not here or empty");

@@ -811,6 +811,14 @@ TEST(Cli, SeamBlendingOfATrainedModelLeavesNoJumpAtWindowStarts) {
   EXPECT_EQ(pr.at("rows")[0].at("input_cm"), steps[0].at("input_cm"));  // the same windows and noise
   EXPECT_NE(pr.at("rows")[0].at("x0_mean_cm"), steps[0].at("x0_mean_cm"));
   expect_one_line_error(run_cli({"probe", "--checkpoint", ckpt, "--weights", "last"}), 2, "--weights must be ema or raw, got 'last'");
+  // --data reads the split from another folder than the checkpoint's data.root: the same data
+  // under a new name gives the same table, a folder that is not there is named.
+  std::filesystem::copy(t.dir.path() / "data", t.out("moved_data"), std::filesystem::copy_options::recursive);
+  const CliResult moved = run_cli({"probe", "--checkpoint", ckpt, "--split", "train", "--windows", "8", "--given", "3", "--data", t.out("moved_data"),
+                                   "--out", t.out("probe_moved.json")});
+  ASSERT_EQ(moved.code, 0) << moved.err;
+  EXPECT_EQ(read_json_file(t.out("probe_moved.json")).at("rows"), steps);
+  expect_one_line_error(run_cli({"probe", "--checkpoint", ckpt, "--data", t.out("no_such_data")}), 5, "no_such_data");
   expect_one_line_error(run_cli({"generate", "--checkpoint", ckpt, "--prompt", "a", "--weights", "avg", "--out", t.out("bad")}), 2,
                         "--weights must be ema or raw");
   const CliResult crops = run_cli({"train", t.experiment, "--output-dir", t.out("crops")});
