@@ -129,7 +129,7 @@ int probe_command(const GlobalOptions& global, const Args& args) {
   }
   const std::optional<data::DatasetSplit> split = dataset_split_of(model.config, a.split);
   if (!split || split->sequences.empty()) {
-    throw DataError("probe: the " + a.split + " split of the checkpoint's data (" + model.config["data"].value("root", std::string()) + ") is not here or empty");
+    throw DataError("probe: the " + a.split + " split of the checkpoint's data (" + root + ") is not here or empty");
   }
   std::unique_ptr<MemoryStrategy> memory;
   if (o.window_frames > 0) memory = registry.create_as<MemoryStrategy>(model.config["training"]["memory"], "/training/memory");
