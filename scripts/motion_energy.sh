@@ -32,6 +32,16 @@ print(f"{sys.argv[1]:40s} {sys.argv[2]:28s} K={sys.argv[3]} seam {span('jerk_sea
       f"ratio {min(ratio):.2f}-{max(ratio):.2f} speed {speed:.3f} m/s")
 PY
 }
+# The raw-seam rows (K = 0) of one model for the three prompts: model, label, then generate's extra options.
+prompt_seams() {
+  local m=$1 label=$2
+  shift 2
+  for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
+    "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
+      --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams "$@" >/dev/null
+    seam_row "$label" "$prompt" 0
+  done
+}
 for needed in runs/quickstart/checkpoint.pt runs/evaluators/positions_full/evaluator.pt runs/table2/autoregressive/checkpoint.pt \
               runs/memory_conditioning/run-000/checkpoint.pt; do
   [[ -f $needed ]] || { echo "motion_energy.sh: $needed is missing (scripts/quickstart.sh, then scripts/evaluation.sh make it)" >&2; exit 1; }
@@ -111,25 +121,17 @@ for m in $compared; do
   "$exe" --log-level warn probe --checkpoint "$m/checkpoint.pt" --out "$m/probe.json"
 done
 for m in $compared; do
-  for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
-    "$exe" --log-level warn generate --checkpoint "$m/checkpoint.pt" --prompt "$prompt" --frames 150 --num-samples 4 --guidance 1.5 \
-      --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
-    seam_row "$m" "$prompt" 0
-  done
+  prompt_seams "$m" "$m"
 done
 # The copy test: trained only where the input is within 13 cm of the truth, can a denoiser learn to
 # reproduce it? probe's root and pose columns say which part it does not.
 for m in copy_velocity_loss copy_repr_only copy_repr_only_input_skip; do
-  "$exe" probe --checkpoint "runs/motion_energy/$m/checkpoint.pt" --out "runs/motion_energy/$m/probe.json"
+  "$exe" --log-level warn probe --checkpoint "runs/motion_energy/$m/checkpoint.pt" --out "runs/motion_energy/$m/probe.json"
 done
 # The moving average: raw weights and averages (0.99: the recipe; 0.999), probe and raw seams.
 ema_rows() {  # model, weights
   "$exe" --log-level warn probe --checkpoint "$1/checkpoint.pt" --weights "$2" --out "$1/probe_$2.json"
-  for prompt in "two people shake hands" "one person pushes the other" "two people dance together"; do
-    "$exe" --log-level warn generate --checkpoint "$1/checkpoint.pt" --weights "$2" --prompt "$prompt" --frames 150 --num-samples 4 \
-      --guidance 1.5 --seed 1 --seam-blend 0 --no-render --out runs/motion_energy/seams >/dev/null
-    seam_row "$1 ($2)" "$prompt" 0
-  done
+  prompt_seams "$1" "$1 ($2)" --weights "$2"
 }
 ema_rows runs/motion_energy/autoregressive_velocity_loss raw
 ema_rows runs/motion_energy/autoregressive_velocity_loss ema

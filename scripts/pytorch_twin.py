@@ -204,7 +204,7 @@ class OutputHead(nn.Module):
         emb = embedding.repeat_interleave(P, 0)
         y = self.proj(self.norm(last, emb))
         if self.skip is not None:
-            gain = INPUT_SKIP_SCALE * self.skip(torch.nn.functional.silu(emb)).unsqueeze(1)
+            gain = INPUT_SKIP_SCALE * self.skip(F.silu(emb)).unsqueeze(1)
             y = y + gain * x_part.permute(0, 2, 1, 3).reshape(B * P, window, -1).to(y.dtype)
         return y.view(B, P, window, -1).permute(0, 2, 1, 3)
 

@@ -58,6 +58,7 @@ struct GenerateArgs {
   bool no_data_reference = false;
   bool window_given = false;
   bool ddim_given = false;  // --steps, --guidance or --eta
+  bool moving_averages = true;  // --weights ema
 };
 
 // Parses and checks the arguments; false for --help.
@@ -89,7 +90,7 @@ bool parse_generate_args(const Args& args, GenerateArgs& a) {
   if (a.frames < 2 || a.frames > 10000) throw UsageError("generate: --frames must be 2..10000, got " + std::to_string(a.frames));
   if (a.samples < 1 || a.samples > 1000) throw UsageError("generate: --num-samples must be 1..1000, got " + std::to_string(a.samples));
   check_sampler_options("generate", vm, a.sampling);
-  moving_average_weights("generate", a.weights);
+  a.moving_averages = moving_average_weights("generate", a.weights);
   if (a.seed < 0) throw UsageError("generate: --seed must be >= 0");
   if (static_cast<int>(!a.prompt.empty()) + static_cast<int>(!a.schedule.empty()) + static_cast<int>(!a.scene.empty()) != 1) {
     throw UsageError("generate: give one of --prompt, --schedule and --scene (they exclude each other)");
@@ -205,7 +206,7 @@ int generate_command(const GlobalOptions& global, const Args& args) {
   const PostprocessChain chain =
       PostprocessChain::build(registry, a.postprocess.empty() ? nlohmann::json() : read_postprocess_argument(a.postprocess), "--postprocess");
   GenerateRequest r = read_request(a);
-  TrainedModel model = load_trained_model(a.checkpoint, registry, moving_average_weights("generate", a.weights));
+  TrainedModel model = load_trained_model(a.checkpoint, registry, a.moving_averages);
   refuse_ddim_options_for_baseline("generate", a.checkpoint, model.baseline != nullptr, a.ddim_given);
 
   // Autoregressive when asked for, or when the model was trained in windows.

@@ -6,10 +6,10 @@
 // (training/diffusion_batch.h: ground frame, memory from the truth before each window, every
 // window with history given its first K frames when K > 0), noised to fixed diffusion steps t;
 // per t, the mean joint error (cm) of the denoiser's x0 prediction against the truth at the
-// first frame not given, the middle and the last frame, beside that of the noisy input read as x0 (what a denoiser that
-// copied its input would score); the mean split into the root's error (in the JSON also per axis)
-// and the pose's about the root;
-// and the predicted root's speed against the truth's. At t = 0
+// first frame not given, the middle and the last frame, beside that of the noisy input read as x0
+// (what a denoiser that copied its input would score); the mean split into the root's error (in
+// the JSON also per axis) and the pose's about the root; and the predicted root's speed against
+// the truth's. At t = 0
 // the input is the truth to a few millimetres: a prediction far from it there does not read its
 // input, and sampling, whose last steps are near t = 0, cannot add back what it discards.
 #include <ATen/ATen.h>
@@ -85,9 +85,9 @@ double root_speed(const at::Tensor& x, const at::Tensor& mean, const at::Tensor&
 }
 
 // The root's mean absolute error (cm) along each axis of the ground frame (x, y up, z: person 1's
-// facing at the window's start) over valid frames and people; joints [B, T, P, J, 3].
-std::vector<double> root_error_by_axis(const at::Tensor& predicted, const at::Tensor& truth, const at::Tensor& valid) {
-  const at::Tensor d = (predicted.select(3, 0) - truth.select(3, 0)).abs().mean(2);  // [B, T, 3]
+// facing at the window's start) over valid frames and people; root_difference [B, T, P, 3].
+std::vector<double> root_error_by_axis(const at::Tensor& root_difference, const at::Tensor& valid) {
+  const at::Tensor d = root_difference.abs().mean(2);  // [B, T, 3]
   const at::Tensor v = valid.to(at::kFloat).unsqueeze(-1);
   const at::Tensor m = 100.0 * (d * v).sum(at::IntArrayRef{0, 1}) / std::max(1.0, valid.sum().item<double>());
   return {m[0].item<double>(), m[1].item<double>(), m[2].item<double>()};
@@ -114,22 +114,22 @@ int probe_command(const GlobalOptions& global, const Args& args) {
   }
   if (a.windows < 1 || a.windows > 4096) throw UsageError("probe: --windows must be 1..4096, got " + std::to_string(a.windows));
   if (a.seed < 0) throw UsageError("probe: --seed must be >= 0");
-  moving_average_weights("probe", a.weights);
+  const bool moving_averages = moving_average_weights("probe", a.weights);
   PluginRegistry registry;
   load_plugins(registry, global.plugin_dirs);
-  TrainedModel model = load_trained_model(a.checkpoint, registry, moving_average_weights("probe", a.weights));
+  TrainedModel model = load_trained_model(a.checkpoint, registry, moving_averages);
   if (!model.denoiser) throw UsageError("probe: " + a.checkpoint + " is a learned baseline; probe reads diffusion denoisers");
   const int64_t given = a.given >= 0 ? a.given : model.seam_given_frames;
   const training::DiffusionBatchOptions o = probe_batch_options(model, a.windows, given);
   if (given > 0 && o.window_frames == 0) throw UsageError("probe: --given needs a checkpoint trained in windows");
   if (!a.data.empty()) model.config["data"]["root"] = a.data;
-  const std::string root = model.config["data"].value("root", std::string());
-  if (!std::filesystem::is_directory(root)) {
-    throw DataError("probe: the checkpoint's data folder \"" + root + "\" is not here" + (a.data.empty() ? " (--data DIR names another)" : ""));
+  const std::string data_root = model.config["data"].value("root", std::string());
+  if (!std::filesystem::is_directory(data_root)) {
+    throw DataError("probe: the checkpoint's data folder \"" + data_root + "\" is not here" + (a.data.empty() ? " (--data DIR names another)" : ""));
   }
   const std::optional<data::DatasetSplit> split = dataset_split_of(model.config, a.split);
   if (!split || split->sequences.empty()) {
-    throw DataError("probe: the " + a.split + " split of the checkpoint's data (" + root + ") is not here or empty");
+    throw DataError("probe: the " + a.split + " split of the checkpoint's data (" + data_root + ") is not here or empty");
   }
   std::unique_ptr<MemoryStrategy> memory;
   if (o.window_frames > 0) memory = registry.create_as<MemoryStrategy>(model.config["training"]["memory"], "/training/memory");
@@ -142,8 +142,8 @@ int probe_command(const GlobalOptions& global, const Args& args) {
   const at::Tensor condition = model.text->encode(batch.texts).pooled.to(at::kFloat);
   const auto joints = [&](const at::Tensor& x) { return motion::forward_kinematics(x * model.std + model.mean).positions; };  // [B, T, P, J, 3]
   const auto error = [](const at::Tensor& p, const at::Tensor& q) { return (p - q).norm(2, -1).mean({2, 3}); };  // [B, T]
-  // Where the joints' error comes from: the root's translation, or the pose about it.
-  const auto root_error = [](const at::Tensor& p, const at::Tensor& q) { return (p.select(3, 0) - q.select(3, 0)).norm(2, -1).mean(2); };
+  // Where the joints' error comes from: the root's translation (joint 0), or the pose about it.
+  const auto root_difference = [](const at::Tensor& p, const at::Tensor& q) { return p.select(3, 0) - q.select(3, 0); };  // [B, T, P, 3]
   const auto pose_error = [&](const at::Tensor& p, const at::Tensor& q) {
     return error(p - p.narrow(3, 0, 1), q - q.narrow(3, 0, 1));
   };
@@ -172,15 +172,16 @@ int probe_command(const GlobalOptions& global, const Args& args) {
     const at::Tensor predicted = model.denoiser->forward(in).to(at::kFloat);
     const at::Tensor predicted_joints = joints(predicted);
     const at::Tensor e = error(predicted_joints, truth), e_in = error(joints(x_t), truth);
+    const at::Tensor root = root_difference(predicted_joints, truth);
     const nlohmann::json row = {{"t", t},
                                 {"input_cm", mean_cm(e_in, batch.valid, -1)},
                                 {"x0_first_new_cm", mean_cm(e, batch.valid, first_new)},
                                 {"x0_middle_cm", mean_cm(e, batch.valid, T / 2)},
                                 {"x0_last_cm", mean_cm(e, batch.valid, T - 1)},
                                 {"x0_mean_cm", mean_cm(e, batch.valid, -1)},
-                                {"x0_root_cm", mean_cm(root_error(predicted_joints, truth), batch.valid, -1)},
+                                {"x0_root_cm", mean_cm(root.norm(2, -1).mean(2), batch.valid, -1)},
                                 {"x0_pose_cm", mean_cm(pose_error(predicted_joints, truth), batch.valid, -1)},
-                                {"x0_root_cm_by_axis", root_error_by_axis(predicted_joints, truth, batch.valid)},
+                                {"x0_root_cm_by_axis", root_error_by_axis(root, batch.valid)},
                                 {"root_speed_ratio", truth_speed > 0 ? root_speed(predicted, model.mean, model.std, batch.valid) / truth_speed : 0.0}};
     rows.push_back(row);
     std::cout << std::fixed << std::setprecision(1) << std::setw(6) << t << std::setw(8) << row["input_cm"].get<double>() << std::setw(15)

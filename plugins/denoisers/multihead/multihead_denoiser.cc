@@ -43,17 +43,21 @@ struct MultiHeadDenoiser::Network : torch::nn::Module {
     const int64_t e = o.encoder.latent;
     tokenizer = register_module("tokenizer", Tokenizer(motion::kFeatures, e, o.condition_dims, memory_conditioning));
     encoder = register_module("encoder", CooperativeStack(to_stack(o.encoder), e, o.dropout));
-    const std::pair<const char*, std::pair<Stack, std::pair<int64_t, int64_t>>> parts[] = {
-        {"trajectory", {o.trajectory, {motion::kTrajectoryOffset, motion::kTrajectorySize}}},
-        {"body", {o.body, {motion::kBodyOffset, motion::kBodySize}}},
-        {"hands", {o.hands, {motion::kHandsOffset, motion::kHandsSize}}}};
-    for (const auto& [name, spec] : parts) {
+    struct Part {
+      const char* name;
+      Stack stack;
+      int64_t offset, size;
+    };
+    const Part parts[] = {{"trajectory", o.trajectory, motion::kTrajectoryOffset, motion::kTrajectorySize},
+                          {"body", o.body, motion::kBodyOffset, motion::kBodySize},
+                          {"hands", o.hands, motion::kHandsOffset, motion::kHandsSize}};
+    for (const Part& part : parts) {
       Head h;
-      h.offset = spec.second.first;
-      h.size = spec.second.second;
-      h.in = register_module(std::string(name) + "_in", torch::nn::Linear(e, spec.first.latent));
-      h.stack = register_module(std::string(name) + "_stack", CooperativeStack(to_stack(spec.first), e, o.dropout));
-      h.out = register_module(std::string(name) + "_out", OutputHead(spec.first.latent, e, h.size, o.input_skip));
+      h.offset = part.offset;
+      h.size = part.size;
+      h.in = register_module(std::string(part.name) + "_in", torch::nn::Linear(e, part.stack.latent));
+      h.stack = register_module(std::string(part.name) + "_stack", CooperativeStack(to_stack(part.stack), e, o.dropout));
+      h.out = register_module(std::string(part.name) + "_out", OutputHead(part.stack.latent, e, h.size, o.input_skip));
       heads.push_back(h);
     }
   }
