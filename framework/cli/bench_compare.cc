@@ -32,7 +32,6 @@
 #include "interact2ar/files.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/skeleton.h"
-#include "interact2ar/paired_calls.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/sampling.h"
 #include "interact2ar/threads.h"
@@ -102,8 +101,7 @@ nlohmann::json time_toolkit(Denoiser& d, const Settings& s) {
   diffusion::DdimOptions o;
   o.steps = kDdimSteps;
   o.guidance = SamplerSettings::kGuidance;
-  PairedCalls halves(s.halves == "paired" ? at::get_num_threads() : 1);
-  o.halves = &halves;
+  if (s.halves == "paired") diffusion::pair_halves(o);
   const DenoiserInput memory = window(d, diffusion::denoiser_batch(o, 1), kWindowFrames, kMemoryFrames);
   const torch::Tensor condition = torch::randn({1, d.condition_dims()});
   std::shared_ptr<const MemoryCache> cache;  // step-free memory: made once per window

@@ -20,7 +20,6 @@
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/diffusion/losses.h"
 #include "interact2ar/motion/representation.h"
-#include "interact2ar/paired_calls.h"
 #include "interact2ar/sampling.h"
 #include "interact2ar/plugin_registry.h"
 #include "interact2ar/suggest.h"
@@ -148,8 +147,7 @@ void BM_Sample(benchmark::State& state) {
   diffusion::DdimOptions o;
   o.steps = 10;
   o.guidance = SamplerSettings::kGuidance;
-  PairedCalls halves(at::get_num_threads());  // as the sampler runs the two guidance halves
-  o.halves = &halves;
+  diffusion::pair_halves(o);  // as the sampler runs the two guidance halves
   at::Generator g = at::detail::createCPUGenerator(1);
   torch::NoGradGuard no_grad;
   ScopedBf16Autocast p(bf16);

@@ -26,6 +26,7 @@
 #include "interact2ar/denoiser.h"
 #include "interact2ar/diffusion/diffusion.h"
 #include "interact2ar/files.h"
+#include "interact2ar/job.h"
 #include "interact2ar/memory_strategy.h"
 #include "interact2ar/motion/kinematics.h"
 #include "interact2ar/motion/representation.h"
@@ -48,18 +49,15 @@ struct ProbeArgs {
 // The batch options the checkpoint was trained with (its resolved "training"), with every random
 // dropout off and, with `given` > 0, the given frames in every window that has history.
 training::DiffusionBatchOptions probe_batch_options(const TrainedModel& model, int64_t windows, int64_t given) {
-  const nlohmann::json training = model.config.value("training", nlohmann::json::object());
-  training::DiffusionBatchOptions o;
+  training::DiffusionBatchOptions o = train_batch_options(model.config.value("training", nlohmann::json::object()));
   o.batch_size = windows;
-  o.crop_frames = training.value("crop_frames", o.crop_frames);
-  o.window_frames = training.value("window_frames", o.window_frames);
-  o.closest_approach_crops = training.value("closest_approach_crops", o.closest_approach_crops);
-  o.closest_approach_margin = training.value("closest_approach_margin", o.closest_approach_margin);
   o.canonical_crops = model.canonical_crops;
   o.memory_dropout = 0;
+  o.memory_noise = 0;
   o.condition_dropout = 0;
   o.seam_given_frames = given;
   o.seam_given_probability = 1.0;
+  o.max_timestep = 0;  // the batch's own timesteps are unused: probe noises at kProbeSteps
   return o;
 }
 

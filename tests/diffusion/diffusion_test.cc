@@ -133,9 +133,8 @@ TEST(Diffusion, PairedHalvesAreTwoCallsOfTheBatchWithTheDoubledBatchsSamples) {
   at::Generator g1 = at::detail::createCPUGenerator(5);
   const at::Tensor batched = ddim_sample(s, d, {3, 4}, o, g1);
   EXPECT_EQ(calls.exchange(0), 7);
-  PairedCalls halves(2);
-  ASSERT_TRUE(halves.parallel());
-  o.halves = &halves;
+  o.halves = std::make_shared<PairedCalls>(2);
+  ASSERT_TRUE(o.halves->parallel());
   EXPECT_EQ(denoiser_batch(o, 3), 3);
   at::Generator g2 = at::detail::createCPUGenerator(5);
   const at::Tensor paired = ddim_sample(s, d, {3, 4}, o, g2);

@@ -26,6 +26,7 @@ namespace interact2ar {
 class PluginRegistry;
 namespace training {
 class ProcessGroup;
+struct DiffusionBatchOptions;  // training/diffusion_batch.h
 }
 
 struct INTERACT2AR_API RunContext {
@@ -81,5 +82,10 @@ struct INTERACT2AR_API ExperimentResult {
 INTERACT2AR_API ExperimentResult run_experiment(const std::filesystem::path& file,
                                                 const PluginRegistry& registry,
                                                 const ExperimentRunOptions& options);
+
+// The crops, windows, texts and dropouts the "train" job draws a diffusion model's batches with,
+// from its resolved "training" section (a checkpoint's config): what `probe` measures it on.
+// A ConfigError names the key when the section does not read as the train job reads it.
+INTERACT2AR_API training::DiffusionBatchOptions train_batch_options(const nlohmann::json& training);
 
 }  // namespace interact2ar

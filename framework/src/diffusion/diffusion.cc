@@ -1,6 +1,7 @@
 #include "interact2ar/diffusion/diffusion.h"
 
 #include <ATen/ATen.h>
+#include <ATen/Parallel.h>
 
 #include <cmath>
 
@@ -69,19 +70,23 @@ std::vector<int64_t> ddim_timesteps(int64_t steps, int64_t count) {
   return ts;
 }
 
-int64_t denoiser_batch(const DdimOptions& o, int64_t B) { return o.guidance != 1.0 && (o.halves == nullptr || !o.halves->parallel()) ? 2 * B : B; }
+void pair_halves(DdimOptions& o) { o.halves = std::make_shared<PairedCalls>(at::get_num_threads()); }
+
+bool halves_paired(const DdimOptions& o) { return o.guidance != 1.0 && o.halves != nullptr && o.halves->parallel(); }
+
+int64_t denoiser_batch(const DdimOptions& o, int64_t B) { return o.guidance != 1.0 && !halves_paired(o) ? 2 * B : B; }
 
 at::Tensor ddim_sample(const CosineSchedule& schedule, const Denoiser& denoiser, at::IntArrayRef shape,
                        const DdimOptions& o, at::Generator& generator) {
   if (o.eta < 0) throw ConfigError("DDIM eta must be >= 0");
   const std::vector<int64_t> ts = ddim_timesteps(schedule.steps(), o.steps);
   const int64_t B = shape[0];
-  const bool guided = o.guidance != 1.0, paired = o.halves != nullptr && o.halves->parallel();
+  const bool guided = o.guidance != 1.0;
   at::Tensor x = at::randn(shape, generator, at::kFloat);
   for (size_t k = 0; k < ts.size(); ++k) {
     const int64_t t = ts[k], t_prev = k + 1 < ts.size() ? ts[k + 1] : -1;
     at::Tensor x0;
-    if (guided && paired) {
+    if (halves_paired(o)) {
       const at::Tensor steps = at::full({B}, t, at::kLong);
       const auto [cond, uncond] = o.halves->run([&] { return denoiser(x, steps, at::ones({B}, at::kBool)); },
                                                 [&] { return denoiser(x, steps, at::zeros({B}, at::kBool)); });

@@ -19,7 +19,6 @@
 #include "interact2ar/motion/rotations.h"
 #include "interact2ar/motion/skeleton.h"
 #include "interact2ar/options.h"
-#include "interact2ar/paired_calls.h"
 #include "interact2ar/seed.h"
 #include "interact2ar/text_encoder.h"
 
@@ -220,8 +219,7 @@ at::Tensor sample_autoregressive(const AutoregressiveModel& model, const MemoryS
   ddim.steps = options.steps;
   ddim.guidance = options.guidance;
   ddim.eta = options.eta;
-  PairedCalls halves(at::get_num_threads());  // after bf16: its worker's casts go first
-  ddim.halves = &halves;
+  if (model.denoiser) diffusion::pair_halves(ddim);  // a learned baseline samples its own way
 
   at::Tensor output = at::zeros({K, 0, P, D});   // what is returned: frames stay where they were made
   at::Tensor history = at::zeros({K, 0, P, D});  // what memory sees: disturbances displace it

@@ -15,7 +15,6 @@
 #include "interact2ar/motion/motion_file.h"
 #include "interact2ar/motion/representation.h"
 #include "interact2ar/motion/statistics.h"
-#include "interact2ar/paired_calls.h"
 #include "interact2ar/postprocess.h"
 #include "interact2ar/render/stick_figure.h"
 #include "interact2ar/synth/plausibility.h"
@@ -39,8 +38,7 @@ at::Tensor sample_motions(TrainedModel& model, const std::string& prompt, const 
   o.steps = options.steps;
   o.guidance = options.guidance;
   o.eta = options.eta;
-  PairedCalls halves(at::get_num_threads());
-  o.halves = &halves;
+  diffusion::pair_halves(o);
   at::Generator gen = at::detail::createCPUGenerator(options.seed);
   const at::Tensor x = diffusion::ddim_sample(schedule, call, {options.samples, options.frames, model.persons, model.denoiser->features()}, o, gen);
   return (x * model.std + model.mean).to(at::kFloat).contiguous();
@@ -90,8 +88,7 @@ at::Tensor sample_motions_for_prompts(TrainedModel& model, const std::vector<std
   o.steps = options.steps;
   o.guidance = options.guidance;
   o.eta = options.eta;
-  PairedCalls halves(at::get_num_threads());
-  o.halves = &halves;
+  diffusion::pair_halves(o);
   if (known_normalised.defined()) {
     o.constrain = [&](at::Tensor& x0, int64_t) { x0.narrow(1, 0, known_normalised.size(1)).copy_(known_normalised); };
   }

@@ -241,6 +241,11 @@ training::DiffusionBatchOptions training_batch_options(const TrainSettings& s) {
   return o;
 }
 
+training::DiffusionBatchOptions train_batch_options(const nlohmann::json& training) {
+  OptionReader r(training, "/training", "training");
+  return training_batch_options(TrainSettings::read(r));
+}
+
 void throw_if_diverged(double total, int64_t step, const fs::path& checkpoint) {
   if (std::isfinite(total)) return;
   DataError e(std::string("training diverged: the loss is ") + (std::isnan(total) ? "NaN" : "infinite") + " at step " + std::to_string(step) +

@@ -8,11 +8,13 @@
 // evenly over the 1000 training steps.
 //
 // Classifier-free guidance: x0 = x0(uncond) + g * (x0(cond) - x0(uncond)); both are computed in
-// one denoiser call on a batch of twice the size whose second half has its condition dropped.
+// one denoiser call on a batch of twice the size whose second half has its condition dropped,
+// or, with paired halves, as two calls of the batch's size at once.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include <ATen/core/Tensor.h>
@@ -72,11 +74,20 @@ struct INTERACT2AR_API DdimOptions {
   std::function<void(at::Tensor& x0, int64_t step)> constrain;
   // With guidance, the two halves of a step as two calls at once on this (when it is parallel),
   // instead of one call with both: the denoiser must then be safe to call from two threads.
-  PairedCalls* halves = nullptr;
+  // pair_halves() sets it as the samplers do.
+  std::shared_ptr<PairedCalls> halves;
 };
 
+// Gives `options` paired halves that split torch's threads (at::get_num_threads()) between
+// them: how generate, stream, evaluate and the benchmarks sample. Call it after any Bf16Calls
+// of the same run, so that the worker's casts are undone first.
+INTERACT2AR_API void pair_halves(DdimOptions& options);
+
+// Whether ddim_sample makes a guided step's halves as two calls at once.
+INTERACT2AR_API bool halves_paired(const DdimOptions& options);
+
 // The batch of each denoiser call ddim_sample makes for B samples: 2B (conditional then
-// unconditional halves) with guidance, unless the halves are paired calls; B otherwise.
+// unconditional halves) with guidance, unless the halves are paired; B otherwise.
 INTERACT2AR_API int64_t denoiser_batch(const DdimOptions& options, int64_t B);
 
 // Samples [shape] from pure noise, one denoiser call per step (two with paired halves).
