@@ -74,10 +74,24 @@ class Attention(nn.Module):
         dh = d // H
         Q = self.q(query).view(Ns, G, Lq, H, dh).permute(0, 1, 3, 2, 4)
         scores = torch.matmul(Q, K.transpose(-2, -1)) / math.sqrt(dh)
-        mask = allowed.view(Ns, G, 1, allowed.shape[1], Lk)
-        weights = torch.softmax(scores.masked_fill(mask.logical_not(), -1e9), -1)
-        weights = weights * mask.any(-1, keepdim=True).to(weights.dtype)
+        if bool(allowed.all()):
+            weights = torch.softmax(scores, -1)
+        else:
+            mask = allowed.view(Ns, G, 1, allowed.shape[1], Lk)
+            weights = torch.softmax(scores.masked_fill(mask.logical_not(), -1e9), -1)
+            weights = weights * mask.any(-1, keepdim=True).to(weights.dtype)
         return self.out(torch.matmul(weights, V).permute(0, 1, 3, 2, 4).reshape(N, Lq, d))
+
+
+def others_of(t, P, dim):
+    """Row (b, p) of t [B P, ...] replaced by every other person's rows of sample b, concatenated
+    along dim: what person p's cross-attention reads."""
+    index = torch.tensor([o for p in range(P) for o in range(P) if o != p], dtype=torch.long)
+    rest = list(t.shape[1:])
+    gathered = t.view(-1, P, *rest).index_select(1, index).view(-1, P, P - 1, *rest)
+    shape = list(t.shape)
+    shape[dim] *= P - 1
+    return gathered.movedim(2, dim + 1).reshape(shape)
 
 
 class CooperativeBlock(nn.Module):
@@ -96,23 +110,18 @@ class CooperativeBlock(nn.Module):
         a = self.norm_self(flat, emb)
         self_kv = self.self_attention.keys_values(a)
         own_valid = valid.reshape(B * P, 1, L)
-        cross_kv = self.cross_attention.keys_values(self.norm_cross(flat, emb).view(B, P * L, d))
-        person_of_key = torch.arange(P).repeat_interleave(L)
-        key_valid = valid.reshape(B, 1, P * L)
+        cross_kv = self.cross_attention.keys_values(self.norm_cross(flat, emb))
         if keys_out is not None:
             keys_out.append((self_kv, cross_kv))
         if prefix is not None:
             (memory_self, memory_cross), memory_valid = prefix
             M = memory_valid.shape[2]
             self_kv = tuple(torch.cat([m, o], 3) for m, o in zip(memory_self, self_kv))
-            own_valid = torch.cat([memory_valid.reshape(B * P, 1, M), own_valid], 2)
             cross_kv = tuple(torch.cat([m, o], 3) for m, o in zip(memory_cross, cross_kv))
-            person_of_key = torch.cat([torch.arange(P).repeat_interleave(M), person_of_key])
-            key_valid = torch.cat([memory_valid.reshape(B, 1, P * M), key_valid], 2)
+            own_valid = torch.cat([memory_valid.reshape(B * P, 1, M), own_valid], 2)
         x = flat + self.self_attention.attend(a, self_kv, own_valid)
-        other = person_of_key.unsqueeze(0) != torch.arange(P).unsqueeze(1)
-        allowed = (other.unsqueeze(0) & key_valid).reshape(B * P, 1, -1)
-        x = x + self.cross_attention.attend(self.norm_cross(x, emb), cross_kv, allowed)
+        others = tuple(others_of(t, P, 3) for t in cross_kv)
+        x = x + self.cross_attention.attend(self.norm_cross(x, emb), others, others_of(own_valid, P, 2))
         x = x + self.ff_out(F.gelu(self.ff_in(self.norm_ff(x, emb))))
         return x.view(B, P, L, d)
 

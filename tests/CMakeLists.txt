@@ -200,6 +200,12 @@ add_dependencies(t2m_tests interact2ar_plugins)
 add_test(NAME crash_drill COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/crash_drill.sh 3 ${CMAKE_BINARY_DIR})
 set_tests_properties(crash_drill PROPERTIES ${INTERACT2AR_TEST_PROPERTIES})
 
+# The twin's cross-attention, gathered per person, against the masked attention over all people.
+add_test(NAME cross_attention_script
+         COMMAND ${INTERACT2AR_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/cross_attention_test.py
+                 ${PROJECT_SOURCE_DIR}/scripts/pytorch_twin.py)
+set_tests_properties(cross_attention_script PROPERTIES ${INTERACT2AR_TEST_PROPERTIES})
+
 # The reproduction check's fingerprint and comparison (scripts/reproduction_check.py).
 add_test(NAME reproduction_check_script
          COMMAND ${INTERACT2AR_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/reproduction_check_test.py

@@ -82,13 +82,32 @@ torch::Tensor AttentionImpl::attend(const torch::Tensor& query, const KeysValues
   const int64_t Lq = query.size(1), Lk = K.size(3), d = query.size(2), dh = d / heads;
   const torch::Tensor Q = linear(q, query).view({Ns, G, Lq, heads, dh}).permute({0, 1, 3, 2, 4});  // [N', G, H, Lq, dh]
   torch::Tensor scores = torch::matmul(Q, K.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh));  // [N', G, H, Lq, Lk]
-  const torch::Tensor mask = allowed.view({Ns, G, 1, allowed.size(1), Lk});
-  scores = scores.masked_fill(mask.logical_not(), -1e9);
-  torch::Tensor weights = torch::softmax(scores, -1);
-  // Rows with nothing to attend to would spread evenly over masked keys: zero them instead.
-  weights = weights * mask.any(-1, true).to(weights.scalar_type());
+  torch::Tensor weights;
+  if (allowed.all().item<bool>()) {  // nothing masked (most windows): no full-size mask to apply
+    weights = torch::softmax(scores, -1);
+  } else {
+    const torch::Tensor mask = allowed.view({Ns, G, 1, allowed.size(1), Lk});
+    weights = torch::softmax(scores.masked_fill(mask.logical_not(), -1e9), -1);
+    // Rows with nothing to attend to would spread evenly over masked keys: zero them instead.
+    weights = weights * mask.any(-1, true).to(weights.scalar_type());
+  }
   const torch::Tensor mixed = torch::matmul(drop(weights), V).permute({0, 1, 3, 2, 4}).reshape({N, Lq, d});
   return linear(out, mixed);
+}
+
+torch::Tensor others_of(const torch::Tensor& t, int64_t P, int64_t dim) {
+  std::vector<int64_t> index;
+  for (int64_t p = 0; p < P; ++p)
+    for (int64_t o = 0; o < P; ++o)
+      if (o != p) index.push_back(o);
+  std::vector<int64_t> grouped{t.size(0) / P, P};
+  for (int64_t i = 1; i < t.dim(); ++i) grouped.push_back(t.size(i));
+  const torch::Tensor gathered = t.view(grouped).index_select(1, torch::tensor(index, torch::kLong));  // [B, P (P-1), ...]
+  grouped[1] = P - 1;
+  grouped.insert(grouped.begin() + 1, P);  // [B, P, P-1, ...]
+  std::vector<int64_t> shape = t.sizes().vec();
+  shape[static_cast<size_t>(dim)] *= P - 1;
+  return gathered.view(grouped).movedim(2, dim + 1).reshape(shape);
 }
 
 CooperativeBlockImpl::CooperativeBlockImpl(int64_t dim, int64_t heads, int64_t ff, int64_t embedding, double dropout) {
@@ -110,24 +129,20 @@ torch::Tensor CooperativeBlockImpl::forward(const torch::Tensor& h, const torch:
   // Self-attention within each person's own tokens (and memory, after the prefix's keys).
   const torch::Tensor a = norm_self(flat, emb);
   KeysValues self_kv = self_attention->keys_values(a);
+  KeysValues cross_kv = cross_attention->keys_values(norm_cross(flat, emb));
   torch::Tensor own_valid = valid.reshape({B * P, 1, L});
-  // Cross-attention: each person's queries to every other person's tokens of this block's input.
-  KeysValues cross_kv = cross_attention->keys_values(norm_cross(flat, emb).view({B, P * L, d}));  // one key sequence per sample
-  torch::Tensor person_of_key = torch::arange(P, torch::kLong).repeat_interleave(L);  // [P*L]
-  torch::Tensor key_valid = valid.reshape({B, 1, P * L});
   if (keys_out != nullptr) *keys_out = {self_kv, cross_kv};
   if (prefix != nullptr) {
     const int64_t M = prefix->valid.size(2);
     self_kv = concatenated(prefix->keys.self, self_kv);
-    own_valid = torch::cat({prefix->valid.reshape({B * P, 1, M}), own_valid}, 2);
     cross_kv = concatenated(prefix->keys.cross, cross_kv);
-    person_of_key = torch::cat({torch::arange(P, torch::kLong).repeat_interleave(M), person_of_key});
-    key_valid = torch::cat({prefix->valid.reshape({B, 1, P * M}), key_valid}, 2);
+    own_valid = torch::cat({prefix->valid.reshape({B * P, 1, M}), own_valid}, 2);
   }
   torch::Tensor x = flat + drop(self_attention->attend(a, self_kv, own_valid));
-  const torch::Tensor other = person_of_key.unsqueeze(0) != torch::arange(P, torch::kLong).unsqueeze(1);  // [P, keys]
-  const torch::Tensor allowed = (other.unsqueeze(0) & key_valid).reshape({B * P, 1, -1});
-  x = x + drop(cross_attention->attend(norm_cross(x, emb), cross_kv, allowed));
+  // Cross-attention: each person's queries to every other person's tokens (and memory) of this
+  // block's input, gathered per person, so that no key of their own is scored and masked.
+  const KeysValues others{others_of(cross_kv.k, P, 3), others_of(cross_kv.v, P, 3)};
+  x = x + drop(cross_attention->attend(norm_cross(x, emb), others, others_of(own_valid, P, 2)));
   x = x + drop(linear(ff_out, drop(torch::gelu(linear(ff_in, norm_ff(x, emb))))));
   return x.view({B, P, L, d});
 }

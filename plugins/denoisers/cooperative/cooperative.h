@@ -64,6 +64,11 @@ struct KeysValues {
 // `prefix`'s keys before `rest`'s (the same N').
 KeysValues concatenated(const KeysValues& prefix, const KeysValues& rest);
 
+// Row (b, p) of `t` ([B P, ...], person-major) replaced by the rows of every other person of
+// sample b, in person order, concatenated along `dim` (>= 1): what person p's cross-attention reads.
+// For two people, the other one's rows.
+torch::Tensor others_of(const torch::Tensor& t, int64_t P, int64_t dim);
+
 struct AttentionImpl : torch::nn::Module {
   AttentionImpl(int64_t dim, int64_t heads, double dropout);
   // query [N, Lq, d], source [N', Lk, d] with N' dividing N (one source per group of N / N'
@@ -79,7 +84,7 @@ struct AttentionImpl : torch::nn::Module {
 TORCH_MODULE(Attention);
 
 // What a block's (step-free) memory tokens offer the window's: the keys and values of their
-// self-attention source ([B P, 1, H, M, dh]) and cross-attention source ([B, 1, H, P M, dh]).
+// self-attention source and cross-attention source ([B P, 1, H, M, dh] each, person-major).
 struct MemoryKeys {
   KeysValues self, cross;
 };
